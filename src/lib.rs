@@ -1,0 +1,6 @@
+//! ltl-twin: plans robot pick-and-place tasks from co-safe LTL specifications and executes them on a simulated
+//! Kinova JACO with a constrained kinematic controller (Pereira & Adorno, "Manipulation Task Planning with
+//! Constrained Kinematic Controller"). `ARCHITECTURE.md` maps the modules and who may import whom.
+
+pub mod ltl;
+pub mod scene;

@@ -1,0 +1,158 @@
+//! A small reduced ordered binary decision diagram package: the canonical form of the DFA construction's residual
+//! formulas (a Boolean function over the formula's elementary subformulas has exactly one reduced BDD for a fixed
+//! variable order, so equal functions are one state).
+
+use std::collections::HashMap;
+
+/// A BDD node; [`FALSE`] and [`TRUE`] are the terminals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct BddId(u32);
+
+pub(crate) const FALSE: BddId = BddId(0);
+pub(crate) const TRUE: BddId = BddId(1);
+
+/// Variable index of the terminals: below every real variable.
+const TERMINAL: u32 = u32::MAX;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct Node {
+    var: u32,
+    low: BddId,
+    high: BddId,
+}
+
+#[derive(Default)]
+pub(crate) struct Bdd {
+    nodes: Vec<Node>,
+    unique: HashMap<Node, BddId>,
+    ite_memo: HashMap<(BddId, BddId, BddId), BddId>,
+}
+
+impl Bdd {
+    pub(crate) fn new() -> Bdd {
+        let terminal = |value| Node { var: TERMINAL, low: BddId(value), high: BddId(value) };
+        Bdd { nodes: vec![terminal(0), terminal(1)], ..Bdd::default() }
+    }
+
+    fn node(&self, id: BddId) -> Node {
+        self.nodes[id.0 as usize]
+    }
+
+    /// The top variable of `id`, `None` for a terminal.
+    pub(crate) fn var(&self, id: BddId) -> Option<u32> {
+        let var = self.node(id).var;
+        (var != TERMINAL).then_some(var)
+    }
+
+    pub(crate) fn low(&self, id: BddId) -> BddId {
+        self.node(id).low
+    }
+
+    pub(crate) fn high(&self, id: BddId) -> BddId {
+        self.node(id).high
+    }
+
+    fn make(&mut self, var: u32, low: BddId, high: BddId) -> BddId {
+        if low == high {
+            return low;
+        }
+        let node = Node { var, low, high };
+        if let Some(&id) = self.unique.get(&node) {
+            return id;
+        }
+        let id = BddId(self.nodes.len() as u32);
+        self.nodes.push(node);
+        self.unique.insert(node, id);
+        id
+    }
+
+    pub(crate) fn variable(&mut self, var: u32) -> BddId {
+        self.make(var, FALSE, TRUE)
+    }
+
+    pub(crate) fn constant(value: bool) -> BddId {
+        if value { TRUE } else { FALSE }
+    }
+
+    fn cofactors(&self, id: BddId, var: u32) -> (BddId, BddId) {
+        let n = self.node(id);
+        if n.var == var { (n.low, n.high) } else { (id, id) }
+    }
+
+    /// If-then-else: `(f & g) | (!f & h)`.
+    pub(crate) fn ite(&mut self, f: BddId, g: BddId, h: BddId) -> BddId {
+        if f == TRUE || g == h {
+            return g;
+        }
+        if f == FALSE {
+            return h;
+        }
+        if g == TRUE && h == FALSE {
+            return f;
+        }
+        if let Some(&r) = self.ite_memo.get(&(f, g, h)) {
+            return r;
+        }
+        // Terminals carry `u32::MAX`, so the minimum is a real variable here.
+        let top = self.node(f).var.min(self.node(g).var).min(self.node(h).var);
+        let (f0, f1) = self.cofactors(f, top);
+        let (g0, g1) = self.cofactors(g, top);
+        let (h0, h1) = self.cofactors(h, top);
+        let low = self.ite(f0, g0, h0);
+        let high = self.ite(f1, g1, h1);
+        let r = self.make(top, low, high);
+        self.ite_memo.insert((f, g, h), r);
+        r
+    }
+
+    pub(crate) fn and(&mut self, a: BddId, b: BddId) -> BddId {
+        self.ite(a, b, FALSE)
+    }
+
+    pub(crate) fn or(&mut self, a: BddId, b: BddId) -> BddId {
+        self.ite(a, TRUE, b)
+    }
+
+    pub(crate) fn not(&mut self, a: BddId) -> BddId {
+        self.ite(a, FALSE, TRUE)
+    }
+
+    /// Follows the path that `value(var)` picks at each node to a terminal.
+    pub(crate) fn eval(&self, mut id: BddId, mut value: impl FnMut(u32) -> bool) -> bool {
+        loop {
+            match id {
+                TRUE => return true,
+                FALSE => return false,
+                _ => {
+                    let n = self.node(id);
+                    id = if value(n.var) { n.high } else { n.low };
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_functions_are_one_node() {
+        let mut bdd = Bdd::new();
+        let (a, b, c) = (bdd.variable(0), bdd.variable(1), bdd.variable(2));
+        // a & (b | c) == (a & b) | (a & c)
+        let b_or_c = bdd.or(b, c);
+        let left = bdd.and(a, b_or_c);
+        let ab = bdd.and(a, b);
+        let ac = bdd.and(a, c);
+        let right = bdd.or(ab, ac);
+        assert_eq!(left, right);
+        // x & (y | x) == x
+        let y_or_a = bdd.or(b, a);
+        assert_eq!(bdd.and(a, y_or_a), a);
+        let not_a = bdd.not(a);
+        assert_eq!(bdd.and(a, not_a), FALSE);
+        assert!(bdd.eval(left, |v| v != 1));
+        assert!(!bdd.eval(left, |v| v == 1));
+    }
+}

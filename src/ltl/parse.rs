@@ -1,0 +1,335 @@
+//! A parser for Spot's LTL syntax. It never panics and never prints: every problem is a [`ParseError`] with the
+//! byte span it concerns.
+//!
+//! Accepted (as in Spot): `!`/`~`; `&`/`&&`/`/\`; `|`/`||`/`\/`; `->`/`=>`; `<->`/`<=>`; `xor`/`^`; `X`; `F`/`<>`;
+//! `G`/`[]`; `U`; `W`; `R`/`V`; `M`; `true`/`1`; `false`/`0`; identifiers `[A-Za-z_][A-Za-z0-9_]*`; and atomic
+//! propositions in double quotes (`\"` and `\\` escape). An identifier starting with `F`, `G` or `X` is that prefix
+//! operator applied to the rest (`GFa` is `G F a`) unless the rest is digits only (`X1` is an atom).
+//!
+//! Precedence climbing with Spot's table, lowest first: `-> <->` (right) < `xor` < `|` < `&` < `U W M R` (right)
+//! < prefix operators.
+
+use super::formula::{BinaryOp, Formula, UnaryOp};
+use super::{ParseError, ParseErrorKind, Span, SpanTree};
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    LParen,
+    RParen,
+    Unary(UnaryOp),
+    Binary(BinaryOp),
+    Bool(bool),
+    Atom(String),
+    End,
+}
+
+impl Tok {
+    fn describe(&self) -> String {
+        match self {
+            Tok::LParen => "`(`".into(),
+            Tok::RParen => "`)`".into(),
+            Tok::Unary(op) => format!("`{}`", op.symbol()),
+            Tok::Binary(op) => format!("`{}`", op.symbol()),
+            Tok::Bool(b) => format!("`{b}`"),
+            Tok::Atom(a) => format!("proposition `{a}`"),
+            Tok::End => "the end of the formula".into(),
+        }
+    }
+}
+
+struct Lexer<'a> {
+    src: &'a str,
+    pos: usize,
+}
+
+/// Symbolic operators, longest first so that `<->` wins over `<>`… and `||` over `|`.
+const SYMBOLS: &[(&str, Tok)] = &[
+    ("<->", Tok::Binary(BinaryOp::Equiv)),
+    ("<=>", Tok::Binary(BinaryOp::Equiv)),
+    ("->", Tok::Binary(BinaryOp::Implies)),
+    ("=>", Tok::Binary(BinaryOp::Implies)),
+    ("<>", Tok::Unary(UnaryOp::Finally)),
+    ("[]", Tok::Unary(UnaryOp::Globally)),
+    ("&&", Tok::Binary(BinaryOp::And)),
+    ("/\\", Tok::Binary(BinaryOp::And)),
+    ("||", Tok::Binary(BinaryOp::Or)),
+    ("\\/", Tok::Binary(BinaryOp::Or)),
+    ("&", Tok::Binary(BinaryOp::And)),
+    ("|", Tok::Binary(BinaryOp::Or)),
+    ("^", Tok::Binary(BinaryOp::Xor)),
+    ("!", Tok::Unary(UnaryOp::Not)),
+    ("~", Tok::Unary(UnaryOp::Not)),
+    ("(", Tok::LParen),
+    (")", Tok::RParen),
+];
+
+impl<'a> Lexer<'a> {
+    fn error(&self, kind: ParseErrorKind, start: usize, end: usize) -> ParseError {
+        ParseError { kind, span: Span { start, end } }
+    }
+
+    fn next_token(&mut self) -> Result<(Tok, Span), ParseError> {
+        let rest = &self.src[self.pos..];
+        let trimmed = rest.trim_start();
+        self.pos += rest.len() - trimmed.len();
+        let start = self.pos;
+        let Some(c) = trimmed.chars().next() else {
+            return Ok((Tok::End, Span { start, end: start }));
+        };
+        for (text, tok) in SYMBOLS {
+            if trimmed.starts_with(text) {
+                self.pos += text.len();
+                return Ok((tok.clone(), Span { start, end: self.pos }));
+            }
+        }
+        let tok = if c == '"' {
+            self.quoted(start)?
+        } else if c.is_ascii_digit() {
+            let len = trimmed.bytes().take_while(u8::is_ascii_digit).count();
+            self.pos += len;
+            match &trimmed[..len] {
+                "0" => Tok::Bool(false),
+                "1" => Tok::Bool(true),
+                number => {
+                    return Err(self.error(
+                        ParseErrorKind::UnexpectedCharacter { found: number.to_string() },
+                        start,
+                        self.pos,
+                    ));
+                }
+            }
+        } else if c.is_ascii_alphabetic() || c == '_' {
+            self.word(trimmed)
+        } else {
+            let end = start + c.len_utf8();
+            return Err(self.error(ParseErrorKind::UnexpectedCharacter { found: c.to_string() }, start, end));
+        };
+        Ok((tok, Span { start, end: self.pos }))
+    }
+
+    fn word(&mut self, text: &str) -> Tok {
+        let len = text.bytes().take_while(|b| b.is_ascii_alphanumeric() || *b == b'_').count();
+        let word = &text[..len];
+        let keyword = match word {
+            "U" => Some(Tok::Binary(BinaryOp::Until)),
+            "W" => Some(Tok::Binary(BinaryOp::WeakUntil)),
+            "R" | "V" => Some(Tok::Binary(BinaryOp::Release)),
+            "M" => Some(Tok::Binary(BinaryOp::StrongRelease)),
+            "xor" => Some(Tok::Binary(BinaryOp::Xor)),
+            "true" => Some(Tok::Bool(true)),
+            "false" => Some(Tok::Bool(false)),
+            _ => None,
+        };
+        if let Some(tok) = keyword {
+            self.pos += len;
+            return tok;
+        }
+        let prefix = match word.as_bytes()[0] {
+            b'F' => Some(UnaryOp::Finally),
+            b'G' => Some(UnaryOp::Globally),
+            b'X' => Some(UnaryOp::Next),
+            _ => None,
+        };
+        let digits_only = len > 1 && word[1..].bytes().all(|b| b.is_ascii_digit());
+        match prefix {
+            // `GFa`: the operator alone; the rest is lexed again on the next call.
+            Some(op) if !digits_only => {
+                self.pos += 1;
+                Tok::Unary(op)
+            }
+            _ => {
+                self.pos += len;
+                Tok::Atom(word.to_string())
+            }
+        }
+    }
+
+    fn quoted(&mut self, start: usize) -> Result<Tok, ParseError> {
+        let mut name = String::new();
+        let mut chars = self.src[start + 1..].char_indices();
+        while let Some((i, c)) = chars.next() {
+            match c {
+                '"' => {
+                    self.pos = start + 1 + i + 1;
+                    if name.is_empty() {
+                        return Err(self.error(ParseErrorKind::EmptyProposition, start, self.pos));
+                    }
+                    return Ok(Tok::Atom(name));
+                }
+                '\\' => match chars.next() {
+                    Some((_, escaped)) => name.push(escaped),
+                    None => break,
+                },
+                _ => name.push(c),
+            }
+        }
+        Err(self.error(ParseErrorKind::UnterminatedString, start, self.src.len()))
+    }
+}
+
+struct Parser<'a> {
+    lexer: Lexer<'a>,
+    tok: Tok,
+    span: Span,
+}
+
+/// A parsed subtree and the span tree that mirrors it.
+type Parsed = (Formula, SpanTree);
+
+impl<'a> Parser<'a> {
+    fn advance(&mut self) -> Result<(), ParseError> {
+        let (tok, span) = self.lexer.next_token()?;
+        self.tok = tok;
+        self.span = span;
+        Ok(())
+    }
+
+    fn unexpected(&self, expected: &'static str) -> ParseError {
+        let kind = if self.tok == Tok::End {
+            ParseErrorKind::UnexpectedEnd { expected }
+        } else {
+            ParseErrorKind::UnexpectedToken { found: self.tok.describe(), expected }
+        };
+        ParseError { kind, span: self.span }
+    }
+
+    fn binary(&mut self, min_precedence: u8) -> Result<Parsed, ParseError> {
+        let (mut lhs, mut lhs_spans) = self.prefix()?;
+        while let Tok::Binary(op) = self.tok {
+            let p = op.precedence();
+            if p < min_precedence {
+                break;
+            }
+            self.advance()?;
+            let (rhs, rhs_spans) = self.binary(if op.is_right_assoc() { p } else { p + 1 })?;
+            let span = Span { start: lhs_spans.span.start, end: rhs_spans.span.end };
+            lhs = Formula::binary(op, lhs, rhs);
+            lhs_spans = SpanTree { span, children: vec![lhs_spans, rhs_spans] };
+        }
+        Ok((lhs, lhs_spans))
+    }
+
+    fn prefix(&mut self) -> Result<Parsed, ParseError> {
+        let start = self.span;
+        match self.tok.clone() {
+            Tok::Unary(op) => {
+                self.advance()?;
+                let (operand, spans) = self.prefix()?;
+                let span = Span { start: start.start, end: spans.span.end };
+                Ok((Formula::unary(op, operand), SpanTree { span, children: vec![spans] }))
+            }
+            Tok::LParen => {
+                self.advance()?;
+                if self.tok == Tok::RParen {
+                    return Err(self.unexpected("a formula inside the parentheses"));
+                }
+                let (inner, mut spans) = self.binary(0)?;
+                if self.tok != Tok::RParen {
+                    return Err(match self.tok {
+                        Tok::End => ParseError { kind: ParseErrorKind::UnclosedParenthesis, span: start },
+                        _ => self.unexpected("an operator or `)`"),
+                    });
+                }
+                spans.span = Span { start: start.start, end: self.span.end };
+                self.advance()?;
+                Ok((inner, spans))
+            }
+            Tok::Bool(b) => {
+                self.advance()?;
+                Ok((Formula::Bool(b), SpanTree::leaf(start)))
+            }
+            Tok::Atom(a) => {
+                self.advance()?;
+                Ok((Formula::Atom(a), SpanTree::leaf(start)))
+            }
+            Tok::RParen if self.lexer.src[..start.start].trim().is_empty() => {
+                Err(ParseError { kind: ParseErrorKind::UnmatchedParenthesis, span: start })
+            }
+            _ => Err(self.unexpected("a proposition, a constant, `(` or a prefix operator")),
+        }
+    }
+}
+
+/// Parses `input`, returning the formula and the span of every subformula.
+pub(crate) fn parse_spanned(input: &str) -> Result<(Formula, SpanTree), ParseError> {
+    let mut parser = Parser { lexer: Lexer { src: input, pos: 0 }, tok: Tok::End, span: Span { start: 0, end: 0 } };
+    parser.advance()?;
+    if parser.tok == Tok::End {
+        return Err(ParseError { kind: ParseErrorKind::Empty, span: parser.span });
+    }
+    let parsed = parser.binary(0)?;
+    match parser.tok {
+        Tok::End => Ok(parsed),
+        Tok::RParen => Err(ParseError { kind: ParseErrorKind::UnmatchedParenthesis, span: parser.span }),
+        _ => Err(ParseError {
+            kind: ParseErrorKind::TrailingInput { found: parser.tok.describe() },
+            span: Span { start: parser.span.start, end: input.len() },
+        }),
+    }
+}
+
+/// Parses a formula in Spot's syntax.
+pub fn parse(input: &str) -> Result<Formula, ParseError> {
+    parse_spanned(input).map(|(f, _)| f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn a(s: &str) -> Formula {
+        Formula::atom(s)
+    }
+
+    #[test]
+    fn precedence_follows_spot() {
+        use BinaryOp::*;
+        let f = parse("a | b & c U d").unwrap();
+        let expected =
+            Formula::binary(Or, a("a"), Formula::binary(And, a("b"), Formula::binary(Until, a("c"), a("d"))));
+        assert_eq!(f, expected);
+        assert_eq!(parse("a -> b -> c").unwrap(), parse("a -> (b -> c)").unwrap());
+        assert_eq!(parse("a & b & c").unwrap(), parse("(a & b) & c").unwrap());
+        assert_eq!(parse("F a U b").unwrap(), parse("(F a) U b").unwrap());
+        assert_eq!(parse("a xor b | c").unwrap(), parse("a xor (b | c)").unwrap());
+        assert_eq!(parse("a <-> b xor c").unwrap(), parse("a <-> (b xor c)").unwrap());
+    }
+
+    #[test]
+    fn every_spelling_of_an_operator_parses_alike() {
+        let pairs = [
+            ("~a && b || c", "!a & b | c"),
+            ("a /\\ b \\/ c", "a & b | c"),
+            ("a => b <=> c", "a -> b <-> c"),
+            ("a ^ b", "a xor b"),
+            ("<> a & [] b", "F a & G b"),
+            ("a V b", "a R b"),
+            ("1 & 0", "true & false"),
+            ("GFa", "G F a"),
+            ("Xtrue", "X true"),
+        ];
+        for (left, right) in pairs {
+            assert_eq!(parse(left).unwrap(), parse(right).unwrap(), "{left} vs {right}");
+        }
+    }
+
+    #[test]
+    fn operator_letters_followed_by_digits_are_atoms() {
+        assert_eq!(parse("X1").unwrap(), a("X1"));
+        assert_eq!(parse("F12 & G0").unwrap(), Formula::binary(BinaryOp::And, a("F12"), a("G0")));
+        assert_eq!(parse("Ua").unwrap(), a("Ua"));
+    }
+
+    #[test]
+    fn quoted_propositions_keep_any_text() {
+        assert_eq!(parse(r#""meat at heat" & "a\"b""#).unwrap().atoms(), vec!["meat at heat", "a\"b"]);
+    }
+
+    #[test]
+    fn spans_cover_each_subformula() {
+        let (_, spans) = parse_spanned("F (a & b)").unwrap();
+        assert_eq!(spans.span, Span { start: 0, end: 9 });
+        assert_eq!(spans.children[0].span, Span { start: 2, end: 9 });
+        assert_eq!(spans.children[0].children[1].span, Span { start: 7, end: 8 });
+    }
+}

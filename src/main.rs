@@ -1,0 +1,19 @@
+//! The `ltl-twin` command line: parses the arguments, runs the command, prints, and maps outcomes to exit codes
+//! (0 success, 1 a run that failed, 2 bad input).
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    match cli::run(&args) {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("{}", cli::describe_error(&error));
+            ExitCode::from(cli::EXIT_BAD_INPUT)
+        }
+    }
+}

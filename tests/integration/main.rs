@@ -1,0 +1,4 @@
+//! Integration tests, in one binary so that the dependency tree is linked once.
+
+mod cli;
+mod ltl;
