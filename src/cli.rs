@@ -7,7 +7,9 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use ltl_twin::ltl::{self, Dfa, TranslateOptions, export};
-use ltl_twin::scene::{self, TaskSpec};
+use ltl_twin::scene::{self, Scene, TaskBindings, TaskSpec};
+use ltl_twin::task::{self, Action, Location, Plan, PlanOptions, Search};
+use serde_json::json;
 
 /// The paper's Task 2, which a bare `ltl-twin` runs.
 const DEFAULT_TASK: &str = "specs/task2.toml";
@@ -31,6 +33,41 @@ pub struct Cli {
 enum Command {
     /// Translate a task's formula (or one given with --formula) to its minimal DFA.
     Dfa(DfaArgs),
+    /// Plan a task on a scene: the shortest pick-and-place plan whose label trace satisfies the formula.
+    Plan(PlanArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct PlanArgs {
+    /// The task file (TOML).
+    task: PathBuf,
+    /// The scene file; by default the one the task file names.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// The search algorithm.
+    #[arg(long, value_enum, default_value_t = SearchArg::Dijkstra)]
+    search: SearchArg,
+    /// Also count every node of the reachable abstraction (a full breadth-first search).
+    #[arg(long)]
+    full_abstraction: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum SearchArg {
+    Dijkstra,
+    Astar,
+}
+
+impl From<SearchArg> for Search {
+    fn from(s: SearchArg) -> Search {
+        match s {
+            SearchArg::Dijkstra => Search::Dijkstra,
+            SearchArg::Astar => Search::AStar,
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -67,6 +104,7 @@ struct FormulaArgError {
 pub fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Some(Command::Dfa(args)) => dfa(args),
+        Some(Command::Plan(args)) => plan(args),
         None => dfa(&DfaArgs {
             task: Some(PathBuf::from(DEFAULT_TASK)),
             formula: None,
@@ -121,6 +159,139 @@ fn dfa(args: &DfaArgs) -> Result<ExitCode> {
         println!("accepting states: {}", stats.accepting_states);
         println!("translated in     {translate_us:.1} µs");
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A task, the scene it runs on (`--scene` or the task's own), and its bindings resolved against that scene.
+fn load_problem(
+    task_path: &std::path::Path,
+    scene_path: Option<&std::path::Path>,
+) -> Result<(TaskSpec, Scene, TaskBindings)> {
+    let task = TaskSpec::load(task_path)?;
+    let scene_path = match (scene_path, &task.scene) {
+        (Some(path), _) => path.to_owned(),
+        (None, Some(path)) => path.clone(),
+        (None, None) => anyhow::bail!(
+            "{}: the task names no scene; give one with --scene or set `scene = \"…\"` in the task file",
+            task_path.display()
+        ),
+    };
+    let scene = Scene::load(&scene_path)?;
+    let bindings = scene.bind(&task)?;
+    Ok((task, scene, bindings))
+}
+
+fn location_name(scene: &Scene, location: Location) -> String {
+    match location {
+        Location::Region(r) => scene.region(r).name.clone(),
+        Location::Transit => "gripper".to_string(),
+    }
+}
+
+fn action_json(scene: &Scene, action: &Action) -> serde_json::Value {
+    let text = action.describe(scene);
+    match *action {
+        Action::Move { to } => json!({"kind": "move", "to": location_name(scene, to), "text": text}),
+        Action::Grasp { object, region } => json!({
+            "kind": "grasp", "object": scene.object(object).name, "region": scene.region(region).name, "text": text
+        }),
+        Action::Carry { object, to } => json!({
+            "kind": "carry", "object": scene.object(object).name, "to": location_name(scene, to), "text": text
+        }),
+        Action::Place { object, region } => json!({
+            "kind": "place", "object": scene.object(object).name, "region": scene.region(region).name, "text": text
+        }),
+    }
+}
+
+fn final_locations(scene: &Scene, plan: &Plan) -> serde_json::Map<String, serde_json::Value> {
+    scene
+        .object_ids()
+        .map(|o| (scene.object(o).name.clone(), location_name(scene, plan.final_locations()[o.index()]).into()))
+        .collect()
+}
+
+fn plan(args: &PlanArgs) -> Result<ExitCode> {
+    let (task, scene, bindings) = load_problem(&args.task, args.scene.as_deref())?;
+    let started = Instant::now();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
+    let dfa_us = started.elapsed().as_secs_f64() * 1e6;
+    let options = PlanOptions { search: args.search.into() };
+    let searched = Instant::now();
+    let result = task::plan(&scene, &bindings, &dfa, &options);
+    let search_us = searched.elapsed().as_secs_f64() * 1e6;
+    let plan = match result {
+        Ok(plan) => plan,
+        Err(error @ task::Error::NoPlan { .. }) => {
+            eprintln!("error: {}: {error}", task.path.display());
+            return Ok(ExitCode::from(EXIT_BAD_INPUT));
+        }
+        Err(error) => return Err(error.into()),
+    };
+    task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
+    let abstraction_nodes = args.full_abstraction.then(|| task::Abstraction::new(&scene).reachable_node_count());
+    let dfa_stats = dfa.stats();
+    let accepted = plan.nodes.last().is_some_and(|n| dfa.is_accepting(n.dfa_state));
+    if args.json {
+        let out = json!({
+            "task": task.name,
+            "scene": scene.name,
+            "search": options.search,
+            "accepted": accepted,
+            "verified": true,
+            "cost": plan.cost,
+            "steps": plan.actions.iter().map(|a| action_json(&scene, &a.action)).collect::<Vec<_>>(),
+            "nodes": plan.nodes.len(),
+            "final_locations": final_locations(&scene, &plan),
+            "label_trace": plan.label_trace(),
+            "dfa_states": plan.nodes.iter().map(|n| n.dfa_state.0).collect::<Vec<_>>(),
+            "stats": {
+                "product_nodes_generated": plan.stats.product_nodes_generated,
+                "product_nodes_settled": plan.stats.product_nodes_settled,
+                "memory_bytes": plan.stats.memory_bytes,
+                "dfa_states": dfa_stats.states,
+                "dfa_edges": dfa_stats.edges,
+                "abstraction_nodes": abstraction_nodes,
+                "dfa_us": dfa_us,
+                "search_us": search_us,
+                "plan_us": dfa_us + search_us,
+            },
+        });
+        println!("{out}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("task:   {} ({})", task.name, task.formula_text);
+    if let Some(sentence) = &task.sentence {
+        println!("        \"{sentence}\"");
+    }
+    println!("scene:  {} ({} regions, {} objects)", scene.name, scene.regions().len(), scene.objects().len());
+    println!(
+        "plan:   {} actions over {} abstraction nodes, cost {:.3}",
+        plan.actions.len(),
+        plan.nodes.len(),
+        plan.cost
+    );
+    for (i, a) in plan.actions.iter().enumerate() {
+        println!("  {:>2}. {}", i + 1, a.action.describe(&scene));
+    }
+    let finals: Vec<String> = final_locations(&scene, &plan)
+        .iter()
+        .map(|(o, l)| format!("{o} → {}", l.as_str().unwrap_or_default()))
+        .collect();
+    println!("final:  {}", finals.join(", "));
+    println!("dfa:    {} states, {} edges, {dfa_us:.0} µs", dfa_stats.states, dfa_stats.edges);
+    println!(
+        "search: {:?}, {} product nodes generated, {} settled, {:.2} ms, {:.1} MiB",
+        options.search,
+        plan.stats.product_nodes_generated,
+        plan.stats.product_nodes_settled,
+        search_us / 1e3,
+        plan.stats.memory_bytes as f64 / (1 << 20) as f64
+    );
+    if let Some(n) = abstraction_nodes {
+        println!("abstraction: {n} reachable nodes");
+    }
+    println!("verified: every step obeys the abstraction and the label trace satisfies the formula");
     Ok(ExitCode::SUCCESS)
 }
 

@@ -4,3 +4,4 @@
 
 pub mod ltl;
 pub mod scene;
+pub mod task;

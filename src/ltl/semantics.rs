@@ -56,6 +56,12 @@ impl Valuation for Vec<&str> {
     }
 }
 
+impl Valuation for Vec<String> {
+    fn holds(&self, atom: &str) -> bool {
+        self.iter().any(|a| a == atom)
+    }
+}
+
 impl<T: Valuation + ?Sized> Valuation for &T {
     fn holds(&self, atom: &str) -> bool {
         (**self).holds(atom)

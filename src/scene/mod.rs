@@ -1,17 +1,32 @@
 //! Scene and task files: serde mirrors of the TOML, validated into immutable values with typed ids.
 //!
-//! A task file ([`task`]) binds each proposition of a co-safe formula to "object `o` is at a location labelled `l`"
-//! (Pereira & Adorno, §II-A). Every problem is an [`Error`] that names the file and the place in it.
+//! A scene ([`Scene`], file format in [`file`]) is the paper's workspace (Pereira & Adorno, Fig. 5): a table, walls,
+//! the robot mount, regions of interest (locations with labels; several regions may share a label) and cuboid
+//! objects, each starting in a region. A task file ([`task`]) binds each proposition of a co-safe formula to
+//! "object `o` is at a location labelled `l`"; [`Scene::bind`] resolves those names against a scene.
+//!
+//! Every problem is an [`Error`] that names the file and the place in it. Geometry: world frame, Z up, metres;
+//! region footprints and object footprints are axis-aligned rectangles on the table top.
 
+pub mod file;
+pub mod synthetic;
 pub mod task;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+pub use file::{ControllerParams, PlannerParams, SimulationParams};
 pub use task::{Binding, TaskSpec};
 
 use crate::ltl;
 
-/// Errors of scene and task files. Each names the file; TOML problems carry a line and column.
+/// At most this many objects (ids are small and the planner packs object locations into one key).
+pub const MAX_OBJECTS: usize = 15;
+/// At most this many regions.
+pub const MAX_REGIONS: usize = 30;
+
+/// Errors of scene and task files. Each names the file; TOML problems carry a line and column, scene problems the
+/// key (`region.prep.size`).
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error("{}: cannot read the file", path.display())]
@@ -23,13 +38,471 @@ pub enum Error {
     #[error(
         "{}: proposition `{name}` of the formula has no binding under [propositions] (bound: {})",
         path.display(),
-        if known.is_empty() { "none".to_string() } else { known.join(", ") }
+        list(known)
     )]
     UnboundProposition { path: PathBuf, name: String, known: Vec<String> },
+    #[error("{}: `{key}`: {message}", path.display())]
+    BadValue { path: PathBuf, key: String, message: String },
+    #[error("{}: `{key}`: {what} `{name}` appears twice", path.display())]
+    DuplicateName { path: PathBuf, key: String, what: &'static str, name: String },
+    #[error("{}: `{key}`: no region named `{name}` (regions: {})", path.display(), list(known))]
+    UnknownRegion { path: PathBuf, key: String, name: String, known: Vec<String> },
+    #[error("{}: `{key}`: the scene has no object `{name}` (objects: {})", path.display(), list(known))]
+    UnknownObject { path: PathBuf, key: String, name: String, known: Vec<String> },
+    #[error("{}: `{key}`: the scene has no region labelled `{name}` (labels: {})", path.display(), list(known))]
+    UnknownLabel { path: PathBuf, key: String, name: String, known: Vec<String> },
+    #[error("{}: objects `{}` and `{}` both start in region `{region}`", path.display(), objects[0], objects[1])]
+    SharedStart { path: PathBuf, region: String, objects: [String; 2] },
+    #[error(
+        "{}: `object.{object}.size`: its footprint {:.3} x {:.3} m does not fit region `{region}` ({:.3} x {:.3} m)",
+        path.display(), size[0], size[1], footprint[0], footprint[1]
+    )]
+    ObjectTooLarge { path: PathBuf, object: String, region: String, size: [f64; 2], footprint: [f64; 2] },
+    #[error("{}: regions `{}` and `{}` overlap", path.display(), regions[0], regions[1])]
+    OverlappingRegions { path: PathBuf, regions: [String; 2] },
+    #[error(
+        "{}: `region.{region}`: it spans {:.3}..{:.3} m from the robot base, outside the arm's working band {:.3}..{:.3} m",
+        path.display(), span[0], span[1], band[0], band[1]
+    )]
+    OutOfReach { path: PathBuf, region: String, span: [f64; 2], band: [f64; 2] },
+    #[error("{}: {count} {what}, at most {max} are supported", path.display())]
+    TooMany { path: PathBuf, what: &'static str, count: usize, max: usize },
+}
+
+fn list(names: &[String]) -> String {
+    if names.is_empty() { "none".to_string() } else { names.join(", ") }
 }
 
 /// A TOML syntax or schema error, located in the file.
 pub(crate) fn toml_error(path: &Path, text: &str, error: &toml::de::Error) -> Error {
     let (line, column) = error.span().map_or((1, 1), |span| task::line_column(text, span.start));
     Error::Toml { path: path.to_owned(), line, column, message: error.message().trim().to_string() }
+}
+
+macro_rules! id_type {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+        pub struct $name(pub u8);
+
+        impl $name {
+            pub fn index(self) -> usize {
+                self.0 as usize
+            }
+        }
+    };
+}
+
+id_type!(
+    /// An object of a [`Scene`].
+    ObjectId
+);
+id_type!(
+    /// A region (location) of a [`Scene`].
+    RegionId
+);
+id_type!(
+    /// A label of a [`Scene`]'s regions.
+    LabelId
+);
+
+/// An sRGB colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Colour(pub [u8; 3]);
+
+impl Colour {
+    fn parse(text: &str) -> Option<Colour> {
+        let hex = text.strip_prefix('#').filter(|h| h.len() == 6 && h.is_ascii())?;
+        let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
+        Some(Colour([byte(0)?, byte(2)?, byte(4)?]))
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    pub top_height: f64,
+    pub centre: [f64; 2],
+    pub size: [f64; 2],
+    pub thickness: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Wall {
+    pub name: String,
+    pub centre: [f64; 3],
+    pub size: [f64; 3],
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotMount {
+    /// Resolved against the scene file's folder.
+    pub urdf: PathBuf,
+    /// Base position on the table top, `[x, y, z]` with z the table-top height.
+    pub base: [f64; 3],
+    pub yaw: f64,
+    pub home: Vec<f64>,
+    pub reach: f64,
+    pub min_reach: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Region {
+    pub name: String,
+    pub label: LabelId,
+    pub centre: [f64; 2],
+    pub size: [f64; 2],
+    pub colour: Colour,
+}
+
+impl Region {
+    /// Is the point `[x, y]` inside the footprint (boundary included)?
+    pub fn contains_xy(&self, p: [f64; 2]) -> bool {
+        (0..2).all(|i| (p[i] - self.centre[i]).abs() <= self.size[i] / 2.0)
+    }
+
+    /// `[min_x, min_y, max_x, max_y]`
+    fn bounds(&self) -> [f64; 4] {
+        let h = [self.size[0] / 2.0, self.size[1] / 2.0];
+        [self.centre[0] - h[0], self.centre[1] - h[1], self.centre[0] + h[0], self.centre[1] + h[1]]
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    pub name: String,
+    pub size: [f64; 3],
+    pub mass: f64,
+    pub colour: Colour,
+    pub friction: f64,
+    pub start: RegionId,
+}
+
+impl Object {
+    /// Does the cuboid, axis aligned, fit inside the region's footprint?
+    pub fn fits(&self, region: &Region) -> bool {
+        self.size[0] <= region.size[0] && self.size[1] <= region.size[1]
+    }
+}
+
+/// A validated scene. Immutable; shared by reference.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub path: PathBuf,
+    pub name: String,
+    pub table: Table,
+    pub walls: Vec<Wall>,
+    pub robot: RobotMount,
+    pub planner: PlannerParams,
+    pub controller: ControllerParams,
+    pub simulation: SimulationParams,
+    regions: Vec<Region>,
+    labels: Vec<String>,
+    objects: Vec<Object>,
+}
+
+/// "Object `object` is at a location labelled `label`", resolved against a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+pub struct Proposition {
+    pub object: ObjectId,
+    pub label: LabelId,
+}
+
+/// A task's bindings resolved against a scene: proposition name → [`Proposition`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TaskBindings {
+    pub propositions: BTreeMap<String, Proposition>,
+}
+
+impl TaskBindings {
+    /// The binding of `name`, if the task has one.
+    pub fn get(&self, name: &str) -> Option<Proposition> {
+        self.propositions.get(name).copied()
+    }
+}
+
+impl Scene {
+    pub fn load(path: &Path) -> Result<Scene, Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
+        Scene::parse(&text, path)
+    }
+
+    /// Parses and validates the text of a scene file; `path` names it in errors and anchors its relative paths.
+    pub fn parse(text: &str, path: &Path) -> Result<Scene, Error> {
+        let file: file::SceneFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+        Scene::from_file(file, path)
+    }
+
+    /// Validates a scene description (see [`Error`] for what is checked).
+    pub fn from_file(file: file::SceneFile, path: &Path) -> Result<Scene, Error> {
+        let v = Validator { path };
+        v.positive("table.size", &file.table.size)?;
+        v.positive("table.thickness", &[file.table.thickness])?;
+        for w in &file.walls {
+            v.positive(&format!("wall.{}.size", w.name), &w.size)?;
+        }
+        v.unique("wall", file.walls.iter().map(|w| &w.name))?;
+        v.unique("region", file.regions.iter().map(|r| &r.name))?;
+        v.unique("object", file.objects.iter().map(|o| &o.name))?;
+        if file.regions.len() > MAX_REGIONS {
+            return Err(Error::TooMany {
+                path: path.into(),
+                what: "regions",
+                count: file.regions.len(),
+                max: MAX_REGIONS,
+            });
+        }
+        if file.objects.len() > MAX_OBJECTS {
+            return Err(Error::TooMany {
+                path: path.into(),
+                what: "objects",
+                count: file.objects.len(),
+                max: MAX_OBJECTS,
+            });
+        }
+        if file.robot.reach <= file.robot.min_reach || file.robot.min_reach < 0.0 {
+            return Err(v.bad("robot.reach", "must exceed robot.min_reach, which must not be negative"));
+        }
+        let base = [file.robot.base[0], file.robot.base[1], file.table.top_height];
+
+        let mut labels: Vec<String> = Vec::new();
+        let mut regions = Vec::with_capacity(file.regions.len());
+        for r in &file.regions {
+            let key = format!("region.{}", r.name);
+            v.positive(&format!("{key}.size"), &r.size)?;
+            let label = match labels.iter().position(|l| *l == r.label) {
+                Some(i) => i,
+                None => {
+                    labels.push(r.label.clone());
+                    labels.len() - 1
+                }
+            };
+            let colour = v.colour(&format!("{key}.colour"), &r.colour)?;
+            let region =
+                Region { name: r.name.clone(), label: LabelId(label as u8), centre: r.centre, size: r.size, colour };
+            let [x0, y0, x1, y1] = region.bounds();
+            let table = &file.table;
+            let on_table = x0 >= table.centre[0] - table.size[0] / 2.0
+                && x1 <= table.centre[0] + table.size[0] / 2.0
+                && y0 >= table.centre[1] - table.size[1] / 2.0
+                && y1 <= table.centre[1] + table.size[1] / 2.0;
+            if !on_table {
+                return Err(v.bad(&key, "the footprint does not lie on the table top"));
+            }
+            let distance = |x: f64, y: f64| ((x - base[0]).powi(2) + (y - base[1]).powi(2)).sqrt();
+            let far = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)].iter().map(|&(x, y)| distance(x, y)).fold(0.0, f64::max);
+            let near = distance(base[0].clamp(x0, x1), base[1].clamp(y0, y1));
+            if far > file.robot.reach || near < file.robot.min_reach {
+                return Err(Error::OutOfReach {
+                    path: path.into(),
+                    region: r.name.clone(),
+                    span: [near, far],
+                    band: [file.robot.min_reach, file.robot.reach],
+                });
+            }
+            regions.push(region);
+        }
+        for (i, a) in regions.iter().enumerate() {
+            for b in &regions[i + 1..] {
+                let (p, q) = (a.bounds(), b.bounds());
+                if p[0] < q[2] && q[0] < p[2] && p[1] < q[3] && q[1] < p[3] {
+                    return Err(Error::OverlappingRegions {
+                        path: path.into(),
+                        regions: [a.name.clone(), b.name.clone()],
+                    });
+                }
+            }
+        }
+
+        let region_names: Vec<String> = regions.iter().map(|r| r.name.clone()).collect();
+        let mut objects: Vec<Object> = Vec::with_capacity(file.objects.len());
+        for o in &file.objects {
+            let key = format!("object.{}", o.name);
+            v.positive(&format!("{key}.size"), &o.size)?;
+            v.positive(&format!("{key}.mass"), &[o.mass])?;
+            if !(o.friction >= 0.0 && o.friction.is_finite()) {
+                return Err(v.bad(&format!("{key}.friction"), "must be a finite number ≥ 0"));
+            }
+            let start = region_names.iter().position(|n| *n == o.start).ok_or_else(|| Error::UnknownRegion {
+                path: path.into(),
+                key: format!("{key}.start"),
+                name: o.start.clone(),
+                known: region_names.clone(),
+            })?;
+            if let Some(other) = objects.iter().find(|p| p.start.index() == start) {
+                return Err(Error::SharedStart {
+                    path: path.into(),
+                    region: o.start.clone(),
+                    objects: [other.name.clone(), o.name.clone()],
+                });
+            }
+            let colour = v.colour(&format!("{key}.colour"), &o.colour)?;
+            let object = Object {
+                name: o.name.clone(),
+                size: o.size,
+                mass: o.mass,
+                colour,
+                friction: o.friction,
+                start: RegionId(start as u8),
+            };
+            if !object.fits(&regions[start]) {
+                return Err(Error::ObjectTooLarge {
+                    path: path.into(),
+                    object: o.name.clone(),
+                    region: o.start.clone(),
+                    size: [o.size[0], o.size[1]],
+                    footprint: regions[start].size,
+                });
+            }
+            objects.push(object);
+        }
+
+        let p = &file.planner;
+        v.positive("planner", &[p.grasp_cost, p.place_cost])?;
+        v.positive("planner.transit", &[p.transit[2]])?;
+        let s = &file.simulation;
+        v.positive("simulation", &[s.physics_step, s.control_period])?;
+        let c = &file.controller;
+        v.positive("controller", &[c.task_gain, c.constraint_gain, c.safe_distance])?;
+        if c.damping < 0.0 {
+            return Err(v.bad("controller.damping", "must not be negative"));
+        }
+
+        let folder = path.parent().unwrap_or(Path::new(""));
+        let name = file
+            .name
+            .unwrap_or_else(|| path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned()));
+        Ok(Scene {
+            path: path.to_owned(),
+            name,
+            table: Table {
+                top_height: file.table.top_height,
+                centre: file.table.centre,
+                size: file.table.size,
+                thickness: file.table.thickness,
+            },
+            walls: file.walls.into_iter().map(|w| Wall { name: w.name, centre: w.centre, size: w.size }).collect(),
+            robot: RobotMount {
+                urdf: folder.join(&file.robot.urdf),
+                base,
+                yaw: file.robot.yaw,
+                home: file.robot.home,
+                reach: file.robot.reach,
+                min_reach: file.robot.min_reach,
+            },
+            planner: file.planner,
+            controller: file.controller,
+            simulation: file.simulation,
+            regions,
+            labels,
+            objects,
+        })
+    }
+
+    pub fn regions(&self) -> &[Region] {
+        &self.regions
+    }
+
+    pub fn region(&self, id: RegionId) -> &Region {
+        &self.regions[id.index()]
+    }
+
+    pub fn region_ids(&self) -> impl Iterator<Item = RegionId> + use<> {
+        (0..self.regions.len() as u8).map(RegionId)
+    }
+
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    pub fn object(&self, id: ObjectId) -> &Object {
+        &self.objects[id.index()]
+    }
+
+    pub fn object_ids(&self) -> impl Iterator<Item = ObjectId> + use<> {
+        (0..self.objects.len() as u8).map(ObjectId)
+    }
+
+    pub fn labels(&self) -> &[String] {
+        &self.labels
+    }
+
+    pub fn label_name(&self, id: LabelId) -> &str {
+        &self.labels[id.index()]
+    }
+
+    pub fn find_object(&self, name: &str) -> Option<ObjectId> {
+        self.objects.iter().position(|o| o.name == name).map(|i| ObjectId(i as u8))
+    }
+
+    pub fn find_region(&self, name: &str) -> Option<RegionId> {
+        self.regions.iter().position(|r| r.name == name).map(|i| RegionId(i as u8))
+    }
+
+    pub fn find_label(&self, name: &str) -> Option<LabelId> {
+        self.labels.iter().position(|l| l == name).map(|i| LabelId(i as u8))
+    }
+
+    /// The region whose footprint contains the point `[x, y]`, if any.
+    pub fn region_at(&self, p: [f64; 2]) -> Option<RegionId> {
+        self.regions.iter().position(|r| r.contains_xy(p)).map(|i| RegionId(i as u8))
+    }
+
+    /// Resolves a task's bindings against this scene: every bound object and label must exist here.
+    pub fn bind(&self, task: &TaskSpec) -> Result<TaskBindings, Error> {
+        let mut propositions = BTreeMap::new();
+        for (name, binding) in &task.bindings {
+            let key = format!("propositions.{name}");
+            let object = self.find_object(&binding.object).ok_or_else(|| Error::UnknownObject {
+                path: task.path.clone(),
+                key: format!("{key}.object"),
+                name: binding.object.clone(),
+                known: self.objects.iter().map(|o| o.name.clone()).collect(),
+            })?;
+            let label = self.find_label(&binding.label).ok_or_else(|| Error::UnknownLabel {
+                path: task.path.clone(),
+                key: format!("{key}.label"),
+                name: binding.label.clone(),
+                known: self.labels.clone(),
+            })?;
+            propositions.insert(name.clone(), Proposition { object, label });
+        }
+        Ok(TaskBindings { propositions })
+    }
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+}
+
+impl Validator<'_> {
+    fn bad(&self, key: &str, message: &str) -> Error {
+        Error::BadValue { path: self.path.into(), key: key.into(), message: message.into() }
+    }
+
+    fn positive(&self, key: &str, values: &[f64]) -> Result<(), Error> {
+        if values.iter().all(|v| *v > 0.0 && v.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.bad(key, "every value must be a positive, finite number"))
+        }
+    }
+
+    fn unique<'n>(&self, what: &'static str, names: impl Iterator<Item = &'n String>) -> Result<(), Error> {
+        let mut seen = std::collections::HashSet::new();
+        for name in names {
+            if !seen.insert(name) {
+                return Err(Error::DuplicateName {
+                    path: self.path.into(),
+                    key: what.into(),
+                    what,
+                    name: name.clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn colour(&self, key: &str, text: &str) -> Result<Colour, Error> {
+        Colour::parse(text).ok_or_else(|| self.bad(key, &format!("`{text}` is not a colour; expected \"#rrggbb\"")))
+    }
 }

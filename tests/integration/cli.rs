@@ -44,3 +44,45 @@ fn a_missing_task_file_exits_2_naming_it() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("specs/no-such-task.toml"));
 }
+
+#[test]
+fn plan_json_of_task_one_has_the_fields_users_script_against() {
+    let out = ltl_twin(&["plan", "specs/task1.toml", "--search", "astar", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["accepted"], true);
+    assert!(json["cost"].as_f64().unwrap() > 0.0);
+    let steps = json["steps"].as_array().unwrap();
+    assert_eq!(steps[0]["text"].as_str().unwrap().split(' ').next(), Some("move"));
+    let finals = json["final_locations"].as_object().unwrap();
+    assert_eq!(finals.len(), 4);
+    assert!(finals.values().all(|v| v.is_string()));
+    for key in ["product_nodes_generated", "product_nodes_settled", "plan_us"] {
+        assert!(json["stats"][key].as_f64().unwrap() > 0.0, "{key}");
+    }
+}
+
+#[test]
+fn an_unsatisfiable_task_exits_2_saying_how_much_was_explored() {
+    let dir = std::env::temp_dir().join(format!("ltl-twin-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let task = dir.join("unsat.toml");
+    std::fs::write(
+        &task,
+        "formula = \"F(a & b)\"\n[propositions]\na = { object = \"meat\", label = \"heat\" }\n\
+         b = { object = \"salad\", label = \"heat\" }\n",
+    )
+    .unwrap();
+    let out = ltl_twin(&["plan", task.to_str().unwrap(), "--scene", "scenes/assistive_table.toml"]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("no plan: ") && err.contains("explored"), "{err}");
+}
+
+#[test]
+fn a_task_without_a_scene_is_refused_with_a_hint() {
+    let out = ltl_twin(&["plan", "tests/data/no_scene_task.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--scene"));
+}

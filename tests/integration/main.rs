@@ -2,3 +2,5 @@
 
 mod cli;
 mod ltl;
+mod planner;
+mod strategies;

@@ -1,0 +1,167 @@
+//! The serde mirror of a scene file. Field docs say units and defaults; [`super::Scene::from_file`] validates.
+
+use std::path::PathBuf;
+
+use serde::Deserialize;
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub name: Option<String>,
+    pub table: TableFile,
+    #[serde(default, rename = "wall")]
+    pub walls: Vec<WallFile>,
+    pub robot: RobotFile,
+    #[serde(rename = "region")]
+    pub regions: Vec<RegionFile>,
+    #[serde(default, rename = "object")]
+    pub objects: Vec<ObjectFile>,
+    #[serde(default)]
+    pub planner: PlannerParams,
+    #[serde(default)]
+    pub controller: ControllerParams,
+    #[serde(default)]
+    pub simulation: SimulationParams,
+}
+
+/// The table: a box whose top face is at `top_height`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableFile {
+    /// Height of the top face above the floor (m).
+    pub top_height: f64,
+    /// Centre of the top face, `[x, y]` (m).
+    pub centre: [f64; 2],
+    /// `[x, y]` extent of the top (m).
+    pub size: [f64; 2],
+    /// Thickness of the top (m). Default 0.04.
+    #[serde(default = "default_table_thickness")]
+    pub thickness: f64,
+}
+
+fn default_table_thickness() -> f64 {
+    0.04
+}
+
+/// A wall: an axis-aligned box (the controller keeps the arm on the robot's side of its facing plane).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallFile {
+    pub name: String,
+    /// Centre `[x, y, z]` (m).
+    pub centre: [f64; 3],
+    /// Extent `[x, y, z]` (m).
+    pub size: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// The URDF, relative to the scene file.
+    pub urdf: PathBuf,
+    /// Base position `[x, y]` on the table top (m).
+    pub base: [f64; 2],
+    /// Base rotation about z (rad). Default 0.
+    #[serde(default)]
+    pub yaw: f64,
+    /// Home joint configuration (rad), one value per arm joint.
+    pub home: Vec<f64>,
+    /// Horizontal distance from the base within which the tool can work on the table (m).
+    pub reach: f64,
+    /// Horizontal distance from the base inside which the arm cannot work (its own body) (m). Default 0.15.
+    #[serde(default = "default_min_reach")]
+    pub min_reach: f64,
+}
+
+fn default_min_reach() -> f64 {
+    0.15
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionFile {
+    pub name: String,
+    pub label: String,
+    /// Centre `[x, y]` on the table top (m).
+    pub centre: [f64; 2],
+    /// Footprint `[x, y]` (m), axis aligned.
+    pub size: [f64; 2],
+    /// `"#rrggbb"`.
+    pub colour: String,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectFile {
+    pub name: String,
+    /// Cuboid extent `[x, y, z]` (m), axis aligned with its region at the start.
+    pub size: [f64; 3],
+    /// kg.
+    pub mass: f64,
+    /// `"#rrggbb"`.
+    pub colour: String,
+    /// The region it starts in.
+    pub start: String,
+    /// Coulomb friction coefficient. Default 0.8.
+    #[serde(default = "default_friction")]
+    pub friction: f64,
+}
+
+fn default_friction() -> f64 {
+    0.8
+}
+
+/// Edge costs of the manipulation abstraction.
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    /// The point the end effector passes through between two locations (`loc_inter`): world `[x, y]` and the
+    /// height above the table top (m). Default `[0.3, 0.0, 0.35]`.
+    pub transit: [f64; 3],
+    /// Cost of a grasp, in metres of travel. Default 0.05.
+    pub grasp_cost: f64,
+    /// Cost of a place, in metres of travel. Default 0.05.
+    pub place_cost: f64,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams { transit: [0.3, 0.0, 0.35], grasp_cost: 0.05, place_cost: 0.05 }
+    }
+}
+
+/// Controller gains (used by the `control` module).
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {
+    /// Task convergence gain η (1/s). Default 4.
+    pub task_gain: f64,
+    /// Damping λ of the QP. Default 0.01.
+    pub damping: f64,
+    /// Vector-field inequality gain η_d (1/s). Default 2.
+    pub constraint_gain: f64,
+    /// Safety distance of the tool to the table, walls and obstacles (m). Default 0.02.
+    pub safe_distance: f64,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams { task_gain: 4.0, damping: 0.01, constraint_gain: 2.0, safe_distance: 0.02 }
+    }
+}
+
+/// Simulation timing (used by the `sim` and `episode` modules).
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationParams {
+    /// Physics step (s). Default 0.002.
+    pub physics_step: f64,
+    /// Control period (s), a multiple of the physics step. Default 0.008.
+    pub control_period: f64,
+}
+
+impl Default for SimulationParams {
+    fn default() -> Self {
+        SimulationParams { physics_step: 0.002, control_period: 0.008 }
+    }
+}

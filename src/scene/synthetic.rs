@@ -1,0 +1,84 @@
+//! Generated scenes and tasks for tests and benchmarks: `n` regions on an arc in front of the robot, each with its
+//! own label, and `m < n` objects, object `i` starting in region `i`. The task "put every object at its own label"
+//! asks for object `i` in region `i + 1` all at once, so the planner has to shift the objects along, last first.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::file::{ObjectFile, RegionFile, RobotFile, SceneFile, TableFile};
+use super::{Binding, Error, Scene, TaskSpec};
+use crate::ltl;
+
+/// A scene with `objects` cuboids and `regions` regions (`objects < regions ≤ 16`).
+pub fn scene(objects: usize, regions: usize) -> Result<Scene, Error> {
+    let path = Path::new("synthetic");
+    if objects >= regions || regions > 16 {
+        return Err(Error::BadValue {
+            path: path.into(),
+            key: "synthetic".into(),
+            message: format!("need objects < regions ≤ 16, got {objects} objects and {regions} regions"),
+        });
+    }
+    let radius = 0.45;
+    let spread = 160f64.to_radians();
+    let regions: Vec<RegionFile> = (0..regions)
+        .map(|i| {
+            let angle = if regions == 1 { 0.0 } else { -spread / 2.0 + spread * i as f64 / (regions - 1) as f64 };
+            RegionFile {
+                name: format!("r{i}"),
+                label: format!("l{i}"),
+                centre: [radius * angle.cos(), radius * angle.sin()],
+                size: [0.08, 0.08],
+                colour: "#808080".into(),
+            }
+        })
+        .collect();
+    let objects: Vec<ObjectFile> = (0..objects)
+        .map(|i| ObjectFile {
+            name: format!("o{i}"),
+            size: [0.04, 0.04, 0.04],
+            mass: 0.1,
+            colour: "#c04040".into(),
+            start: format!("r{i}"),
+            friction: 0.8,
+        })
+        .collect();
+    let file = SceneFile {
+        name: Some(format!("synthetic_{}x{}", objects.len(), regions.len())),
+        table: TableFile { top_height: 0.0, centre: [0.2, 0.0], size: [1.4, 1.4], thickness: 0.04 },
+        walls: Vec::new(),
+        robot: RobotFile {
+            urdf: "jaco.urdf".into(),
+            base: [0.0, 0.0],
+            yaw: 0.0,
+            home: vec![0.0; 6],
+            reach: 0.6,
+            min_reach: 0.15,
+        },
+        regions,
+        objects,
+        planner: Default::default(),
+        controller: Default::default(),
+        simulation: Default::default(),
+    };
+    Scene::from_file(file, path)
+}
+
+/// "Every object at its own label": `F(p0 & p1 & …)` with `p_i` = object `o_i` at label `l_{i+1}`.
+pub fn shift_task(scene: &Scene) -> TaskSpec {
+    let n = scene.objects().len();
+    let names: Vec<String> = (0..n).map(|i| format!("p{i}")).collect();
+    let formula_text = format!("F({})", names.join(" & "));
+    let formula = ltl::parse_co_safe(&formula_text).expect("a conjunction of atoms under F is co-safe");
+    let bindings: BTreeMap<String, Binding> =
+        (0..n).map(|i| (names[i].clone(), Binding { object: format!("o{i}"), label: format!("l{}", i + 1) })).collect();
+    TaskSpec {
+        path: "synthetic".into(),
+        name: format!("shift_{n}"),
+        sentence: Some("put every object at its own label".into()),
+        scene: None,
+        formula_text,
+        formula,
+        bindings,
+    }
+}

@@ -1,0 +1,28 @@
+//! Task planning: the manipulation abstraction, its product with the task's DFA, the shortest plan, and a verifier
+//! (Pereira & Adorno §III; He, Lahijanian, Kavraki & Vardi 2015).
+//!
+//! * [`abstraction`]: nodes `(action, end-effector location, held object, object locations)`, generated on demand;
+//!   edge costs are end-effector travel plus a constant per grasp and place.
+//! * [`search`]: the product with the DFA searched lazily by Dijkstra or A* ([`plan`]).
+//! * [`plan`](mod@plan): the path, its actions ("grasp meat at prep") and label trace.
+//! * [`verify`](mod@verify): an independent check against the rules and the reference semantics.
+
+pub mod abstraction;
+mod heuristic;
+pub mod plan;
+pub mod search;
+pub mod verify;
+
+pub use abstraction::{AbstractNode, Abstraction, ActionKind, Location};
+pub use plan::{Action, Plan, PlanNode, PlannedAction};
+pub use search::{PlanOptions, Search, SearchStats, plan};
+pub use verify::{VerifyError, verify};
+
+/// Errors of planning. "No plan" is an error that says how much was explored.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Error {
+    #[error("no plan: no reachable state of the scene satisfies the task (explored {explored} product nodes)")]
+    NoPlan { explored: usize, settled: usize },
+    #[error("proposition `{name}` of the DFA has no binding")]
+    UnboundProposition { name: String },
+}

@@ -1,0 +1,230 @@
+//! The product `P = R × A_φ`, built lazily and searched by Dijkstra or A* (Pereira & Adorno §III-C).
+//!
+//! A product node is `(v, z)`; `(v, z) → (v', z')` is an edge iff `v → v'` is an abstraction edge and
+//! `z' = δ(z, L(v'))`. The search starts at `(v0, δ(z0, L(v0)))`, so the plan's label trace includes its first
+//! node, and stops when it settles a node whose `z` accepts. Nodes whose `z` is the rejecting sink are never
+//! generated. Only nodes the search touches exist: each is a packed key in a hash map and a record in a vector.
+//!
+//! **A\* heuristic.** The costs-to-go of a relaxed problem over DFA states and letters ([`super::heuristic`]).
+//! When that problem is too large to build, a weaker one: from `z` the DFA needs at least `d = distance_to_accepting(z)` more letters, one per edge.
+//! Edges out of `GRASP` and `PLACE` nodes cost 0 and lead to `HOLD`/`MOVE` nodes, whose every out-edge costs at least
+//! `c`, the cheapest positive edge cost; so among the next `d` edges at least `⌈d/2⌉` cost `≥ c` from a
+//! `MOVE`/`HOLD` node and `⌊d/2⌋` from a `GRASP`/`PLACE` node. `h = c · that count` is admissible and consistent
+//! (it drops by at most `c` along a positive edge and not at all along a zero one). A node that gets cheaper after
+//! it was settled is reopened, so A* returns a plan as cheap as Dijkstra's with either heuristic.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use rustc_hash::FxHashMap;
+
+use super::Error;
+use super::abstraction::{AbstractNode, Abstraction, ActionKind, NODE_KEY_BITS, NodeKey};
+use super::heuristic::RelaxedCosts;
+use super::plan::Plan;
+use crate::ltl::{Dfa, Letter, StateId};
+use crate::scene::{Scene, TaskBindings};
+
+/// The search algorithm of [`plan`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Search {
+    /// Uniform-cost search, as in the paper (default).
+    #[default]
+    Dijkstra,
+    /// A* with the DFA-distance heuristic of the module docs.
+    AStar,
+}
+
+/// Options of [`plan`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PlanOptions {
+    /// Default: [`Search::Dijkstra`].
+    pub search: Search,
+}
+
+/// What the search did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SearchStats {
+    /// Product nodes created (reached at least once).
+    pub product_nodes_generated: usize,
+    /// Product nodes expanded with their final cost.
+    pub product_nodes_settled: usize,
+    /// Bytes held by the search's tables at the end (records, index, queue), from their capacities.
+    pub memory_bytes: usize,
+}
+
+/// Each proposition's letter bit for an object lying in a region: `bits[object][region]`.
+#[derive(Clone, Debug)]
+pub(crate) struct Labeller {
+    pub(crate) bits: Vec<Vec<u32>>,
+}
+
+impl Labeller {
+    pub(crate) fn new(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa) -> Result<Labeller, Error> {
+        let mut bits = vec![vec![0u32; scene.regions().len()]; scene.objects().len()];
+        for (i, name) in dfa.propositions().iter().enumerate() {
+            let p = bindings.get(name).ok_or_else(|| Error::UnboundProposition { name: name.clone() })?;
+            for r in scene.region_ids() {
+                if scene.region(r).label == p.label {
+                    bits[p.object.index()][r.index()] |= 1 << i;
+                }
+            }
+        }
+        Ok(Labeller { bits })
+    }
+
+    /// `L(v)`: the propositions `(o, l)` with object `o` in a region labelled `l`.
+    pub(crate) fn letter(&self, node: &AbstractNode) -> Letter {
+        let mut bits = 0;
+        for (o, location) in node.object_locations().iter().enumerate() {
+            if let Some(r) = location.region() {
+                bits |= self.bits[o][r.index()];
+            }
+        }
+        Letter(bits)
+    }
+}
+
+struct Record {
+    key: u128,
+    cost: f64,
+    parent: u32,
+    settled: bool,
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+#[derive(PartialEq)]
+struct Entry {
+    priority: f64,
+    record: u32,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    /// A max-heap on this order pops the lowest priority first, the oldest record among ties.
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.priority.total_cmp(&self.priority).then_with(|| other.record.cmp(&self.record))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+const NODE_MASK: u128 = (1 << NODE_KEY_BITS) - 1;
+
+fn product_key(node: NodeKey, z: StateId) -> u128 {
+    node.0 | (z.0 as u128) << NODE_KEY_BITS
+}
+
+/// The shortest plan from the scene's start to a node whose DFA state accepts (module docs).
+pub fn plan(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, options: &PlanOptions) -> Result<Plan, Error> {
+    let abstraction = Abstraction::new(scene);
+    let labeller = Labeller::new(scene, bindings, dfa)?;
+    let cheapest = abstraction.cheapest_positive_cost();
+    let relaxed = match options.search {
+        Search::AStar => RelaxedCosts::build(scene, dfa, &labeller.bits, abstraction.shortest_leg()),
+        Search::Dijkstra => None,
+    };
+    let heuristic = |node: &AbstractNode, z: StateId, letter: Letter| -> f64 {
+        match (options.search, &relaxed) {
+            (Search::Dijkstra, _) => 0.0,
+            (Search::AStar, Some(relaxed)) => relaxed.estimate(node, z, letter),
+            (Search::AStar, None) => {
+                let d = dfa.distance_to_accepting(z).unwrap_or(0);
+                let positive_edges = match node.action {
+                    ActionKind::Move | ActionKind::Hold => d.div_ceil(2),
+                    ActionKind::Grasp | ActionKind::Place => d / 2,
+                };
+                cheapest * positive_edges as f64
+            }
+        }
+    };
+
+    let start = abstraction.start();
+    let z0 = dfa.step(dfa.start(), labeller.letter(&start));
+    let mut records = Vec::new();
+    let mut index: FxHashMap<u128, u32> = FxHashMap::default();
+    let mut queue = BinaryHeap::new();
+    let mut settled = 0;
+    let stats = |records: &Vec<Record>, index: &FxHashMap<u128, u32>, queue: &BinaryHeap<Entry>, settled| SearchStats {
+        product_nodes_generated: records.len(),
+        product_nodes_settled: settled,
+        memory_bytes: records.capacity() * size_of::<Record>()
+            + index.capacity() * (size_of::<(u128, u32)>() + 1)
+            + queue.capacity() * size_of::<Entry>(),
+    };
+    if dfa.distance_to_accepting(z0).is_some() {
+        let key = product_key(abstraction.encode(&start), z0);
+        records.push(Record { key, cost: 0.0, parent: NO_PARENT, settled: false });
+        index.insert(key, 0);
+        queue.push(Entry { priority: heuristic(&start, z0, labeller.letter(&start)), record: 0 });
+    }
+    let mut successors = Vec::new();
+    while let Some(Entry { record, .. }) = queue.pop() {
+        let current = &mut records[record as usize];
+        if current.settled {
+            continue;
+        }
+        current.settled = true;
+        settled += 1;
+        let (key, cost) = (current.key, current.cost);
+        let z = StateId((key >> NODE_KEY_BITS) as u32);
+        if dfa.is_accepting(z) {
+            let path = trace_back(&records, record);
+            let nodes: Vec<(AbstractNode, StateId)> = path
+                .iter()
+                .map(|&r| {
+                    let k = records[r as usize].key;
+                    (abstraction.decode(NodeKey(k & NODE_MASK)), StateId((k >> NODE_KEY_BITS) as u32))
+                })
+                .collect();
+            let stats = stats(&records, &index, &queue, settled);
+            return Ok(Plan::new(&labeller, dfa, nodes, cost, stats));
+        }
+        let node = abstraction.decode(NodeKey(key & NODE_MASK));
+        successors.clear();
+        abstraction.successors(&node, &mut successors);
+        for (next, edge_cost) in &successors {
+            let letter = labeller.letter(next);
+            let z_next = dfa.step(z, letter);
+            if dfa.distance_to_accepting(z_next).is_none() {
+                continue;
+            }
+            let next_key = product_key(abstraction.encode(next), z_next);
+            let next_cost = cost + edge_cost;
+            let id = *index.entry(next_key).or_insert_with(|| {
+                records.push(Record { key: next_key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });
+                (records.len() - 1) as u32
+            });
+            let target = &mut records[id as usize];
+            // A settled node that gets cheaper is reopened: the relaxed heuristic is admissible, not consistent.
+            if next_cost < target.cost {
+                if target.settled {
+                    target.settled = false;
+                    settled -= 1;
+                }
+                target.cost = next_cost;
+                target.parent = record;
+                queue.push(Entry { priority: next_cost + heuristic(next, z_next, letter), record: id });
+            }
+        }
+    }
+    let stats = stats(&records, &index, &queue, settled);
+    Err(Error::NoPlan { explored: stats.product_nodes_generated, settled: stats.product_nodes_settled })
+}
+
+fn trace_back(records: &[Record], mut record: u32) -> Vec<u32> {
+    let mut path = vec![record];
+    while records[record as usize].parent != NO_PARENT {
+        record = records[record as usize].parent;
+        path.push(record);
+    }
+    path.reverse();
+    path
+}

@@ -1,0 +1,302 @@
+//! The planner: the paper's tasks on the paper's scene, lazy search against a brute-force product, unsatisfiable
+//! tasks and bad scenes.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use ltl_twin::ltl::{self, Dfa, Letter, StateId, TranslateOptions};
+use ltl_twin::scene::file::{ObjectFile, RegionFile, RobotFile, SceneFile, TableFile};
+use ltl_twin::scene::{self, Binding, Scene, TaskBindings, TaskSpec};
+use ltl_twin::task::{self, AbstractNode, Abstraction, Action, Location, PlanOptions, Search};
+use petgraph::graph::{Graph, NodeIndex};
+use proptest::prelude::*;
+
+use super::strategies::{ATOMS, co_safe_formula};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn paper(task: &str) -> (TaskSpec, Scene, TaskBindings, Dfa) {
+    let task = TaskSpec::load(&root().join(task)).unwrap();
+    let scene = Scene::load(task.scene.as_ref().unwrap()).unwrap();
+    let bindings = scene.bind(&task).unwrap();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+    (task, scene, bindings, dfa)
+}
+
+fn plan_with(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, search: Search) -> Result<task::Plan, task::Error> {
+    task::plan(scene, bindings, dfa, &PlanOptions { search })
+}
+
+#[test]
+fn both_paper_tasks_get_verified_plans_of_equal_cost_from_dijkstra_and_a_star() {
+    for file in ["specs/task1.toml", "specs/task2.toml"] {
+        let (task, scene, bindings, dfa) = paper(file);
+        let dijkstra = plan_with(&scene, &bindings, &dfa, Search::Dijkstra).unwrap();
+        let astar = plan_with(&scene, &bindings, &dfa, Search::AStar).unwrap();
+        for plan in [&dijkstra, &astar] {
+            assert_eq!(task::verify(&scene, &bindings, &task.formula, plan), Ok(()), "{file}");
+            assert!(dfa.is_accepting(plan.nodes.last().unwrap().dfa_state));
+        }
+        assert!((dijkstra.cost - astar.cost).abs() < 1e-9, "{file}: {} vs {}", dijkstra.cost, astar.cost);
+        assert!(astar.stats.product_nodes_generated < dijkstra.stats.product_nodes_generated);
+    }
+}
+
+#[test]
+fn task_one_clears_a_person_area_once_the_salad_is_served() {
+    let (_, scene, bindings, dfa) = paper("specs/task1.toml");
+    let plan = plan_with(&scene, &bindings, &dfa, Search::Dijkstra).unwrap();
+    let pers = scene.find_label("pers").unwrap();
+    let salad = scene.find_object("salad").unwrap();
+    let is_pers = |l: Location| l.region().is_some_and(|r| scene.region(r).label == pers);
+    let served = plan.nodes.iter().position(|n| is_pers(n.node.object_location(salad))).expect("the salad is served");
+    let both_full = |n: &AbstractNode| {
+        scene.region_ids().filter(|&r| scene.region(r).label == pers).all(|r| n.object_at(r).is_some())
+    };
+    assert!(both_full(&plan.nodes[served].node), "serving the salad fills both person areas");
+    let cleared = plan.nodes[served..].iter().any(|n| !both_full(&n.node));
+    assert!(cleared, "a person area is cleared afterwards so that the meat can be served");
+}
+
+#[test]
+fn actions_read_as_the_paper_describes_them() {
+    let (_, scene, bindings, dfa) = paper("specs/task2.toml");
+    let plan = plan_with(&scene, &bindings, &dfa, Search::AStar).unwrap();
+    let text: Vec<String> = plan.actions.iter().map(|a| a.action.describe(&scene)).collect();
+    assert_eq!(
+        &text[..4],
+        ["move to pers_right", "grasp book at pers_right", "carry book to book", "place book at book"]
+    );
+    // Actions tile the node path.
+    assert_eq!(plan.actions.first().unwrap().from, 0);
+    assert_eq!(plan.actions.last().unwrap().to, plan.nodes.len() - 1);
+    assert!(plan.actions.windows(2).all(|w| w[0].to == w[1].from));
+    assert!(plan.actions.iter().all(|a| !matches!(a.action, Action::Move { to: Location::Transit })));
+}
+
+#[test]
+fn the_paper_abstraction_has_about_forty_thousand_nodes() {
+    let (_, scene, ..) = paper("specs/task1.toml");
+    let n = Abstraction::new(&scene).reachable_node_count();
+    assert!((35_000..45_000).contains(&n), "{n}");
+}
+
+#[test]
+fn two_objects_that_must_share_a_single_region_label_have_no_plan() {
+    let (_, scene, ..) = paper("specs/task1.toml");
+    let text = "formula = \"F(p_mh & p_sh)\"\n[propositions]\np_mh = { object = \"meat\", label = \"heat\" }\n\
+                p_sh = { object = \"salad\", label = \"heat\" }\n";
+    let task = TaskSpec::parse(text, Path::new("unsat.toml")).unwrap();
+    let bindings = scene.bind(&task).unwrap();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+    for search in [Search::Dijkstra, Search::AStar] {
+        let err = plan_with(&scene, &bindings, &dfa, search).unwrap_err();
+        let task::Error::NoPlan { explored, .. } = err else { panic!("{err:?}") };
+        assert!(explored > 10_000, "the whole reachable product is explored: {explored}");
+        assert!(err.to_string().starts_with("no plan: ") && err.to_string().contains("explored"), "{err}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Lazy search against brute force on small generated scenes.
+
+/// `regions` regions on an arc with the given label indices, `objects` cuboids starting in the first regions.
+fn small_scene(labels: &[usize], objects: usize) -> Scene {
+    let n = labels.len();
+    let regions = labels
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let angle = -1.2 + 2.4 * i as f64 / (n - 1).max(1) as f64;
+            RegionFile {
+                name: format!("r{i}"),
+                label: format!("l{l}"),
+                centre: [0.4 * angle.cos(), 0.4 * angle.sin()],
+                size: [0.08, 0.08],
+                colour: "#808080".into(),
+            }
+        })
+        .collect();
+    let objects = (0..objects)
+        .map(|i| ObjectFile {
+            name: format!("o{i}"),
+            size: [0.04, 0.04, 0.04],
+            mass: 0.1,
+            colour: "#ff0000".into(),
+            start: format!("r{i}"),
+            friction: 0.8,
+        })
+        .collect();
+    let file = SceneFile {
+        name: Some("small".into()),
+        table: TableFile { top_height: 0.0, centre: [0.2, 0.0], size: [1.2, 1.2], thickness: 0.04 },
+        walls: vec![],
+        robot: RobotFile {
+            urdf: "x.urdf".into(),
+            base: [0.0, 0.0],
+            yaw: 0.0,
+            home: vec![],
+            reach: 0.6,
+            min_reach: 0.1,
+        },
+        regions,
+        objects,
+        planner: Default::default(),
+        controller: Default::default(),
+        simulation: Default::default(),
+    };
+    Scene::from_file(file, Path::new("small")).unwrap()
+}
+
+/// The letter of a node, recomputed from the scene (not the planner's labeller).
+fn letter_of(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, node: &AbstractNode) -> Letter {
+    let holds = |name: &String| {
+        let p = bindings.get(name).unwrap();
+        node.object_location(p.object).region().is_some_and(|r| scene.region(r).label == p.label)
+    };
+    Letter(dfa.propositions().iter().enumerate().filter(|(_, p)| holds(p)).map(|(i, _)| 1 << i).sum())
+}
+
+/// Cheapest accepting cost in the explicitly built product, by petgraph's Dijkstra.
+fn brute_force_cost(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa) -> Option<f64> {
+    let abstraction = Abstraction::new(scene);
+    let mut graph: Graph<(AbstractNode, StateId), f64> = Graph::new();
+    let mut index: HashMap<(AbstractNode, StateId), NodeIndex> = HashMap::new();
+    let mut id = |graph: &mut Graph<_, _>, key| *index.entry(key).or_insert_with(|| graph.add_node(key));
+    let mut abstract_nodes = vec![abstraction.start()];
+    let mut seen = std::collections::HashSet::from([abstraction.start()]);
+    let mut successors = Vec::new();
+    while let Some(u) = abstract_nodes.pop() {
+        successors.clear();
+        abstraction.successors(&u, &mut successors);
+        for &(v, cost) in &successors {
+            for z in 0..dfa.state_count() as u32 {
+                let z = StateId(z);
+                let from = id(&mut graph, (u, z));
+                let to = id(&mut graph, (v, dfa.step(z, letter_of(scene, bindings, dfa, &v))));
+                graph.add_edge(from, to, cost);
+            }
+            if seen.insert(v) {
+                abstract_nodes.push(v);
+            }
+        }
+    }
+    let start = abstraction.start();
+    let z0 = dfa.step(dfa.start(), letter_of(scene, bindings, dfa, &start));
+    let start = id(&mut graph, (start, z0));
+    let costs = petgraph::algo::dijkstra(&graph, start, None, |e| *e.weight());
+    costs.iter().filter(|(n, _)| dfa.is_accepting(graph[**n].1)).map(|(_, c)| *c).min_by(f64::total_cmp)
+}
+
+fn small_problem() -> impl Strategy<Value = (Vec<usize>, usize, ltl::Formula, Vec<(usize, usize)>)> {
+    (3..=5usize, 2..=3usize).prop_filter("fewer objects than regions", |(r, o)| o < r).prop_flat_map(
+        |(regions, objects)| {
+            (
+                proptest::collection::vec(0..3usize, regions),
+                Just(objects),
+                co_safe_formula(),
+                proptest::collection::vec((0..objects, 0..3usize), ATOMS.len()),
+            )
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn lazy_dijkstra_and_a_star_cost_what_a_brute_force_product_search_costs(
+        (labels, objects, formula, atom_bindings) in small_problem()
+    ) {
+        let scene = small_scene(&labels, objects);
+        let used: Vec<String> = scene.labels().to_vec();
+        let bindings_file = ATOMS
+            .iter()
+            .zip(&atom_bindings)
+            .map(|(a, &(o, l))| (a.to_string(), Binding { object: format!("o{o}"), label: used[l % used.len()].clone() }))
+            .collect();
+        let formula = ltl::CoSafe::new(formula).unwrap();
+        let task = TaskSpec {
+            path: "random".into(),
+            name: "random".into(),
+            sentence: None,
+            scene: None,
+            formula_text: formula.formula().to_string(),
+            formula,
+            bindings: bindings_file,
+        };
+        let bindings = scene.bind(&task).unwrap();
+        let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+        let expected = brute_force_cost(&scene, &bindings, &dfa);
+        prop_assume!(expected != Some(0.0), "a task met at the start tests nothing here");
+        for search in [Search::Dijkstra, Search::AStar] {
+            match (plan_with(&scene, &bindings, &dfa, search), expected) {
+                (Ok(plan), Some(cost)) => {
+                    prop_assert!((plan.cost - cost).abs() < 1e-9, "{search:?}: {} vs brute force {cost}", plan.cost);
+                    prop_assert_eq!(task::verify(&scene, &bindings, &task.formula, &plan), Ok(()));
+                }
+                (Err(task::Error::NoPlan { .. }), None) => {}
+                (got, expected) => prop_assert!(false, "{search:?}: {got:?} but brute force says {expected:?}"),
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Bad scenes.
+
+fn paper_scene_text() -> String {
+    std::fs::read_to_string(root().join("scenes/assistive_table.toml")).unwrap()
+}
+
+fn scene_error(edit: impl Fn(String) -> String) -> scene::Error {
+    let text = edit(paper_scene_text());
+    Scene::parse(&text, &root().join("scenes/bad.toml")).expect_err("the edited scene is bad")
+}
+
+#[test]
+fn every_bad_scene_is_refused_with_its_own_error_naming_the_file() {
+    let cases: Vec<(&str, scene::Error)> = vec![
+        ("unknown start region", scene_error(|t| t.replace("start = \"prep\"", "start = \"kitchen\""))),
+        ("two objects in one region", scene_error(|t| t.replace("start = \"wait\"", "start = \"prep\""))),
+        ("object too large", scene_error(|t| t.replace("size = [0.06, 0.06, 0.04]", "size = [0.20, 0.06, 0.04]"))),
+        ("overlapping regions", scene_error(|t| t.replace("centre = [0.05, -0.50]", "centre = [0.30, -0.40]"))),
+        ("out of reach", scene_error(|t| t.replace("centre = [0.58, 0.12]", "centre = [0.62, 0.40]"))),
+        ("malformed TOML", scene_error(|t| t.replace("[table]", "[table"))),
+        ("unknown field", scene_error(|t| t.replace("mass = 0.15", "weight = 0.15"))),
+        ("bad colour", scene_error(|t| t.replace("\"#404040\"", "\"grey\""))),
+    ];
+    for (what, err) in &cases {
+        let message = err.to_string();
+        assert!(message.contains("bad.toml"), "{what}: {message}");
+    }
+    let kinds: Vec<bool> = vec![
+        matches!(&cases[0].1, scene::Error::UnknownRegion { name, .. } if name == "kitchen"),
+        matches!(&cases[1].1, scene::Error::SharedStart { region, .. } if region == "prep"),
+        matches!(&cases[2].1, scene::Error::ObjectTooLarge { object, .. } if object == "meat"),
+        matches!(&cases[3].1, scene::Error::OverlappingRegions { .. }),
+        matches!(&cases[4].1, scene::Error::OutOfReach { region, .. } if region == "pers_left"),
+        matches!(&cases[5].1, scene::Error::Toml { .. }),
+        matches!(&cases[6].1, scene::Error::Toml { message, .. } if message.contains("weight")),
+        matches!(&cases[7].1, scene::Error::BadValue { key, .. } if key == "region.prep.colour"),
+    ];
+    for ((what, err), ok) in cases.iter().zip(kinds) {
+        assert!(ok, "{what}: {err:?}");
+    }
+}
+
+#[test]
+fn a_task_naming_an_object_or_label_the_scene_lacks_is_refused() {
+    let scene = Scene::parse(&paper_scene_text(), &root().join("scenes/assistive_table.toml")).unwrap();
+    let task = |object: &str, label: &str| {
+        let text = format!("formula = \"F p\"\n[propositions]\np = {{ object = \"{object}\", label = \"{label}\" }}\n");
+        scene.bind(&TaskSpec::parse(&text, Path::new("specs/t.toml")).unwrap()).unwrap_err()
+    };
+    assert!(
+        matches!(task("soup", "heat"), scene::Error::UnknownObject { name, known, .. } if name == "soup" && known.len() == 4)
+    );
+    assert!(matches!(task("meat", "oven"), scene::Error::UnknownLabel { name, .. } if name == "oven"));
+    assert!(task("meat", "oven").to_string().contains("specs/t.toml"));
+}
