@@ -105,10 +105,11 @@ pub fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Some(Command::Dfa(args)) => dfa(args),
         Some(Command::Plan(args)) => plan(args),
-        None => dfa(&DfaArgs {
-            task: Some(PathBuf::from(DEFAULT_TASK)),
-            formula: None,
-            format: DfaFormat::Stats,
+        None => plan(&PlanArgs {
+            task: PathBuf::from(DEFAULT_TASK),
+            scene: None,
+            search: SearchArg::Dijkstra,
+            full_abstraction: false,
             json: false,
         }),
     }
