@@ -71,6 +71,20 @@ pub struct RobotFile {
     /// Horizontal distance from the base inside which the arm cannot work (its own body) (m). Default 0.15.
     #[serde(default = "default_min_reach")]
     pub min_reach: f64,
+    /// The URDF link that is the tool centre point. Default `j2n6s300_end_effector`.
+    #[serde(default = "default_tool_frame")]
+    pub tool_frame: String,
+    /// The URDF links at the fingertips. Default the JACO's three `j2n6s300_fingertip_N`.
+    #[serde(default = "default_fingertip_frames")]
+    pub fingertip_frames: Vec<String>,
+}
+
+fn default_tool_frame() -> String {
+    "j2n6s300_end_effector".into()
+}
+
+fn default_fingertip_frames() -> Vec<String> {
+    (1..=3).map(|i| format!("j2n6s300_fingertip_{i}")).collect()
 }
 
 fn default_min_reach() -> f64 {
@@ -130,23 +144,52 @@ impl Default for PlannerParams {
     }
 }
 
-/// Controller gains (used by the `control` module).
+/// Controller gains and tolerances (used by the `control` module; its docs give the QP they enter).
 #[derive(Clone, Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerParams {
-    /// Task convergence gain η (1/s). Default 4.
+    /// Task convergence gain η (1/s): the task error decays as `e^{-η t}`. Default 4.
     pub task_gain: f64,
-    /// Damping λ of the QP. Default 0.01.
+    /// Damping λ on joint velocities. Default 0.01.
     pub damping: f64,
-    /// Vector-field inequality gain η_d (1/s). Default 2.
+    /// Vector-field inequality gain η_d (1/s). Keep `η_d · control_period < 1`. Default 2.
     pub constraint_gain: f64,
-    /// Safety distance of the tool to the table, walls and obstacles (m). Default 0.02.
+    /// Clearance kept from walls and around obstacle cylinders (m). Default 0.02.
     pub safe_distance: f64,
+    /// Clearance of the tool and fingertips above the table top (m). Default 0.005.
+    pub table_clearance: f64,
+    /// Gain of the joint-limit inequalities (1/s). Default 1.
+    pub joint_limit_gain: f64,
+    /// Weight of the gripper-down orientation rows relative to the height row (m/rad). Default 0.3.
+    pub orientation_weight: f64,
+    /// Weight of the gripper-yaw row. Default 0.2.
+    pub yaw_weight: f64,
+    /// Weight of the slack that softens the region planes while the tool is outside them. Default 100.
+    pub slack_weight: f64,
+    /// A target height counts as reached within this distance (m). Default 0.002.
+    pub position_tolerance: f64,
+    /// Gripper-down counts as reached within this angle (rad). Default 3°.
+    pub orientation_tolerance: f64,
+    /// The arm is at rest below this joint speed (rad/s, largest joint). Default 0.02.
+    pub rest_speed: f64,
 }
 
 impl Default for ControllerParams {
     fn default() -> Self {
-        ControllerParams { task_gain: 4.0, damping: 0.01, constraint_gain: 2.0, safe_distance: 0.02 }
+        ControllerParams {
+            task_gain: 4.0,
+            damping: 0.01,
+            constraint_gain: 2.0,
+            safe_distance: 0.02,
+            table_clearance: 0.005,
+            joint_limit_gain: 1.0,
+            orientation_weight: 0.3,
+            yaw_weight: 0.2,
+            slack_weight: 100.0,
+            position_tolerance: 0.002,
+            orientation_tolerance: 3f64.to_radians(),
+            rest_speed: 0.02,
+        }
     }
 }
 

@@ -143,6 +143,8 @@ pub struct RobotMount {
     pub home: Vec<f64>,
     pub reach: f64,
     pub min_reach: f64,
+    pub tool_frame: String,
+    pub fingertip_frames: Vec<String>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -362,7 +364,25 @@ impl Scene {
         let s = &file.simulation;
         v.positive("simulation", &[s.physics_step, s.control_period])?;
         let c = &file.controller;
-        v.positive("controller", &[c.task_gain, c.constraint_gain, c.safe_distance])?;
+        v.positive(
+            "controller",
+            &[
+                c.task_gain,
+                c.constraint_gain,
+                c.safe_distance,
+                c.table_clearance,
+                c.joint_limit_gain,
+                c.orientation_weight,
+                c.yaw_weight,
+                c.slack_weight,
+                c.position_tolerance,
+                c.orientation_tolerance,
+                c.rest_speed,
+            ],
+        )?;
+        if c.constraint_gain * s.control_period >= 1.0 || c.task_gain * s.control_period >= 1.0 {
+            return Err(v.bad("controller", "gains times simulation.control_period must stay below 1"));
+        }
         if c.damping < 0.0 {
             return Err(v.bad("controller.damping", "must not be negative"));
         }
@@ -388,6 +408,8 @@ impl Scene {
                 home: file.robot.home,
                 reach: file.robot.reach,
                 min_reach: file.robot.min_reach,
+                tool_frame: file.robot.tool_frame,
+                fingertip_frames: file.robot.fingertip_frames,
             },
             planner: file.planner,
             controller: file.controller,

@@ -54,6 +54,8 @@ pub fn scene(objects: usize, regions: usize) -> Result<Scene, Error> {
             home: vec![0.0; 6],
             reach: 0.6,
             min_reach: 0.15,
+            tool_frame: "tool".into(),
+            fingertip_frames: vec![],
         },
         regions,
         objects,

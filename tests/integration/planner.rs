@@ -140,6 +140,8 @@ fn small_scene(labels: &[usize], objects: usize) -> Scene {
             home: vec![],
             reach: 0.6,
             min_reach: 0.1,
+            tool_frame: "tool".into(),
+            fingertip_frames: vec![],
         },
         regions,
         objects,

@@ -1,0 +1,257 @@
+//! Skills: a plan action becomes a short sequence of phases, each a controller [`Target`] recomputed every tick
+//! from the *observed* world, so an object that moves is followed (the reactivity of Pereira & Adorno §V).
+//!
+//! | action | phases |
+//! |---|---|
+//! | move / carry to a region | rise to transit height → enter the region's planes at transit height → descend |
+//! | move / carry to transit | rise to transit height |
+//! | grasp | close the gripper, holding still |
+//! | place | open the gripper, holding still |
+//!
+//! A move between two regions thus passes through `loc_inter` as the paper's location graph says: out of the first
+//! region's planes up to transit height, then into the second's. The descent ends at the grasp height (the
+//! object's observed centre, the tool inside a small square around it, the closing axis along the object's short
+//! side) or the place height (the held cuboid just above the table, the tool inside the region shrunk by the
+//! cuboid's half extents, the cuboid aligned with the region's axes), never so low that the fingertips would
+//! break the table clearance. Every other object is an obstacle cylinder.
+
+use nalgebra::Vector3;
+
+use super::controller::{Obstacle, Target, Tick};
+use crate::scene::{ObjectId, RegionId, Scene};
+use crate::task::{Action, Location};
+
+/// Where an object is, as observed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObjectPose {
+    /// Centre of the cuboid (world).
+    pub position: [f64; 3],
+    /// Rotation about the world z axis (rad).
+    pub yaw: f64,
+}
+
+/// The object in the gripper and how it hangs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Held {
+    pub object: ObjectId,
+    /// Height of the tool point above the cuboid's bottom face (m).
+    pub tool_above_bottom: f64,
+}
+
+/// What the skills see of the world this tick.
+#[derive(Clone, Copy, Debug)]
+pub struct WorldView<'a> {
+    pub scene: &'a Scene,
+    /// Observed pose of every object, by id.
+    pub objects: &'a [ObjectPose],
+    pub held: Option<Held>,
+    /// How far below the tool point the hand reaches now ([`super::Controller::hand_depth`]) (m).
+    pub hand_depth: f64,
+}
+
+/// One step of a skill.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    Rise,
+    Enter,
+    Descend,
+    CloseGripper,
+    OpenGripper,
+}
+
+/// Tunables of the skills.
+#[derive(Clone, Copy, Debug)]
+pub struct SkillOptions {
+    /// Half width of the square the tool must enter around an object to grasp it (m). Default 0.004.
+    pub grasp_window: f64,
+    /// Height of the tool above the object's centre when grasping (m). Default 0.
+    pub grasp_offset: f64,
+    /// Gap between a placed cuboid's bottom and the table when released (m). Default 0.003.
+    pub release_gap: f64,
+    /// Extra margin inside a region's footprint for a placed cuboid (m). Default 0.005.
+    pub place_margin: f64,
+    /// Margin added to obstacle cylinder radii and tops (m). Default 0.01.
+    pub obstacle_margin: f64,
+    /// Height error that ends a rise or an entry (m). Default 0.01.
+    pub transit_tolerance: f64,
+}
+
+impl Default for SkillOptions {
+    fn default() -> Self {
+        SkillOptions {
+            grasp_window: 0.004,
+            grasp_offset: 0.0,
+            release_gap: 0.003,
+            place_margin: 0.005,
+            obstacle_margin: 0.01,
+            transit_tolerance: 0.01,
+        }
+    }
+}
+
+/// The phases of an action.
+pub fn phases(action: &Action) -> &'static [Phase] {
+    match action {
+        Action::Move { to: Location::Region(_) } | Action::Carry { to: Location::Region(_), .. } => {
+            &[Phase::Rise, Phase::Enter, Phase::Descend]
+        }
+        Action::Move { to: Location::Transit } | Action::Carry { to: Location::Transit, .. } => &[Phase::Rise],
+        Action::Grasp { .. } => &[Phase::CloseGripper],
+        Action::Place { .. } => &[Phase::OpenGripper],
+    }
+}
+
+/// The world height of the transit point.
+pub fn transit_height(scene: &Scene) -> f64 {
+    scene.table.top_height + scene.planner.transit[2]
+}
+
+fn half_diagonal(size: &[f64; 3]) -> f64 {
+    (size[0] * size[0] + size[1] * size[1]).sqrt() / 2.0
+}
+
+/// The horizontal unit vector along an object's shorter side, given its yaw.
+fn short_axis(size: &[f64; 3], yaw: f64) -> Vector3<f64> {
+    let along_x = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+    if size[0] <= size[1] { along_x } else { Vector3::new(-yaw.sin(), yaw.cos(), 0.0) }
+}
+
+/// Every object but `except` (and the held one) as a keep-out cylinder; while holding, the tops rise by the held
+/// cuboid's hanging depth so that it clears them too (its width is [`held_radius`]).
+fn obstacles(view: &WorldView, except: Option<ObjectId>, options: &SkillOptions) -> Vec<Obstacle> {
+    let extra_top = view.held.map_or(0.0, |h| h.tool_above_bottom);
+    view.scene
+        .object_ids()
+        .filter(|&o| Some(o) != except && Some(o) != view.held.map(|h| h.object))
+        .map(|o| {
+            let size = view.scene.object(o).size;
+            let p = view.objects[o.index()].position;
+            Obstacle {
+                centre: [p[0], p[1]],
+                radius: half_diagonal(&size) + options.obstacle_margin,
+                top: p[2] + size[2] / 2.0 + extra_top + options.obstacle_margin,
+            }
+        })
+        .collect()
+}
+
+/// Half diagonal of the held cuboid, 0 with an empty gripper.
+fn held_radius(view: &WorldView) -> f64 {
+    view.held.map_or(0.0, |h| half_diagonal(&view.scene.object(h.object).size))
+}
+
+/// Where a move or carry to `region` ends: the region planes, the final height and the yaw.
+fn destination(
+    view: &WorldView,
+    region: RegionId,
+    options: &SkillOptions,
+) -> ([f64; 4], f64, Option<Vector3<f64>>, Option<ObjectId>) {
+    let scene = view.scene;
+    let r = scene.region(region);
+    let top = scene.table.top_height;
+    // The lowest the tool may go: fingertips at the table clearance, plus a millimetre.
+    let lowest = top + scene.controller.table_clearance + view.hand_depth + 0.001;
+    match view.held {
+        Some(held) => {
+            let size = scene.object(held.object).size;
+            // Placed with its short side along the world axis it had at the start (objects start axis aligned).
+            let closing = short_axis(&size, 0.0);
+            let half = [size[0] / 2.0 + options.place_margin, size[1] / 2.0 + options.place_margin];
+            let hx = (r.size[0] / 2.0 - half[0]).max(0.0);
+            let hy = (r.size[1] / 2.0 - half[1]).max(0.0);
+            let area = [r.centre[0] - hx, r.centre[1] - hy, r.centre[0] + hx, r.centre[1] + hy];
+            (area, (top + held.tool_above_bottom + options.release_gap).max(lowest), Some(closing), None)
+        }
+        None => {
+            // The object to grasp, wherever it is now within the region; an empty region is only hovered over.
+            let here = scene.object_ids().find(|&o| {
+                let p = view.objects[o.index()].position;
+                r.contains_xy([p[0], p[1]])
+            });
+            match here {
+                Some(o) => {
+                    let pose = view.objects[o.index()];
+                    let p = pose.position;
+                    let w = options.grasp_window;
+                    let area = [p[0] - w, p[1] - w, p[0] + w, p[1] + w];
+                    let size = scene.object(o).size;
+                    (area, (p[2] + options.grasp_offset).max(lowest), Some(short_axis(&size, pose.yaw)), Some(o))
+                }
+                None => {
+                    let (hx, hy) = (r.size[0] / 4.0, r.size[1] / 4.0);
+                    let area = [r.centre[0] - hx, r.centre[1] - hy, r.centre[0] + hx, r.centre[1] + hy];
+                    (area, (top + 0.08).max(lowest), None, None)
+                }
+            }
+        }
+    }
+}
+
+/// The controller target of `phase` of `action` in the observed world; `tool` is the tool's current position.
+pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], options: &SkillOptions) -> Target {
+    let destination_region = match action {
+        Action::Move { to: Location::Region(r) } | Action::Carry { to: Location::Region(r), .. } => Some(*r),
+        _ => None,
+    };
+    match (phase, destination_region) {
+        (Phase::Enter | Phase::Descend, Some(region)) => {
+            let (area, height, closing, grasped) = destination(view, region, options);
+            let height = if phase == Phase::Enter { transit_height(view.scene) } else { height };
+            Target {
+                height,
+                region: Some(area),
+                closing_direction: closing,
+                obstacles: obstacles(view, grasped, options),
+                held_radius: held_radius(view),
+            }
+        }
+        (Phase::Rise, _) | (Phase::Enter | Phase::Descend, None) => {
+            // Rising leaves straight up: an object the tool is over (it was just at it) is no obstacle now.
+            let mut all = obstacles(view, None, options);
+            all.retain(|o| (o.centre[0] - tool[0]).hypot(o.centre[1] - tool[1]) > o.radius);
+            Target {
+                height: transit_height(view.scene),
+                region: None,
+                closing_direction: None,
+                obstacles: all,
+                held_radius: held_radius(view),
+            }
+        }
+        (Phase::CloseGripper | Phase::OpenGripper, _) => {
+            // Hold still where the gripper acts; the object under it is not an obstacle.
+            let w = options.grasp_window;
+            let under = match action {
+                Action::Grasp { object, .. } | Action::Place { object, .. } => Some(*object),
+                _ => None,
+            };
+            Target {
+                height: tool[2],
+                region: Some([tool[0] - w, tool[1] - w, tool[0] + w, tool[1] + w]),
+                closing_direction: None,
+                obstacles: obstacles(view, under, options),
+                held_radius: held_radius(view),
+            }
+        }
+    }
+}
+
+/// Has the arm finished `phase`? Motion phases end within tolerance (and at rest for the descent); gripper phases
+/// end when the gripper says so (`gripper_done`).
+pub fn phase_done(phase: Phase, tick: &Tick, scene: &Scene, options: &SkillOptions, gripper_done: bool) -> bool {
+    let g = &scene.controller;
+    let at_rest = tick.velocities.iter().all(|v| v.abs() < g.rest_speed);
+    let upright = tick.tilt < g.orientation_tolerance;
+    match phase {
+        Phase::Rise => tick.height_error.abs() < options.transit_tolerance && upright,
+        Phase::Enter => tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright,
+        Phase::Descend => {
+            tick.height_error.abs() < g.position_tolerance
+                && tick.region_excess <= 0.0
+                && upright
+                && tick.yaw_error < g.orientation_tolerance
+                && at_rest
+        }
+        Phase::CloseGripper | Phase::OpenGripper => gripper_done,
+    }
+}

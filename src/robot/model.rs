@@ -1,0 +1,290 @@
+//! `RobotModel`: the immutable kinematic tree read from a URDF.
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use super::Error;
+
+/// A link of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LinkId(pub u16);
+
+/// A joint of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct JointId(pub u16);
+
+impl LinkId {
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl JointId {
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointKind {
+    /// Rotation about `axis` within `[lower, upper]` (which may extend past ±π: no wrapping).
+    Revolute {
+        lower: f64,
+        upper: f64,
+    },
+    /// Rotation about `axis` without limits.
+    Continuous,
+    Fixed,
+}
+
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: LinkId,
+    pub child: LinkId,
+    /// The joint frame at zero position, in the parent link's frame.
+    pub parent_from_joint: Isometry3<f64>,
+    /// Rotation axis in the joint frame (unit).
+    pub axis: Unit<Vector3<f64>>,
+    /// Maximum speed (rad/s); `f64::INFINITY` when the URDF gives none.
+    pub max_velocity: f64,
+    /// Maximum effort (N·m).
+    pub max_effort: f64,
+    /// Index of this joint's coordinate in a configuration vector; `None` for fixed joints.
+    pub coordinate: Option<usize>,
+}
+
+impl Joint {
+    pub fn limits(&self) -> Option<(f64, f64)> {
+        match self.kind {
+            JointKind::Revolute { lower, upper } => Some((lower, upper)),
+            JointKind::Continuous | JointKind::Fixed => None,
+        }
+    }
+}
+
+/// A primitive shape of a link, for drawing and collision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// Along the local z axis.
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Box {
+        size: [f64; 3],
+    },
+    Sphere {
+        radius: f64,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct LinkShape {
+    pub shape: Shape,
+    pub link_from_shape: Isometry3<f64>,
+    /// Linear sRGB in 0..1 and alpha.
+    pub rgba: [f32; 4],
+}
+
+#[derive(Clone, Debug)]
+pub struct Link {
+    pub name: String,
+    /// The joint whose child this link is; `None` for the root.
+    pub parent_joint: Option<JointId>,
+    pub mass: f64,
+    pub visuals: Vec<LinkShape>,
+}
+
+/// The kinematic tree of a robot: links, joints, axes, limits and named frames. Built once, shared by reference;
+/// all mutable buffers live in [`super::KinematicsData`].
+#[derive(Clone, Debug)]
+pub struct RobotModel {
+    pub name: String,
+    links: Vec<Link>,
+    joints: Vec<Joint>,
+    /// Joints in an order where every joint comes after the joint of its parent link.
+    topological: Vec<JointId>,
+    coordinates: usize,
+}
+
+fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = p.xyz.0;
+    let [roll, pitch, yaw] = p.rpy.0;
+    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(roll, pitch, yaw))
+}
+
+impl RobotModel {
+    pub fn from_urdf(path: &Path) -> Result<RobotModel, Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
+        RobotModel::from_urdf_str(&text, path)
+    }
+
+    /// Parses URDF text; `path` names it in errors.
+    pub fn from_urdf_str(text: &str, path: &Path) -> Result<RobotModel, Error> {
+        let urdf = urdf_rs::read_from_string(text)
+            .map_err(|e| Error::Urdf { path: path.to_owned(), message: e.to_string() })?;
+        let invalid = |message: String| Error::Invalid { path: path.to_owned(), message };
+        let materials: Vec<(String, [f32; 4])> = urdf
+            .materials
+            .iter()
+            .filter_map(|m| m.color.as_ref().map(|c| (m.name.clone(), c.rgba.0.map(|v| v as f32))))
+            .collect();
+        let mut links: Vec<Link> = Vec::with_capacity(urdf.links.len());
+        for l in &urdf.links {
+            if links.iter().any(|k| k.name == l.name) {
+                return Err(invalid(format!("link `{}` is defined twice", l.name)));
+            }
+            let visuals = l
+                .visual
+                .iter()
+                .filter_map(|v| {
+                    let shape = match &v.geometry {
+                        urdf_rs::Geometry::Cylinder { radius, length } => {
+                            Shape::Cylinder { radius: *radius, length: *length }
+                        }
+                        urdf_rs::Geometry::Box { size } => Shape::Box { size: size.0 },
+                        urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+                        _ => return None,
+                    };
+                    let rgba = v
+                        .material
+                        .as_ref()
+                        .and_then(|m| {
+                            m.color
+                                .as_ref()
+                                .map(|c| c.rgba.0.map(|x| x as f32))
+                                .or_else(|| materials.iter().find(|(n, _)| *n == m.name).map(|(_, c)| *c))
+                        })
+                        .unwrap_or([0.5, 0.5, 0.5, 1.0]);
+                    Some(LinkShape { shape, link_from_shape: pose(&v.origin), rgba })
+                })
+                .collect();
+            links.push(Link { name: l.name.clone(), parent_joint: None, mass: l.inertial.mass.value, visuals });
+        }
+        let link_id = |name: &str| {
+            links
+                .iter()
+                .position(|l| l.name == name)
+                .map(|i| LinkId(i as u16))
+                .ok_or_else(|| invalid(format!("joint refers to an unknown link `{name}`")))
+        };
+        let mut joints = Vec::with_capacity(urdf.joints.len());
+        let mut coordinates = 0;
+        for j in &urdf.joints {
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Revolute => {
+                    let ordered =
+                        j.limit.lower.is_finite() && j.limit.upper.is_finite() && j.limit.lower <= j.limit.upper;
+                    if !ordered {
+                        return Err(invalid(format!("joint `{}`: limits must be finite with lower ≤ upper", j.name)));
+                    }
+                    JointKind::Revolute { lower: j.limit.lower, upper: j.limit.upper }
+                }
+                urdf_rs::JointType::Continuous => JointKind::Continuous,
+                urdf_rs::JointType::Fixed => JointKind::Fixed,
+                ref other => return Err(invalid(format!("joint `{}`: {other:?} joints are not supported", j.name))),
+            };
+            let axis = Vector3::from(j.axis.xyz.0);
+            let axis = Unit::try_new(axis, 1e-9)
+                .ok_or_else(|| invalid(format!("joint `{}`: the axis has zero length", j.name)))?;
+            let coordinate = (kind != JointKind::Fixed).then(|| {
+                coordinates += 1;
+                coordinates - 1
+            });
+            let velocity = if j.limit.velocity > 0.0 { j.limit.velocity } else { f64::INFINITY };
+            joints.push(Joint {
+                name: j.name.clone(),
+                kind,
+                parent: link_id(&j.parent.link)?,
+                child: link_id(&j.child.link)?,
+                parent_from_joint: pose(&j.origin),
+                axis,
+                max_velocity: velocity,
+                max_effort: j.limit.effort,
+                coordinate,
+            });
+        }
+        for (i, j) in joints.iter().enumerate() {
+            let child = &mut links[j.child.index()];
+            if child.parent_joint.is_some() {
+                return Err(invalid(format!("link `{}` has two parent joints", child.name)));
+            }
+            child.parent_joint = Some(JointId(i as u16));
+        }
+        let roots: Vec<&Link> = links.iter().filter(|l| l.parent_joint.is_none()).collect();
+        if roots.len() != 1 {
+            return Err(invalid(format!("the URDF must have exactly one root link, it has {}", roots.len())));
+        }
+        // Parents before children: repeatedly take joints whose parent link is placed.
+        let mut placed = vec![false; links.len()];
+        placed[links.iter().position(|l| l.parent_joint.is_none()).expect("one root")] = true;
+        let mut topological = Vec::with_capacity(joints.len());
+        while topological.len() < joints.len() {
+            let before = topological.len();
+            for (i, j) in joints.iter().enumerate() {
+                if placed[j.parent.index()] && !placed[j.child.index()] {
+                    placed[j.child.index()] = true;
+                    topological.push(JointId(i as u16));
+                }
+            }
+            if topological.len() == before {
+                return Err(invalid("the joints form a cycle".into()));
+            }
+        }
+        Ok(RobotModel { name: urdf.name, links, joints, topological, coordinates })
+    }
+
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+
+    pub fn link(&self, id: LinkId) -> &Link {
+        &self.links[id.index()]
+    }
+
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    pub fn joint(&self, id: JointId) -> &Joint {
+        &self.joints[id.index()]
+    }
+
+    /// Length of a configuration vector: one coordinate per revolute or continuous joint.
+    pub fn coordinate_count(&self) -> usize {
+        self.coordinates
+    }
+
+    pub(crate) fn topological_joints(&self) -> &[JointId] {
+        &self.topological
+    }
+
+    pub fn root(&self) -> LinkId {
+        LinkId(self.links.iter().position(|l| l.parent_joint.is_none()).expect("validated: one root") as u16)
+    }
+
+    pub fn link_id(&self, name: &str) -> Option<LinkId> {
+        self.links.iter().position(|l| l.name == name).map(|i| LinkId(i as u16))
+    }
+
+    pub fn joint_id(&self, name: &str) -> Option<JointId> {
+        self.joints.iter().position(|j| j.name == name).map(|i| JointId(i as u16))
+    }
+
+    /// The movable joints from the root to `link`, root first.
+    pub fn chain(&self, link: LinkId) -> Vec<JointId> {
+        let mut chain = Vec::new();
+        let mut current = link;
+        while let Some(j) = self.links[current.index()].parent_joint {
+            if self.joints[j.index()].coordinate.is_some() {
+                chain.push(j);
+            }
+            current = self.joints[j.index()].parent;
+        }
+        chain.reverse();
+        chain
+    }
+}
