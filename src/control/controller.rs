@@ -33,6 +33,15 @@ pub struct Target {
     pub held_radius: f64,
 }
 
+/// The QP of one tick, over `x = [q̇; s]`.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    pub p: DMatrix<f64>,
+    pub c: DVector<f64>,
+    pub a: DMatrix<f64>,
+    pub b: DVector<f64>,
+}
+
 /// What one tick did. Velocities are zero unless the QP was solved.
 #[derive(Clone, Debug)]
 pub struct Tick {
@@ -182,8 +191,24 @@ impl<'a> Controller<'a> {
         (point, self.jacobian.fixed_rows::<3>(0).into_owned(), self.jacobian.fixed_rows::<3>(3).into_owned())
     }
 
-    /// One tick at the configuration `data` holds (run [`robot::forward_kinematics`] first).
+    /// One tick at the configuration `data` holds (run [`robot::forward_kinematics`] first): the QP of
+    /// [`Controller::problem`], solved. On any failure the velocities are zero (a safe stop) and the status says why.
     pub fn step(&mut self, data: &KinematicsData, target: &Target) -> Tick {
+        let (problem, mut tick) = self.problem(data, target);
+        let solution = qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &self.qp_options);
+        let n = self.arm.joints.len();
+        if let Some(x) = &solution.x {
+            tick.velocities.copy_from_slice(&x.as_slice()[..n]);
+        }
+        tick.status = solution.status;
+        tick.iterations = solution.iterations;
+        tick.solver_time_s = solution.solver_time_s;
+        tick
+    }
+
+    /// The QP of one tick (`min ½ xᵀ P x + cᵀ x, A x ≤ b` over `x = [q̇; s]`) and everything of the [`Tick`] but the
+    /// solution (velocities zero, status [`QpStatus::Failed`] until solved).
+    pub fn problem(&mut self, data: &KinematicsData, target: &Target) -> (Problem, Tick) {
         let n = self.arm.joints.len();
         let g = self.gains.clone();
         let eta_d = g.constraint_gain;
@@ -234,10 +259,16 @@ impl<'a> Controller<'a> {
             }
         };
         // Keep-out: −J_d q̇ ≤ η_d (d − d_safe); returns the clearance d − d_safe.
+        // A row that no joint velocity within the speed limits can violate is left out: it changes nothing.
+        let speed_limits: Vec<f64> = self.arm.joints.iter().map(|&j| self.model.joint(j).max_velocity).collect();
         let keep_out = |rows: &mut Vec<(RowDVector<f64>, f64)>, jd: RowDVector<f64>, d: f64, safe: f64| {
-            let mut row = RowDVector::zeros(n + 1);
-            row.columns_mut(0, n).copy_from(&(-jd));
-            rows.push((row, eta_d * (d - safe)));
+            let bound = eta_d * (d - safe);
+            let reachable: f64 = jd.iter().zip(&speed_limits).map(|(j, v)| j.abs() * v).sum();
+            if reachable > bound {
+                let mut row = RowDVector::zeros(n + 1);
+                row.columns_mut(0, n).copy_from(&(-jd));
+                rows.push((row, bound));
+            }
             d - safe
         };
         for point in self.points.clone() {
@@ -308,14 +339,9 @@ impl<'a> Controller<'a> {
             b[k] = *bound;
         }
 
-        let solution = qp::solve(&p, &c, &a, &b, &self.qp_options);
-        let velocities = match &solution.x {
-            Some(x) => x.rows(0, n).iter().copied().collect(),
-            None => vec![0.0; n],
-        };
-        Tick {
-            velocities,
-            status: solution.status,
+        let tick = Tick {
+            velocities: vec![0.0; n],
+            status: QpStatus::Failed,
             height_error: tool.z - target.height,
             tilt: (-approach.z).clamp(-1.0, 1.0).acos(),
             yaw_error,
@@ -324,8 +350,9 @@ impl<'a> Controller<'a> {
             tightest,
             joint_limit_margin,
             rows: m,
-            iterations: solution.iterations,
-            solver_time_s: solution.solver_time_s,
-        }
+            iterations: 0,
+            solver_time_s: 0.0,
+        };
+        (Problem { p, c, a, b }, tick)
     }
 }

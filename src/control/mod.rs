@@ -1,8 +1,56 @@
-//! The constrained kinematic controller (Pereira & Adorno §IV; Marinho, Adorno, Harada & Mitsuishi 2019).
+//! The constrained kinematic controller (Pereira & Adorno §IV; Marinho, Adorno, Harada & Mitsuishi 2019,
+//! vector-field inequalities). No motion planner: every tick one quadratic program turns the current kinematics
+//! and a [`Target`] into joint velocities.
+//!
+//! # The QP of one tick
+//!
+//! Over `x = [q̇; s]` (the arm's joint velocities and one slack `s ≥ 0`):
+//!
+//! ```text
+//! min  Σ_k w_k² (J_k q̇ + η x̃_k)²  +  λ ‖q̇‖²  +  ρ s²
+//! s.t. −J_d q̇ ≤ η_d (d − d_safe)          keep-out: table, walls, obstacle cylinders (d_safe per point)
+//!       J_d q̇ − s ≤ η_d (0 − d)            keep-in: the four lateral planes of the target region
+//!      −s ≤ 0
+//!      |q̇_i| ≤ q̇_max,i                     joint speed limits
+//!       q̇_i ≤ k (q_max,i − q_i),  −q̇_i ≤ k (q_i − q_min,i)    position limits of the revolute joints
+//! ```
+//!
+//! passed to Clarabel ([`qp`]) as `½ xᵀ P x + cᵀ x` with `P = 2 (Σ w_k² J_kᵀ J_k + λ I) ⊕ 2ρ` and
+//! `c = 2 η Σ w_k² x̃_k J_kᵀ`. With `η = task_gain` the task error decays as `ẋ̃ = −η x̃`; with `η_d =
+//! constraint_gain` a distance may shrink at most as fast as `η_d (d − d_safe)`, so a constraint holds once it holds
+//! and one violated at the start is driven back at rate `η_d` (keep `η_d · T < 1` for the control period `T`).
+//!
+//! **Task rows** (`J_t`, `J_ω`: translation and rotation Jacobians of the tool point; `a`, `b`: the tool's approach
+//! and closing axes in the world):
+//!
+//! | row | error `x̃` | Jacobian | weight |
+//! |---|---|---|---|
+//! | height (the paper's task) | `t_z − h*`: signed distance to the horizontal plane through the target | `e_zᵀ J_t` | 1 |
+//! | gripper down (3 rows) | `a + e_z` | `−[a]× J_ω` | `orientation_weight` (0.3) |
+//! | yaw (grasp, carry, place) | `⟨b, e_z × c⟩`, zero when `b ∥ c` | `(b × (e_z × c))ᵀ J_ω` | `yaw_weight` (0.2) |
+//!
+//! The region of interest enters only through its planes, as in the paper's relaxed task region: there is no
+//! horizontal task error, the keep-in rows pull the tool inside. They are softened by the one slack (weight
+//! `slack_weight`, 100) so that a blocked approach (an obstacle in the way, the speed limits) never makes the QP
+//! infeasible; the safety rows stay hard.
+//!
+//! **Constraint rows.** Points: the tool point, the three fingertips (8 mm radius), and the origins of the links
+//! after joints 3–6 (45 mm radius). Each keeps `table_clearance` above the table and `safe_distance` from the walls'
+//! facing planes ([`primitives::Plane`]); the tool and fingertips also stay `safe_distance` outside each obstacle's
+//! vertical cylinder ([`primitives::Line`], squared distance) while below its cutting plane, the row being absent
+//! above it. A held cuboid widens the tool's cylinders by its half diagonal. Rows that no velocity within the speed
+//! limits could violate (`Σ |J_d,i| q̇_max,i ≤ η_d (d − d_safe)`) are left out: they cannot change the solution, and
+//! the QP shrinks from ~57 rows to ~23.
+//!
+//! **Outcomes.** A solved QP gives the velocities; an infeasible or failed one (or any non-finite input) gives zero
+//! velocities — a safe stop — and its status in the [`Tick`]. No NaN leaves the controller.
+//!
+//! [`skills`] turns plan actions into the sequence of targets (rise, enter, descend, grasp, place).
+
 pub mod controller;
 pub mod primitives;
 pub mod qp;
 pub mod skills;
 
-pub use controller::{Clearance, Controller, Obstacle, Target, Tick};
+pub use controller::{Clearance, Controller, Obstacle, Problem, Target, Tick};
 pub use qp::QpStatus;

@@ -159,12 +159,38 @@ fn the_arm_visits_every_region_empty_and_carrying_within_tolerance_and_constrain
         assert!(last.height_error.abs() < 0.002 && last.tilt < 3f64.to_radians(), "{}: {last:?}", scene.region(r).name);
     }
     run.act(&Action::Move { to: Location::Transit }, &options);
-    // Carrying the meat, lifted from its region: every region it may be placed in.
+    // Carrying the meat, lifted from its region: down into every free region, hovering over the occupied ones.
     let meat = scene.find_object("meat").unwrap();
     run.held = Some(Held { object: meat, tool_above_bottom: scene.object(meat).size[2] / 2.0 });
     for r in scene.region_ids() {
-        let occupied = scene.object_ids().any(|o| o != meat && scene.object(o).start == r);
-        if occupied {
+        let occupant = scene.object_ids().find(|&o| o != meat && scene.object(o).start == r);
+        if let Some(o) = occupant {
+            // An occupied region is hovered over: the held meat's bottom 2 cm above the occupant's cylinder top.
+            let carry = Action::Carry { object: meat, to: Location::Region(r) };
+            run.act(&Action::Carry { object: meat, to: Location::Transit }, &options);
+            let view = WorldView { scene, objects: &run.objects.clone(), held: run.held, hand_depth: 0.0 };
+            let mut target = skills::target(Phase::Enter, &carry, &view, run.tool(), &options);
+            let cylinder_top = target.obstacles.iter().map(|c| c.top).fold(f64::MIN, f64::max);
+            let occupant_top = run.objects[o.index()].position[2] + scene.object(o).size[2] / 2.0;
+            assert!(cylinder_top >= occupant_top);
+            target.height = cylinder_top + 0.02;
+            let mut last = run.tick(&target);
+            for _ in 0..2500 {
+                last = run.tick(&target);
+                if last.height_error.abs() < 0.002
+                    && last.region_excess <= 0.0
+                    && last.velocities.iter().all(|v| v.abs() < 0.02)
+                {
+                    break;
+                }
+            }
+            let tool = run.tool();
+            assert!(scene.region(r).contains_xy([tool[0], tool[1]]), "over {}", scene.region(r).name);
+            assert!(
+                last.height_error.abs() < 0.002 && last.tilt < 3f64.to_radians(),
+                "{}: {last:?}",
+                scene.region(r).name
+            );
             continue;
         }
         let ends = run.act(&Action::Carry { object: meat, to: Location::Region(r) }, &options);

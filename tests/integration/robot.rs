@@ -175,3 +175,29 @@ fn malformed_urdfs_are_refused_with_the_file_named() {
     let (model, _) = jaco();
     assert!(Arm::new(&model, "no_such_tool", &[]).is_err());
 }
+
+#[test]
+fn the_urdf_loads_in_rapier_as_a_fixed_root_multibody_with_twelve_dofs() {
+    use rapier3d::prelude::*;
+    use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/jaco/jaco.urdf");
+    let options = UrdfLoaderOptions { make_roots_fixed: true, ..Default::default() };
+    let (robot, urdf) = UrdfRobot::from_file(&path, options, None).unwrap();
+    // The empty frames (tool, fingertips) are squeezed out; the 13 links with geometry remain.
+    assert_eq!(urdf.links.len(), 17);
+    assert_eq!(robot.links.len(), 13);
+    let mut bodies = RigidBodySet::new();
+    let mut colliders = ColliderSet::new();
+    let mut multibodies = MultibodyJointSet::new();
+    let handles = robot.insert_using_multibody_joints(
+        &mut bodies,
+        &mut colliders,
+        &mut multibodies,
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    let joint = handles.joints.iter().find_map(|j| j.joint).expect("a multibody joint");
+    let (multibody, _) = multibodies.get_mut(joint).unwrap();
+    multibody.forward_kinematics(&bodies, true);
+    assert_eq!(multibody.ndofs(), 12, "six arm joints and six finger joints");
+    assert!(bodies.get(handles.links[0].body).unwrap().is_fixed());
+}
