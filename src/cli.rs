@@ -6,10 +6,16 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use ltl_twin::episode::{self, EpisodeOptions};
 use ltl_twin::ltl::{self, Dfa, TranslateOptions, export};
+use ltl_twin::robot::{Arm, RobotModel};
 use ltl_twin::scene::{self, Scene, TaskBindings, TaskSpec};
 use ltl_twin::task::{self, Action, Location, Plan, PlanOptions, Search};
 use serde_json::json;
+use std::io::IsTerminal;
+
+/// Exit code of a run whose episode failed.
+pub const EXIT_EPISODE_FAILED: u8 = 1;
 
 /// The paper's Task 2, which a bare `ltl-twin` runs.
 const DEFAULT_TASK: &str = "specs/task2.toml";
@@ -35,6 +41,33 @@ enum Command {
     Dfa(DfaArgs),
     /// Plan a task on a scene: the shortest pick-and-place plan whose label trace satisfies the formula.
     Plan(PlanArgs),
+    /// Plan a task and execute it in the physics twin, recording the run for Rerun.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    /// The task file (TOML). Default: the paper's Task 2.
+    task: Option<PathBuf>,
+    /// The scene file; by default the one the task file names.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Where to write the recording. Default: recordings/<task>.rrd.
+    #[arg(long, conflicts_with = "no_record")]
+    out: Option<PathBuf>,
+    /// Do not record.
+    #[arg(long)]
+    no_record: bool,
+    /// The search algorithm for planning.
+    #[arg(long, value_enum, default_value_t = SearchArg::Dijkstra)]
+    search: SearchArg,
+    /// Print the episode report as one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Move an object by hand as an action starts, to watch the run react: OBJECT@ACTION:DX,DY,DZ (ACTION counts
+    /// from 1, metres), e.g. `salad@5:0.03,0,0`. May be repeated.
+    #[arg(long, value_name = "OBJECT@ACTION:DX,DY,DZ")]
+    nudge: Vec<String>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -105,12 +138,15 @@ pub fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Some(Command::Dfa(args)) => dfa(args),
         Some(Command::Plan(args)) => plan(args),
-        None => plan(&PlanArgs {
-            task: PathBuf::from(DEFAULT_TASK),
+        Some(Command::Run(args)) => run_episode(args),
+        None => run_episode(&RunArgs {
+            task: None,
             scene: None,
+            out: None,
+            no_record: false,
             search: SearchArg::Dijkstra,
-            full_abstraction: false,
             json: false,
+            nudge: Vec::new(),
         }),
     }
 }
@@ -313,4 +349,157 @@ pub fn describe_error(error: &anyhow::Error) -> String {
         }
     }
     text
+}
+
+/// Observers side by side: the recorder and the progress bar.
+struct Observers<'a> {
+    recorder: Option<ltl_twin::record::Recorder>,
+    progress: Option<indicatif::ProgressBar>,
+    actions: usize,
+    _scene: &'a Scene,
+}
+
+impl episode::Observer for Observers<'_> {
+    fn on_tick(&mut self, frame: &episode::Frame) {
+        if let Some(r) = &mut self.recorder {
+            r.on_tick(frame);
+        }
+        if let Some(p) = &self.progress
+            && self.actions > 0
+        {
+            p.set_message(format!("action {}/{}, sim {:.1} s", frame.action + 1, self.actions, frame.time));
+        }
+    }
+
+    fn on_event(&mut self, time: f64, event: &episode::Event) {
+        if let Some(r) = &mut self.recorder {
+            r.on_event(time, event);
+        }
+        if let (Some(p), episode::Event::ActionFinished { .. }) = (&self.progress, event) {
+            p.inc(1);
+        }
+    }
+}
+
+/// `OBJECT@ACTION:DX,DY,DZ` → a disturbance before action ACTION (1-based).
+fn parse_nudge(text: &str, scene: &Scene, actions: usize) -> Result<episode::Disturbance> {
+    let bad = || anyhow::anyhow!("--nudge `{text}`: expected OBJECT@ACTION:DX,DY,DZ, e.g. salad@5:0.03,0,0");
+    let (object, rest) = text.split_once('@').ok_or_else(bad)?;
+    let (action, delta) = rest.split_once(':').ok_or_else(bad)?;
+    let object = scene.find_object(object).ok_or_else(|| {
+        let known: Vec<&str> = scene.objects().iter().map(|o| o.name.as_str()).collect();
+        anyhow::anyhow!("--nudge `{text}`: the scene has no object `{object}` (objects: {})", known.join(", "))
+    })?;
+    let action: usize = action.parse().map_err(|_| bad())?;
+    if action == 0 || action > actions {
+        anyhow::bail!("--nudge `{text}`: the plan has actions 1 to {actions}");
+    }
+    let values: Vec<f64> =
+        delta.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+    let [dx, dy, dz] = values[..] else { return Err(bad()) };
+    Ok(episode::Disturbance { before_action: action - 1, object, delta: [dx, dy, dz] })
+}
+
+fn run_episode(args: &RunArgs) -> Result<ExitCode> {
+    let task_path = args.task.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_TASK));
+    let (task, scene, bindings) = load_problem(&task_path, args.scene.as_deref())?;
+    let out = (!args.no_record)
+        .then(|| args.out.clone().unwrap_or_else(|| PathBuf::from(format!("recordings/{}.rrd", task.name))));
+    if let Some(out) = &out {
+        ltl_twin::record::check_writable(out)?;
+    }
+    let model = RobotModel::from_urdf(&scene.robot.urdf)?;
+    let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
+    let arm = Arm::new(&model, &scene.robot.tool_frame, &tips)?;
+    let planning = Instant::now();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
+    let plan = match task::plan(&scene, &bindings, &dfa, &PlanOptions { search: args.search.into() }) {
+        Ok(plan) => plan,
+        Err(error @ task::Error::NoPlan { .. }) => {
+            eprintln!("error: {}: {error}", task.path.display());
+            return Ok(ExitCode::from(EXIT_BAD_INPUT));
+        }
+        Err(error) => return Err(error.into()),
+    };
+    let planning_s = planning.elapsed().as_secs_f64();
+    task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
+
+    let recorder = match &out {
+        Some(out) => Some(ltl_twin::record::Recorder::create(out, &scene, &model, &arm, Default::default())?),
+        None => None,
+    };
+    let progress = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(plan.actions.len() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} actions  {msg}").expect("a valid template"),
+        );
+        bar
+    });
+    let mut observers = Observers { recorder, progress, actions: plan.actions.len(), _scene: &scene };
+    let mut options = EpisodeOptions::for_scene(&scene);
+    options.disturbances =
+        args.nudge.iter().map(|n| parse_nudge(n, &scene, plan.actions.len())).collect::<Result<_>>()?;
+    let started = Instant::now();
+    let report = episode::run(&scene, &model, &arm, &bindings, &dfa, &plan, &options, &mut observers)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    if let Some(p) = &observers.progress {
+        p.finish_and_clear();
+    }
+    let recording = match observers.recorder.take() {
+        Some(r) => Some(r.finish()?),
+        None => None,
+    };
+    let rtf = report.sim_time_s / wall_s;
+    let code = if report.success { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) };
+    let recording_bytes = recording.as_ref().and_then(|p| std::fs::metadata(p).ok()).map(|m| m.len());
+    if args.json {
+        let finals: serde_json::Map<String, serde_json::Value> = report
+            .final_objects
+            .iter()
+            .map(|o| (o.name.clone(), json!({"region": o.region, "position": o.position, "yaw": o.yaw})))
+            .collect();
+        let mut value = serde_json::to_value(&report)?;
+        value["task"] = task.name.clone().into();
+        value["final_objects"] = finals.into();
+        value["plan_length"] = plan.actions.len().into();
+        value["planning_time_s"] = planning_s.into();
+        value["wall_time_s"] = wall_s.into();
+        value["real_time_factor"] = rtf.into();
+        value["recording"] = recording.as_ref().map(|p| p.display().to_string()).into();
+        value["recording_bytes"] = recording_bytes.into();
+        println!("{value}");
+        return Ok(code);
+    }
+    println!("task:      {} ({})", task.name, task.formula_text);
+    println!("plan:      {} actions, planned in {:.1} ms", plan.actions.len(), planning_s * 1e3);
+    for (i, a) in report.actions.iter().enumerate() {
+        let mark = if a.completed { "ok" } else { "FAILED" };
+        println!("  {:>2}. {:<32} {:>6.2} s  {mark}", i + 1, a.text, a.duration_s);
+    }
+    println!("time:      {:.1} s simulated in {:.2} s wall, {:.0}x real time", report.sim_time_s, wall_s, rtf);
+    println!(
+        "control:   {} ticks, {} QP failures, min clearance {:+.1} mm, {:.0} µs mean QP",
+        report.qp.ticks,
+        report.qp.infeasible + report.qp.failed,
+        report.min_constraint_distance_m * 1e3,
+        report.qp.mean_solver_time_us
+    );
+    for o in &report.final_objects {
+        let p = o.position;
+        let region = o.region.as_deref().unwrap_or("no region");
+        println!("  {:<6} {region:<11} at ({:.3}, {:.3}, {:.3})", o.name, p[0], p[1], p[2]);
+    }
+    if let Some(r) = &recording {
+        println!(
+            "recording: {} ({:.1} KiB); view it with `rerun {}`",
+            r.display(),
+            recording_bytes.unwrap_or(0) as f64 / 1024.0,
+            r.display()
+        );
+    }
+    match &report.failure {
+        None => println!("success:   every action finished and the monitor accepts"),
+        Some(why) => println!("FAILED:    {why}"),
+    }
+    Ok(code)
 }

@@ -4,7 +4,10 @@
 
 pub mod control;
 mod convert;
+pub mod episode;
 pub mod ltl;
+pub mod record;
 pub mod robot;
 pub mod scene;
+pub mod sim;
 pub mod task;

@@ -31,6 +31,8 @@ pub struct Target {
     pub obstacles: Vec<Obstacle>,
     /// Half diagonal of a held cuboid: added to the tool point's obstacle radius, since the cuboid surrounds it (m).
     pub held_radius: f64,
+    /// A height the tool point must stay above (a hard keep-out plane), e.g. while travelling at transit height.
+    pub floor: Option<f64>,
 }
 
 /// The QP of one tick, over `x = [q̇; s]`.
@@ -295,6 +297,11 @@ impl<'a> Controller<'a> {
                     note(squared.sqrt() - radius, Clearance::Obstacle { obstacle: k, link: point.link });
                 }
             }
+        }
+        if let Some(floor) = target.floor {
+            let plane = Plane::through(&Point3::new(0.0, 0.0, floor), Vector3::z_axis());
+            let d = plane.signed_distance(&tool);
+            keep_out(&mut rows, plane.distance_jacobian(&tool_jt), d, 0.0);
         }
         let mut region_excess = f64::NEG_INFINITY;
         if let Some([x0, y0, x1, y1]) = target.region {

@@ -3,7 +3,7 @@
 //!
 //! | action | phases |
 //! |---|---|
-//! | move / carry to a region | rise to transit height → enter the region's planes at transit height → descend |
+//! | move / carry to a region | rise to transit height → enter the region's planes at transit height (a floor plane 2 cm below keeps the tool up) → descend |
 //! | move / carry to transit | rise to transit height |
 //! | grasp | close the gripper, holding still |
 //! | place | open the gripper, holding still |
@@ -150,8 +150,8 @@ fn destination(
     let scene = view.scene;
     let r = scene.region(region);
     let top = scene.table.top_height;
-    // The lowest the tool may go: fingertips at the table clearance, plus a millimetre.
-    let lowest = top + scene.controller.table_clearance + view.hand_depth + 0.001;
+    // The lowest the tool may go: fingertips at the table clearance, plus 4 mm for their swing while closing.
+    let lowest = top + scene.controller.table_clearance + view.hand_depth + 0.004;
     match view.held {
         Some(held) => {
             let size = scene.object(held.object).size;
@@ -197,9 +197,11 @@ pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], o
     match (phase, destination_region) {
         (Phase::Enter | Phase::Descend, Some(region)) => {
             let (area, height, closing, grasped) = destination(view, region, options);
-            let height = if phase == Phase::Enter { transit_height(view.scene) } else { height };
+            let transit = transit_height(view.scene);
+            let (height, floor) = if phase == Phase::Enter { (transit, Some(transit - 0.02)) } else { (height, None) };
             Target {
                 height,
+                floor,
                 region: Some(area),
                 closing_direction: closing,
                 obstacles: obstacles(view, grasped, options),
@@ -216,6 +218,7 @@ pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], o
                 closing_direction: None,
                 obstacles: all,
                 held_radius: held_radius(view),
+                floor: None,
             }
         }
         (Phase::CloseGripper | Phase::OpenGripper, _) => {
@@ -231,6 +234,7 @@ pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], o
                 closing_direction: None,
                 obstacles: obstacles(view, under, options),
                 held_radius: held_radius(view),
+                floor: None,
             }
         }
     }

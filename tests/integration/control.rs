@@ -174,6 +174,7 @@ fn the_arm_visits_every_region_empty_and_carrying_within_tolerance_and_constrain
             let occupant_top = run.objects[o.index()].position[2] + scene.object(o).size[2] / 2.0;
             assert!(cylinder_top >= occupant_top);
             target.height = cylinder_top + 0.02;
+            target.floor = None;
             let mut last = run.tick(&target);
             for _ in 0..2500 {
                 last = run.tick(&target);
@@ -256,6 +257,7 @@ fn an_obstacle_between_two_regions_is_passed_over_by_the_skills_and_never_entere
         closing_direction: None,
         obstacles: vec![ltl_twin::control::Obstacle { centre: midpoint, radius: pen_radius, top: pen_top + 0.05 }],
         held_radius: 0.0,
+        floor: None,
     };
     let start = run.tool_path.len();
     for _ in 0..2500 {
@@ -272,8 +274,14 @@ fn an_obstacle_between_two_regions_is_passed_over_by_the_skills_and_never_entere
 fn a_target_that_makes_no_sense_stops_the_arm_instead_of_sending_nan() {
     let rig = Rig::paper();
     let mut run = Run::new(&rig);
-    let target =
-        Target { height: f64::NAN, region: None, closing_direction: None, obstacles: vec![], held_radius: 0.0 };
+    let target = Target {
+        height: f64::NAN,
+        region: None,
+        closing_direction: None,
+        obstacles: vec![],
+        held_radius: 0.0,
+        floor: None,
+    };
     let tick = run.tick(&target);
     assert_eq!(tick.status, QpStatus::Failed);
     assert!(tick.velocities.iter().all(|&v| v == 0.0));

@@ -2,7 +2,9 @@
 
 mod cli;
 mod control;
+mod episode;
 mod ltl;
 mod planner;
 mod robot;
+mod sim;
 mod strategies;

@@ -1,0 +1,338 @@
+//! The Rerun recorder: an episode [`Observer`] that writes an `.rrd` file for offline viewing (the only module that
+//! imports rerun). Built on `re_sdk` without default features: nothing is sent anywhere, only the file is written.
+//!
+//! What is drawn, on the `sim_time` timeline (a duration), at [`RecorderOptions::display_rate`] of simulated time:
+//!
+//! | entity | what |
+//! |---|---|
+//! | `world/table`, `world/walls/*` | static boxes |
+//! | `world/regions/*` | static flat boxes in the region's colour, labelled `name (label)` |
+//! | `world/robot/<link>` | the link's pose per frame; its primitive shapes as static children |
+//! | `world/objects/<name>` | the cuboid's pose per frame; its box as a static child |
+//! | `world/tool` | the tool point per frame; `world/tool_path/<action>` the path of each finished action |
+//! | `world/constraints/region`, `world/constraints/cylinders` | the active region planes and obstacle cylinders |
+//! | `plots/height_error`, `plots/min_clearance`, `plots/qp_solver_us`, `plots/joint_velocity/<j>` | scalars |
+//! | `log` | plan steps and events (grasp, release, monitor state, failures) |
+//!
+//! The file is written as `<out>.partial` and renamed to `<out>` by [`Recorder::finish`], so a file at `<out>` is
+//! always whole; a run that fails still finishes its recording.
+
+use std::path::{Path, PathBuf};
+
+use re_sdk::{RecordingStream, RecordingStreamBuilder};
+use re_sdk_types::archetypes::{Boxes3D, Cylinders3D, LineStrips3D, Points3D, Scalars, TextLog, Transform3D};
+use re_sdk_types::components::FillMode;
+use re_sdk_types::datatypes::Quaternion;
+
+use crate::episode::{Event, Frame, Observer};
+use crate::robot::{Arm, KinematicsData, RobotModel, Shape};
+use crate::scene::{Colour, Scene};
+use crate::sim::Observation;
+
+/// Entity paths, in one place.
+pub mod paths {
+    pub const TABLE: &str = "world/table";
+    pub const WALLS: &str = "world/walls";
+    pub const REGIONS: &str = "world/regions";
+    pub const ROBOT: &str = "world/robot";
+    pub const OBJECTS: &str = "world/objects";
+    pub const TOOL: &str = "world/tool";
+    pub const TOOL_PATH: &str = "world/tool_path";
+    pub const CONSTRAINT_REGION: &str = "world/constraints/region";
+    pub const CONSTRAINT_CYLINDERS: &str = "world/constraints/cylinders";
+    pub const HEIGHT_ERROR: &str = "plots/height_error";
+    pub const MIN_CLEARANCE: &str = "plots/min_clearance";
+    pub const QP_SOLVER_US: &str = "plots/qp_solver_us";
+    pub const JOINT_VELOCITY: &str = "plots/joint_velocity";
+    pub const LOG: &str = "log";
+    /// The timeline.
+    pub const SIM_TIME: &str = "sim_time";
+}
+
+/// Errors of the recorder.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{}: cannot write the recording here", path.display())]
+    Unwritable { path: PathBuf, source: std::io::Error },
+    #[error("{}: rerun could not write the recording: {message}", path.display())]
+    Rerun { path: PathBuf, message: String },
+}
+
+/// Options of the recorder.
+#[derive(Clone, Copy, Debug)]
+pub struct RecorderOptions {
+    /// Frames per second of simulated time. Default 30.
+    pub display_rate: f64,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        RecorderOptions { display_rate: 30.0 }
+    }
+}
+
+/// Writes one episode to an `.rrd` file.
+pub struct Recorder {
+    stream: RecordingStream,
+    partial: PathBuf,
+    out: PathBuf,
+    options: RecorderOptions,
+    links: Vec<(crate::robot::LinkId, String)>,
+    objects: Vec<String>,
+    tool: crate::robot::LinkId,
+    last_frame: f64,
+    path: Vec<[f32; 3]>,
+    joint_names: Vec<String>,
+}
+
+fn rgba(c: Colour) -> [u8; 4] {
+    [c.0[0], c.0[1], c.0[2], 255]
+}
+
+fn f32x3(v: [f64; 3]) -> [f32; 3] {
+    v.map(|x| x as f32)
+}
+
+fn transform(iso: &nalgebra::Isometry3<f64>) -> Transform3D {
+    let t = iso.translation.vector;
+    let q = iso.rotation.quaternion();
+    Transform3D::from_translation_rotation(
+        [t.x as f32, t.y as f32, t.z as f32],
+        Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
+}
+
+/// Checks that `out` can be written (creating its folder), before any work is done.
+pub fn check_writable(out: &Path) -> Result<(), Error> {
+    let unwritable = |source| Error::Unwritable { path: out.to_owned(), source };
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(unwritable)?;
+    }
+    let probe = partial_path(out);
+    std::fs::File::create(&probe).map_err(unwritable)?;
+    std::fs::remove_file(&probe).map_err(unwritable)
+}
+
+fn partial_path(out: &Path) -> PathBuf {
+    let mut name = out.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".partial");
+    out.with_file_name(name)
+}
+
+impl Recorder {
+    /// Opens `<out>.partial` and logs the static scene and robot shapes.
+    pub fn create(
+        out: &Path,
+        scene: &Scene,
+        model: &RobotModel,
+        arm: &Arm,
+        options: RecorderOptions,
+    ) -> Result<Recorder, Error> {
+        check_writable(out)?;
+        let partial = partial_path(out);
+        let rerun_error = |e: &dyn std::fmt::Display| Error::Rerun { path: out.to_owned(), message: e.to_string() };
+        let stream = RecordingStreamBuilder::new("ltl-twin").save(&partial).map_err(|e| rerun_error(&e))?;
+        let mut recorder = Recorder {
+            stream,
+            partial,
+            out: out.to_owned(),
+            options,
+            links: Vec::new(),
+            objects: scene.objects().iter().map(|o| o.name.clone()).collect(),
+            tool: arm.tool,
+            last_frame: f64::NEG_INFINITY,
+            path: Vec::new(),
+            joint_names: arm.joints.iter().map(|j| model.joint(*j).name.clone()).collect(),
+        };
+        recorder.log_static_scene(scene, model).map_err(|e| rerun_error(&e))?;
+        Ok(recorder)
+    }
+
+    fn log_static_scene(&mut self, scene: &Scene, model: &RobotModel) -> re_sdk::RecordingStreamResult<()> {
+        let s = &self.stream;
+        let t = &scene.table;
+        s.log_static(
+            paths::TABLE,
+            &Boxes3D::from_centers_and_sizes(
+                [[t.centre[0] as f32, t.centre[1] as f32, (t.top_height - t.thickness / 2.0) as f32]],
+                [[t.size[0] as f32, t.size[1] as f32, t.thickness as f32]],
+            )
+            .with_colors([[150, 120, 90, 255]])
+            .with_fill_mode(FillMode::Solid),
+        )?;
+        for w in &scene.walls {
+            s.log_static(
+                format!("{}/{}", paths::WALLS, w.name),
+                &Boxes3D::from_centers_and_sizes([f32x3(w.centre)], [f32x3(w.size)])
+                    .with_colors([[200, 200, 210, 120]])
+                    .with_fill_mode(FillMode::Solid),
+            )?;
+        }
+        for r in scene.regions() {
+            let z = scene.table.top_height + 0.001;
+            s.log_static(
+                format!("{}/{}", paths::REGIONS, r.name),
+                &Boxes3D::from_centers_and_sizes(
+                    [[r.centre[0] as f32, r.centre[1] as f32, z as f32]],
+                    [[r.size[0] as f32, r.size[1] as f32, 0.002]],
+                )
+                .with_colors([rgba(r.colour)])
+                .with_fill_mode(FillMode::Solid)
+                .with_labels([format!("{} ({})", r.name, scene.label_name(r.label))]),
+            )?;
+        }
+        for o in scene.objects() {
+            s.log_static(
+                format!("{}/{}/box", paths::OBJECTS, o.name),
+                &Boxes3D::from_sizes([f32x3(o.size)]).with_colors([rgba(o.colour)]).with_fill_mode(FillMode::Solid),
+            )?;
+        }
+        for (i, link) in model.links().iter().enumerate() {
+            if link.visuals.is_empty() {
+                continue;
+            }
+            let id = crate::robot::LinkId(i as u16);
+            let base = format!("{}/{}", paths::ROBOT, link.name);
+            for (k, v) in link.visuals.iter().enumerate() {
+                let entity = format!("{base}/shape_{k}");
+                s.log_static(entity.as_str(), &transform(&v.link_from_shape))?;
+                let colour = v.rgba.map(|c| (c * 255.0).round() as u8);
+                match v.shape {
+                    Shape::Cylinder { radius, length } => s.log_static(
+                        entity.as_str(),
+                        &Cylinders3D::from_lengths_and_radii([length as f32], [radius as f32])
+                            .with_colors([colour])
+                            .with_fill_mode(FillMode::Solid),
+                    )?,
+                    Shape::Box { size } => s.log_static(
+                        entity.as_str(),
+                        &Boxes3D::from_sizes([f32x3(size)]).with_colors([colour]).with_fill_mode(FillMode::Solid),
+                    )?,
+                    Shape::Sphere { radius } => s.log_static(
+                        entity.as_str(),
+                        &Points3D::new([[0.0f32, 0.0, 0.0]]).with_radii([radius as f32]).with_colors([colour]),
+                    )?,
+                }
+            }
+            self.links.push((id, base));
+        }
+        Ok(())
+    }
+
+    /// The robot's links and the objects at `time`.
+    fn log_poses(
+        &self,
+        time: f64,
+        observation: &Observation,
+        kinematics: &KinematicsData,
+    ) -> re_sdk::RecordingStreamResult<()> {
+        let s = &self.stream;
+        s.set_duration_secs(paths::SIM_TIME, time);
+        for (id, entity) in &self.links {
+            s.log(entity.as_str(), &transform(kinematics.world_from_link(*id)))?;
+        }
+        for (name, pose) in self.objects.iter().zip(&observation.objects) {
+            let iso = nalgebra::Isometry3::from_parts(
+                nalgebra::Translation3::from(nalgebra::Vector3::from(pose.position)),
+                nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), pose.yaw),
+            );
+            s.log(format!("{}/{name}", paths::OBJECTS), &transform(&iso))?;
+        }
+        Ok(())
+    }
+
+    fn log_frame(&mut self, frame: &Frame) -> re_sdk::RecordingStreamResult<()> {
+        self.log_poses(frame.time, frame.observation, frame.kinematics)?;
+        let s = &self.stream;
+        let tool = frame.kinematics.world_from_link(self.tool).translation.vector;
+        let tool = [tool.x as f32, tool.y as f32, tool.z as f32];
+        s.log(paths::TOOL, &Points3D::new([tool]).with_radii([0.006]).with_colors([[255, 255, 255, 255]]))?;
+        match frame.target.region {
+            Some([x0, y0, x1, y1]) => s.log(
+                paths::CONSTRAINT_REGION,
+                &Boxes3D::from_centers_and_sizes(
+                    [[((x0 + x1) / 2.0) as f32, ((y0 + y1) / 2.0) as f32, frame.target.height as f32]],
+                    [[(x1 - x0).max(0.002) as f32, (y1 - y0).max(0.002) as f32, 0.002]],
+                )
+                .with_colors([[255, 255, 0, 255]]),
+            )?,
+            None => s.log(paths::CONSTRAINT_REGION, &Boxes3D::clear_fields())?,
+        }
+        let top = frame.target.obstacles.iter();
+        let centres: Vec<[f32; 3]> =
+            top.clone().map(|o| [o.centre[0] as f32, o.centre[1] as f32, (o.top / 2.0) as f32]).collect();
+        let lengths: Vec<f32> = top.clone().map(|o| o.top as f32).collect();
+        let radii: Vec<f32> = top.map(|o| o.radius as f32).collect();
+        s.log(
+            paths::CONSTRAINT_CYLINDERS,
+            &Cylinders3D::from_lengths_and_radii(lengths, radii).with_centers(centres).with_colors([[255, 80, 80, 60]]),
+        )?;
+        s.log(paths::HEIGHT_ERROR, &Scalars::new([frame.tick.height_error]))?;
+        s.log(paths::MIN_CLEARANCE, &Scalars::new([frame.tick.min_clearance]))?;
+        s.log(paths::QP_SOLVER_US, &Scalars::new([frame.tick.solver_time_s * 1e6]))?;
+        for (name, v) in self.joint_names.iter().zip(&frame.tick.velocities) {
+            s.log(format!("{}/{name}", paths::JOINT_VELOCITY), &Scalars::new([*v]))?;
+        }
+        Ok(())
+    }
+
+    /// Flushes the recording and moves it to its final name.
+    pub fn finish(self) -> Result<PathBuf, Error> {
+        let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
+        self.stream.flush_blocking().map_err(|e| rerun_error(e.to_string()))?;
+        drop(self.stream);
+        std::fs::rename(&self.partial, &self.out)
+            .map_err(|source| Error::Unwritable { path: self.out.clone(), source })?;
+        Ok(self.out)
+    }
+}
+
+impl Observer for Recorder {
+    fn on_tick(&mut self, frame: &Frame) {
+        let tool = frame.kinematics.world_from_link(self.tool).translation.vector;
+        self.path.push([tool.x as f32, tool.y as f32, tool.z as f32]);
+        if frame.time - self.last_frame >= 1.0 / self.options.display_rate {
+            self.last_frame = frame.time;
+            // A recording that cannot be written is reported by `finish`; the run itself goes on.
+            let _ = self.log_frame(frame);
+        }
+    }
+
+    fn on_event(&mut self, time: f64, event: &Event) {
+        let s = &self.stream;
+        s.set_duration_secs(paths::SIM_TIME, time);
+        let text = match event {
+            Event::ActionStarted { index, text } => format!("action {}: {text}", index + 1),
+            Event::ActionFinished { index, text, duration_s } => {
+                let path = std::mem::take(&mut self.path);
+                let _ = s.log(format!("{}/{index}", paths::TOOL_PATH), &LineStrips3D::new([path]).with_radii([0.002]));
+                format!("action {} done in {duration_s:.2} s: {text}", index + 1)
+            }
+            Event::PhaseStarted { index, phase } => format!("action {}: {phase:?}", index + 1),
+            Event::Grasped { object } => format!("grasped {object}"),
+            Event::GraspFailed { object, offset } => {
+                format!("grasp failed: {object} is not between the fingers (offset {offset:?} m in the tool frame)")
+            }
+            Event::Released { object } => format!("released {object}"),
+            Event::Disturbed { object, delta } => format!("{object} moved by {delta:?} m"),
+            Event::Monitor { dfa_state, accepting, labels } => {
+                format!(
+                    "monitor: DFA state {dfa_state}{} after [{}]",
+                    if *accepting { " (accepting)" } else { "" },
+                    labels.join(", ")
+                )
+            }
+            Event::TimedOut { index, text, phase } => format!("action {} ({text}) timed out in {phase:?}", index + 1),
+        };
+        let level = match event {
+            Event::GraspFailed { .. } | Event::TimedOut { .. } => "ERROR",
+            Event::PhaseStarted { .. } => "DEBUG",
+            _ => "INFO",
+        };
+        let _ = s.log(paths::LOG, &TextLog::new(text).with_level(level));
+    }
+
+    fn on_finish(&mut self, time: f64, observation: &Observation, kinematics: &KinematicsData) {
+        let _ = self.log_poses(time, observation, kinematics);
+    }
+}
