@@ -14,11 +14,16 @@
 //! | `plots/height_error`, `plots/min_clearance`, `plots/qp_solver_us`, `plots/joint_velocity/<j>` | scalars |
 //! | `log` | plan steps and events (grasp, release, monitor state, failures) |
 //!
+//! The recording carries a blueprint: the viewer opens on the 3D view beside the plots and the log.
+//!
 //! The file is written as `<out>.partial` and renamed to `<out>` by [`Recorder::finish`], so a file at `<out>` is
 //! always whole; a run that fails still finishes its recording.
 
 use std::path::{Path, PathBuf};
 
+use re_sdk::blueprint::{
+    Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial3DView, TextLogView, TimeSeriesView, Vertical,
+};
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use re_sdk_types::archetypes::{Boxes3D, Cylinders3D, LineStrips3D, Points3D, Scalars, TextLog, Transform3D};
 use re_sdk_types::components::FillMode;
@@ -102,6 +107,21 @@ fn transform(iso: &nalgebra::Isometry3<f64>) -> Transform3D {
     )
 }
 
+/// The layout the viewer opens on: the 3D scene beside the plots and the log.
+fn blueprint() -> Blueprint {
+    let plot = |name: &str, origin: &str| ContainerLike::from(TimeSeriesView::new(name).with_origin(origin));
+    Blueprint::new(Horizontal::new([
+        ContainerLike::from(Spatial3DView::new("scene").with_origin("/world")),
+        ContainerLike::from(Vertical::new([
+            plot("height error (m)", paths::HEIGHT_ERROR),
+            plot("smallest clearance (m)", paths::MIN_CLEARANCE),
+            plot("QP solve (µs)", paths::QP_SOLVER_US),
+            plot("joint velocities (rad/s)", paths::JOINT_VELOCITY),
+            ContainerLike::from(TextLogView::new("log").with_origin(paths::LOG)),
+        ])),
+    ]))
+}
+
 /// Checks that `out` can be written (creating its folder), before any work is done.
 pub fn check_writable(out: &Path) -> Result<(), Error> {
     let unwritable = |source| Error::Unwritable { path: out.to_owned(), source };
@@ -145,6 +165,7 @@ impl Recorder {
             joint_names: arm.joints.iter().map(|j| model.joint(*j).name.clone()).collect(),
         };
         recorder.log_static_scene(scene, model).map_err(|e| rerun_error(&e))?;
+        blueprint().send(&recorder.stream, BlueprintActivation::default()).map_err(|e| rerun_error(&e))?;
         Ok(recorder)
     }
 
