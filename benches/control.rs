@@ -6,12 +6,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ltl_twin::control::skills::{self, ObjectPose, Phase, SkillOptions, WorldView};
+use ltl_twin::control::skills::{self, Phase, SkillOptions, WorldView};
 use ltl_twin::control::{Controller, Target, qp};
 use ltl_twin::robot::{self, Arm, KinematicsData, RobotModel};
 use ltl_twin::scene::Scene;
 use ltl_twin::task::{Action, Location};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 struct Setup {
     model: RobotModel,
@@ -26,36 +25,20 @@ fn setup() -> Setup {
     let model = RobotModel::from_urdf(&scene.robot.urdf).unwrap();
     let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
     let arm = Arm::new(&model, &scene.robot.tool_frame, &tips).unwrap();
-    let mut q = vec![0.0; model.coordinate_count()];
-    for (c, &v) in arm.coordinates(&model).zip(&scene.robot.home) {
-        q[c] = v;
-    }
+    let q = arm.configuration(&model, &scene.robot.home);
     Setup { model, arm, scene, q }
 }
 
 fn data(s: &Setup) -> KinematicsData {
     let mut data = KinematicsData::new(&s.model);
-    let b = s.scene.robot.base;
-    data.world_from_root = Isometry3::from_parts(
-        Translation3::new(b[0], b[1], b[2]),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), s.scene.robot.yaw),
-    );
+    data.world_from_root = robot::mount_pose(s.scene.robot.base, s.scene.robot.yaw);
     robot::forward_kinematics(&s.model, &mut data, &s.q);
     data
 }
 
 /// Entering the person area on the right at transit height, three obstacle cylinders present.
 fn target(s: &Setup, data: &KinematicsData, controller: &Controller) -> Target {
-    let top = s.scene.table.top_height;
-    let objects: Vec<ObjectPose> = s
-        .scene
-        .objects()
-        .iter()
-        .map(|o| {
-            let r = s.scene.region(o.start);
-            ObjectPose { position: [r.centre[0], r.centre[1], top + o.size[2] / 2.0], yaw: 0.0 }
-        })
-        .collect();
+    let objects = skills::start_poses(&s.scene);
     let view = WorldView { scene: &s.scene, objects: &objects, held: None, hand_depth: controller.hand_depth(data) };
     let tool = data.world_from_link(s.arm.tool).translation.vector;
     let action = Action::Move { to: Location::Region(s.scene.find_region("pers_left").unwrap()) };

@@ -90,6 +90,18 @@ impl Default for SkillOptions {
     }
 }
 
+/// Every object resting at the centre of its start region, axis aligned (the scene as it starts).
+pub fn start_poses(scene: &Scene) -> Vec<ObjectPose> {
+    scene
+        .objects()
+        .iter()
+        .map(|o| {
+            let r = scene.region(o.start);
+            ObjectPose { position: [r.centre[0], r.centre[1], scene.table.top_height + o.size[2] / 2.0], yaw: 0.0 }
+        })
+        .collect()
+}
+
 /// The phases of an action.
 pub fn phases(action: &Action) -> &'static [Phase] {
     match action {

@@ -311,11 +311,7 @@ pub fn run<O: Observer>(
     }
     let sim = SimWorld::new(scene, model, arm, options.sim)?;
     let mut kinematics = KinematicsData::new(model);
-    let b = scene.robot.base;
-    kinematics.world_from_root = nalgebra::Isometry3::from_parts(
-        nalgebra::Translation3::new(b[0], b[1], b[2]),
-        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), scene.robot.yaw),
-    );
+    kinematics.world_from_root = robot::mount_pose(scene.robot.base, scene.robot.yaw);
     let mut l = Loop {
         scene,
         model,

@@ -10,6 +10,14 @@ use std::path::PathBuf;
 pub use kinematics::{KinematicsData, forward_kinematics, jacobian, jacobian_into, point_in_world};
 pub use model::{Joint, JointId, JointKind, Link, LinkId, LinkShape, RobotModel, Shape};
 
+/// The pose of a robot mounted at `position` and turned by `yaw` about the world's z axis.
+pub fn mount_pose(position: [f64; 3], yaw: f64) -> nalgebra::Isometry3<f64> {
+    nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(position[0], position[1], position[2]),
+        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), yaw),
+    )
+}
+
 /// Errors of reading a robot description.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -46,6 +54,15 @@ impl Arm {
             .filter(|j| model.joint(*j).coordinate.is_some() && !joints.contains(j))
             .collect();
         Ok(Arm { joints, tool, fingertips, gripper_joints })
+    }
+
+    /// A full configuration: `arm` for the arm joints (in [`Arm::joints`] order), zero for the others.
+    pub fn configuration(&self, model: &RobotModel, arm: &[f64]) -> Vec<f64> {
+        let mut q = vec![0.0; model.coordinate_count()];
+        for (c, &v) in self.coordinates(model).zip(arm) {
+            q[c] = v;
+        }
+        q
     }
 
     /// The arm joints' coordinates within a full configuration vector.

@@ -17,7 +17,7 @@
 
 use std::path::PathBuf;
 
-use ::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use ::nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
@@ -205,11 +205,7 @@ impl SimWorld {
         };
         let (mut urdf_robot, urdf) = UrdfRobot::from_file(&path, loader, None)
             .map_err(|e| Error::Urdf { path: path.clone(), message: format!("{e:#}") })?;
-        let base = scene.robot.base;
-        let world_from_root = Isometry3::from_parts(
-            Translation3::new(base[0], base[1], base[2]),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), scene.robot.yaw),
-        );
+        let world_from_root = robot::mount_pose(scene.robot.base, scene.robot.yaw);
         urdf_robot.append_transform(&convert::rapier_from_isometry(&world_from_root));
         let joint_names: Vec<String> =
             urdf_robot.joints.iter().map(|j| urdf.joints[j.urdf_joint_index].name.clone()).collect();
@@ -258,10 +254,7 @@ impl SimWorld {
                 link.ok_or_else(|| Error::MissingJoint { path: path.clone(), name: model.joints()[j].name.clone() })?;
         }
 
-        let mut q = vec![0.0; model.coordinate_count()];
-        for (c, &v) in arm.coordinates(model).zip(&scene.robot.home) {
-            q[c] = v;
-        }
+        let q = arm.configuration(model, &scene.robot.home);
         let mut kinematics = KinematicsData::new(model);
         kinematics.world_from_root = world_from_root;
         let mut sim = SimWorld {

@@ -7,7 +7,6 @@ use ltl_twin::control::{Controller, QpStatus, Target, Tick};
 use ltl_twin::robot::{self, Arm, KinematicsData, RobotModel};
 use ltl_twin::scene::{ObjectId, RegionId, Scene};
 use ltl_twin::task::{Action, Location};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 pub struct Rig {
     pub scene: Scene,
@@ -44,26 +43,10 @@ pub struct Run<'a> {
 impl<'a> Run<'a> {
     pub fn new(rig: &'a Rig) -> Run<'a> {
         let mut data = KinematicsData::new(&rig.model);
-        let base = rig.scene.robot.base;
-        data.world_from_root = Isometry3::from_parts(
-            Translation3::new(base[0], base[1], base[2]),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rig.scene.robot.yaw),
-        );
-        let mut q = vec![0.0; rig.model.coordinate_count()];
-        for (c, &v) in rig.arm.coordinates(&rig.model).zip(&rig.scene.robot.home) {
-            q[c] = v;
-        }
+        data.world_from_root = robot::mount_pose(rig.scene.robot.base, rig.scene.robot.yaw);
+        let q = rig.arm.configuration(&rig.model, &rig.scene.robot.home);
         robot::forward_kinematics(&rig.model, &mut data, &q);
-        let top = rig.scene.table.top_height;
-        let objects = rig
-            .scene
-            .objects()
-            .iter()
-            .map(|o| {
-                let r = rig.scene.region(o.start);
-                ObjectPose { position: [r.centre[0], r.centre[1], top + o.size[2] / 2.0], yaw: 0.0 }
-            })
-            .collect();
+        let objects = skills::start_poses(&rig.scene);
         Run {
             rig,
             controller: Controller::new(&rig.model, &rig.arm, &rig.scene).unwrap(),
