@@ -352,14 +352,13 @@ pub fn describe_error(error: &anyhow::Error) -> String {
 }
 
 /// Observers side by side: the recorder and the progress bar.
-struct Observers<'a> {
+struct Observers {
     recorder: Option<ltl_twin::record::Recorder>,
     progress: Option<indicatif::ProgressBar>,
     actions: usize,
-    _scene: &'a Scene,
 }
 
-impl episode::Observer for Observers<'_> {
+impl episode::Observer for Observers {
     fn on_tick(&mut self, frame: &episode::Frame) {
         if let Some(r) = &mut self.recorder {
             r.on_tick(frame);
@@ -377,6 +376,17 @@ impl episode::Observer for Observers<'_> {
         }
         if let (Some(p), episode::Event::ActionFinished { .. }) = (&self.progress, event) {
             p.inc(1);
+        }
+    }
+
+    fn on_finish(
+        &mut self,
+        time: f64,
+        observation: &ltl_twin::sim::Observation,
+        kinematics: &ltl_twin::robot::KinematicsData,
+    ) {
+        if let Some(r) = &mut self.recorder {
+            r.on_finish(time, observation, kinematics);
         }
     }
 }
@@ -435,7 +445,7 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
         );
         bar
     });
-    let mut observers = Observers { recorder, progress, actions: plan.actions.len(), _scene: &scene };
+    let mut observers = Observers { recorder, progress, actions: plan.actions.len() };
     let mut options = EpisodeOptions::for_scene(&scene);
     options.disturbances =
         args.nudge.iter().map(|n| parse_nudge(n, &scene, plan.actions.len())).collect::<Result<_>>()?;
