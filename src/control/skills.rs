@@ -18,17 +18,9 @@
 use nalgebra::Vector3;
 
 use super::controller::{Obstacle, Target, Tick};
+pub use crate::scene::ObjectPose;
 use crate::scene::{ObjectId, RegionId, Scene};
 use crate::task::{Action, Location};
-
-/// Where an object is, as observed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ObjectPose {
-    /// Centre of the cuboid (world).
-    pub position: [f64; 3],
-    /// Rotation about the world z axis (rad).
-    pub yaw: f64,
-}
 
 /// The object in the gripper and how it hangs.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -106,6 +106,15 @@ id_type!(
     LabelId
 );
 
+/// Where an object is: what the simulator observes and the controller's skills aim at.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ObjectPose {
+    /// Centre of the cuboid (world).
+    pub position: [f64; 3],
+    /// Rotation about the world z axis (rad).
+    pub yaw: f64,
+}
+
 /// An sRGB colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Colour(pub [u8; 3]);

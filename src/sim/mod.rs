@@ -21,10 +21,9 @@ use ::nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use crate::control::skills::ObjectPose;
 use crate::convert;
 use crate::robot::{self, Arm, KinematicsData, RobotModel};
-use crate::scene::{ObjectId, Scene};
+use crate::scene::{ObjectId, ObjectPose, Scene};
 
 /// Errors of building the world.
 #[derive(Debug, thiserror::Error)]
