@@ -27,10 +27,11 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 #[command(
     name = "ltl-twin",
     version,
-    about = "Plans pick-and-place tasks from co-safe LTL and runs them on a simulated JACO"
+    about = "Plans pick-and-place tasks from co-safe LTL and runs them on a simulated JACO",
+    after_help = "Without a command, ltl-twin runs the paper's Task 2 on the paper's scene (as `ltl-twin run`)."
 )]
 pub struct Cli {
-    /// Without a command: the paper's Task 2 (`specs/task2.toml`) as far as the pipeline goes.
+    /// Without a command: `run`, on the paper's Task 2 (`specs/task2.toml`) and scene.
     #[command(subcommand)]
     command: Option<Command>,
 }
