@@ -111,10 +111,10 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// `rerun rrd verify` (from tests/requirements.txt) accepts the file.
+/// `rerun rrd verify` (from tests/requirements.txt; run as `python3 -m rerun`, whatever the PATH) accepts the file.
 fn rerun_verifies(path: &std::path::Path) {
-    let out = std::process::Command::new("rerun")
-        .args(["rrd", "verify"])
+    let out = std::process::Command::new("python3")
+        .args(["-m", "rerun", "rrd", "verify"])
         .arg(path)
         .output()
         .expect("rerun is installed (tests/requirements.txt)");
