@@ -169,27 +169,24 @@ impl SimWorld {
         let mut objects = Vec::new();
         for o in scene.objects() {
             let r = scene.region(o.start);
-            let (_, body) = (
-                (),
-                world.insert(
-                    RigidBodyBuilder::dynamic()
-                        .translation(Vector::new(
-                            r.centre[0] as Real,
-                            r.centre[1] as Real,
-                            (t.top_height + o.size[2] / 2.0) as Real,
-                        ))
-                        .can_sleep(false),
-                    ColliderBuilder::cuboid(
-                        (o.size[0] / 2.0) as Real,
-                        (o.size[1] / 2.0) as Real,
-                        (o.size[2] / 2.0) as Real,
-                    )
-                    .mass(o.mass as Real)
-                    .friction(o.friction as Real)
-                    .collision_groups(groups(OBJECT_GROUP, STATIC_GROUP | ARM_GROUP | OBJECT_GROUP)),
-                ),
+            let (body, _) = world.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(Vector::new(
+                        r.centre[0] as Real,
+                        r.centre[1] as Real,
+                        (t.top_height + o.size[2] / 2.0) as Real,
+                    ))
+                    .can_sleep(false),
+                ColliderBuilder::cuboid(
+                    (o.size[0] / 2.0) as Real,
+                    (o.size[1] / 2.0) as Real,
+                    (o.size[2] / 2.0) as Real,
+                )
+                .mass(o.mass as Real)
+                .friction(o.friction as Real)
+                .collision_groups(groups(OBJECT_GROUP, STATIC_GROUP | ARM_GROUP | OBJECT_GROUP)),
             );
-            objects.push(body.0);
+            objects.push(body);
         }
 
         // The arm.
