@@ -9,9 +9,16 @@ use super::file::{ObjectFile, RegionFile, RobotFile, SceneFile, TableFile};
 use super::{Binding, Error, Scene, TaskSpec};
 use crate::ltl;
 
-/// A scene with `objects` cuboids and `regions` regions (`objects < regions ≤ 16`).
+/// A scene with `objects` cuboids and `regions` regions, each with its own label (`objects < regions ≤ 16`).
 pub fn scene(objects: usize, regions: usize) -> Result<Scene, Error> {
+    scene_with_labels(&(0..regions).collect::<Vec<_>>(), objects)
+}
+
+/// A scene whose region `i` is labelled `l{labels[i]}` (labels may repeat), with `objects` cuboids, object `i`
+/// starting in region `i` (`objects < labels.len() ≤ 16`).
+pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Error> {
     let path = Path::new("synthetic");
+    let regions = labels.len();
     if objects >= regions || regions > 16 {
         return Err(Error::BadValue {
             path: path.into(),
@@ -21,12 +28,14 @@ pub fn scene(objects: usize, regions: usize) -> Result<Scene, Error> {
     }
     let radius = 0.45;
     let spread = 160f64.to_radians();
-    let regions: Vec<RegionFile> = (0..regions)
-        .map(|i| {
+    let regions: Vec<RegionFile> = labels
+        .iter()
+        .enumerate()
+        .map(|(i, label)| {
             let angle = if regions == 1 { 0.0 } else { -spread / 2.0 + spread * i as f64 / (regions - 1) as f64 };
             RegionFile {
                 name: format!("r{i}"),
-                label: format!("l{i}"),
+                label: format!("l{label}"),
                 centre: [radius * angle.cos(), radius * angle.sin()],
                 size: [0.08, 0.08],
                 colour: "#808080".into(),

@@ -5,7 +5,7 @@
 use super::abstraction::{AbstractNode, Abstraction, ActionKind, Location};
 use super::plan::Plan;
 use crate::ltl::{CoSafe, semantics};
-use crate::scene::{Scene, TaskBindings};
+use crate::scene::{ObjectId, Scene, TaskBindings};
 
 /// Why a plan is wrong.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -92,6 +92,11 @@ fn check_node(scene: &Scene, node: &AbstractNode) -> Result<(), String> {
     Ok(())
 }
 
+/// Does every object but `object` keep its location from `a` to `b`?
+fn others_stay(scene: &Scene, a: &AbstractNode, b: &AbstractNode, object: ObjectId) -> bool {
+    scene.object_ids().filter(|&o| o != object).all(|o| a.object_location(o) == b.object_location(o))
+}
+
 /// The cost of a legal step, or why it is illegal.
 fn check_step(scene: &Scene, abstraction: &Abstraction, a: &AbstractNode, b: &AbstractNode) -> Result<f64, String> {
     use ActionKind::*;
@@ -114,9 +119,7 @@ fn check_step(scene: &Scene, abstraction: &Abstraction, a: &AbstractNode, b: &Ab
             if !stays || b.held != Some(object) || b.object_location(object) != Location::Transit {
                 return Err("a grasp must take the object lying here into the gripper".into());
             }
-            let others_stay =
-                scene.object_ids().filter(|&o| o != object).all(|o| a.object_location(o) == b.object_location(o));
-            if !others_stay {
+            if !others_stay(scene, a, b, object) {
                 return Err("a grasp must not move other objects".into());
             }
             Ok(scene.planner.grasp_cost)
@@ -133,9 +136,7 @@ fn check_step(scene: &Scene, abstraction: &Abstraction, a: &AbstractNode, b: &Ab
             if !stays || b.held.is_some() || b.object_location(object) != a.end_effector {
                 return Err("a place must leave the held object here".into());
             }
-            let others_stay =
-                scene.object_ids().filter(|&o| o != object).all(|o| a.object_location(o) == b.object_location(o));
-            if !others_stay {
+            if !others_stay(scene, a, b, object) {
                 return Err("a place must not move other objects".into());
             }
             Ok(scene.planner.place_cost)

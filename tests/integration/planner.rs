@@ -5,8 +5,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use ltl_twin::ltl::{self, Dfa, Letter, StateId, TranslateOptions};
-use ltl_twin::scene::file::{ObjectFile, RegionFile, RobotFile, SceneFile, TableFile};
-use ltl_twin::scene::{self, Binding, Scene, TaskBindings, TaskSpec};
+use ltl_twin::scene::{self, Binding, Scene, TaskBindings, TaskSpec, synthetic};
 use ltl_twin::task::{self, AbstractNode, Abstraction, Action, Location, PlanOptions, Search};
 use petgraph::graph::{Graph, NodeIndex};
 use proptest::prelude::*;
@@ -102,54 +101,9 @@ fn two_objects_that_must_share_a_single_region_label_have_no_plan() {
 // ---------------------------------------------------------------------------------------------------------------
 // Lazy search against brute force on small generated scenes.
 
-/// `regions` regions on an arc with the given label indices, `objects` cuboids starting in the first regions.
+/// Regions on an arc with the given label indices, `objects` cuboids starting in the first regions.
 fn small_scene(labels: &[usize], objects: usize) -> Scene {
-    let n = labels.len();
-    let regions = labels
-        .iter()
-        .enumerate()
-        .map(|(i, l)| {
-            let angle = -1.2 + 2.4 * i as f64 / (n - 1).max(1) as f64;
-            RegionFile {
-                name: format!("r{i}"),
-                label: format!("l{l}"),
-                centre: [0.4 * angle.cos(), 0.4 * angle.sin()],
-                size: [0.08, 0.08],
-                colour: "#808080".into(),
-            }
-        })
-        .collect();
-    let objects = (0..objects)
-        .map(|i| ObjectFile {
-            name: format!("o{i}"),
-            size: [0.04, 0.04, 0.04],
-            mass: 0.1,
-            colour: "#ff0000".into(),
-            start: format!("r{i}"),
-            friction: 0.8,
-        })
-        .collect();
-    let file = SceneFile {
-        name: Some("small".into()),
-        table: TableFile { top_height: 0.0, centre: [0.2, 0.0], size: [1.2, 1.2], thickness: 0.04 },
-        walls: vec![],
-        robot: RobotFile {
-            urdf: "x.urdf".into(),
-            base: [0.0, 0.0],
-            yaw: 0.0,
-            home: vec![],
-            reach: 0.6,
-            min_reach: 0.1,
-            tool_frame: "tool".into(),
-            fingertip_frames: vec![],
-        },
-        regions,
-        objects,
-        planner: Default::default(),
-        controller: Default::default(),
-        simulation: Default::default(),
-    };
-    Scene::from_file(file, Path::new("small")).unwrap()
+    synthetic::scene_with_labels(labels, objects).unwrap()
 }
 
 /// The letter of a node, recomputed from the scene (not the planner's labeller).
