@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Point3, RowDVector, Unit,
 
 use super::primitives::{Line, Plane};
 use super::qp::{self, QpOptions, QpStatus};
-use crate::robot::{self, Arm, JointKind, KinematicsData, LinkId, RobotModel};
+use crate::robot::{self, Arm, JointId, JointKind, KinematicsData, LinkId, RobotModel};
 use crate::scene::{ControllerParams, Scene};
 
 /// A vertical cylinder to stay out of while below its top (a non-manipulated object, Pereira & Adorno §IV).
@@ -115,7 +115,22 @@ pub struct Controller<'a> {
     walls: Vec<Plane>,
     points: Vec<ControlPoint>,
     pub qp_options: QpOptions,
+    /// Maximum speed of each arm joint, in [`Arm::joints`] order.
+    speed_limits: Vec<f64>,
     jacobian: Matrix6xX<f64>,
+}
+
+/// A link origin's position and its translation and rotation Jacobians for `joints`, computed in `buffer`.
+fn link_jacobian(
+    model: &RobotModel,
+    joints: &[JointId],
+    data: &KinematicsData,
+    link: LinkId,
+    buffer: &mut Matrix6xX<f64>,
+) -> (Point3<f64>, Matrix3xX<f64>, Matrix3xX<f64>) {
+    let point = Point3::from(data.world_from_link(link).translation.vector);
+    robot::jacobian_into(model, data, link, &point, joints, buffer);
+    (point, buffer.fixed_rows::<3>(0).into_owned(), buffer.fixed_rows::<3>(3).into_owned())
 }
 
 /// Radius of the arm's links around the points at their joint origins (m).
@@ -168,6 +183,7 @@ impl<'a> Controller<'a> {
             walls,
             points,
             qp_options: QpOptions::default(),
+            speed_limits: arm.joints.iter().map(|&j| model.joint(j).max_velocity).collect(),
             jacobian: Matrix6xX::zeros(arm.joints.len()),
         })
     }
@@ -184,13 +200,6 @@ impl<'a> Controller<'a> {
 
     pub fn gains(&self) -> &ControllerParams {
         &self.gains
-    }
-
-    /// Translation and rotation Jacobians of a link's origin, for the arm joints.
-    fn link_jacobian(&mut self, data: &KinematicsData, link: LinkId) -> (Point3<f64>, Matrix3xX<f64>, Matrix3xX<f64>) {
-        let point = Point3::from(data.world_from_link(link).translation.vector);
-        robot::jacobian_into(self.model, data, link, &point, &self.arm.joints, &mut self.jacobian);
-        (point, self.jacobian.fixed_rows::<3>(0).into_owned(), self.jacobian.fixed_rows::<3>(3).into_owned())
     }
 
     /// One tick at the configuration `data` holds (run [`robot::forward_kinematics`] first): the QP of
@@ -212,11 +221,12 @@ impl<'a> Controller<'a> {
     /// solution (velocities zero, status [`QpStatus::Failed`] until solved).
     pub fn problem(&mut self, data: &KinematicsData, target: &Target) -> (Problem, Tick) {
         let n = self.arm.joints.len();
-        let g = self.gains.clone();
+        let g = &self.gains;
         let eta_d = g.constraint_gain;
 
         // ---- Task rows: height, gripper down, optional yaw. ----
-        let (tool, tool_jt, tool_jr) = self.link_jacobian(data, self.arm.tool);
+        let (tool, tool_jt, tool_jr) =
+            link_jacobian(self.model, &self.arm.joints, data, self.arm.tool, &mut self.jacobian);
         let rotation = data.world_from_link(self.arm.tool).rotation;
         let approach = rotation * Vector3::z();
         let closing = rotation * Vector3::x();
@@ -262,10 +272,10 @@ impl<'a> Controller<'a> {
         };
         // Keep-out: −J_d q̇ ≤ η_d (d − d_safe); returns the clearance d − d_safe.
         // A row that no joint velocity within the speed limits can violate is left out: it changes nothing.
-        let speed_limits: Vec<f64> = self.arm.joints.iter().map(|&j| self.model.joint(j).max_velocity).collect();
+        let speed_limits = &self.speed_limits;
         let keep_out = |rows: &mut Vec<(RowDVector<f64>, f64)>, jd: RowDVector<f64>, d: f64, safe: f64| {
             let bound = eta_d * (d - safe);
-            let reachable: f64 = jd.iter().zip(&speed_limits).map(|(j, v)| j.abs() * v).sum();
+            let reachable: f64 = jd.iter().zip(speed_limits).map(|(j, v)| j.abs() * v).sum();
             if reachable > bound {
                 let mut row = RowDVector::zeros(n + 1);
                 row.columns_mut(0, n).copy_from(&(-jd));
@@ -273,8 +283,8 @@ impl<'a> Controller<'a> {
             }
             d - safe
         };
-        for point in self.points.clone() {
-            let (t, jt, _) = self.link_jacobian(data, point.link);
+        for point in &self.points {
+            let (t, jt, _) = link_jacobian(self.model, &self.arm.joints, data, point.link, &mut self.jacobian);
             let table_safe = g.table_clearance + point.radius;
             let clearance =
                 keep_out(&mut rows, self.table.distance_jacobian(&jt), self.table.signed_distance(&t), table_safe);

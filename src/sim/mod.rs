@@ -115,6 +115,8 @@ pub struct SimWorld {
     multibody: MultibodyJointHandle,
     /// The multibody link of each model coordinate.
     coordinate_links: Vec<usize>,
+    /// The gripper joints' coordinates, in [`Arm::gripper_joints`] order.
+    finger_coordinates: Vec<usize>,
     /// The hand's rigid body (the parent of grasp joints).
     hand: RigidBodyHandle,
     objects: Vec<RigidBodyHandle>,
@@ -260,6 +262,11 @@ impl SimWorld {
             options,
             multibody,
             coordinate_links,
+            finger_coordinates: arm
+                .gripper_joints
+                .iter()
+                .map(|j| model.joint(*j).coordinate.expect("gripper joints move"))
+                .collect(),
             hand,
             objects,
             object_sizes: scene.objects().iter().map(|o| o.size).collect(),
@@ -318,16 +325,14 @@ impl SimWorld {
     /// Advances the world by one physics step.
     pub fn step(&mut self) {
         let dt = self.options.physics_step;
-        for c in self.arm.coordinates(&self.model).collect::<Vec<_>>() {
-            self.q_target[c] += self.v_command[c] * dt;
-        }
-        for (i, j) in self.arm.gripper_joints.clone().iter().enumerate() {
-            let c = self.model.joint(*j).coordinate.expect("gripper joints move");
+        // Fingers move toward the gripper's goal at their speed; then every position target follows its velocity.
+        let max_step = self.options.finger_speed * dt;
+        for (i, &c) in self.finger_coordinates.iter().enumerate() {
             let goal = self.finger_goal(i);
-            let step = self.options.finger_speed * dt;
-            let delta = (goal - self.q_target[c]).clamp(-step, step);
-            self.q_target[c] += delta;
-            self.v_command[c] = delta / dt;
+            self.v_command[c] = (goal - self.q_target[c]).clamp(-max_step, max_step) / dt;
+        }
+        for (target, v) in self.q_target.iter_mut().zip(&self.v_command) {
+            *target += v * dt;
         }
         self.apply_motors();
         self.world.step();
@@ -355,10 +360,8 @@ impl SimWorld {
             })
             .collect();
         let object_speeds = self.objects.iter().map(|&h| self.world.bodies[h].linvel().length() as f64).collect();
-        let settled = self.arm.gripper_joints.iter().enumerate().all(|(i, j)| {
-            let c = self.model.joint(*j).coordinate.expect("gripper joints move");
-            (q[c] - self.finger_goal(i)).abs() < 0.05
-        });
+        let settled =
+            self.finger_coordinates.iter().enumerate().all(|(i, &c)| (q[c] - self.finger_goal(i)).abs() < 0.05);
         Observation {
             time: self.time,
             q,
