@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use ltl_twin::episode::{self, EpisodeOptions};
+use ltl_twin::episode::{self, EpisodeOptions, Outcome, Replanning};
 use ltl_twin::ltl::{self, Dfa, TranslateOptions, export};
 use ltl_twin::robot::{Arm, RobotModel};
 use ltl_twin::scene::{self, Scene, TaskBindings, TaskSpec};
@@ -65,10 +65,23 @@ struct RunArgs {
     /// Print the episode report as one JSON object instead of text.
     #[arg(long)]
     json: bool,
-    /// Move an object by hand as an action starts, to watch the run react: OBJECT@ACTION:DX,DY,DZ (ACTION counts
-    /// from 1, metres), e.g. `salad@5:0.03,0,0`. May be repeated.
+    /// Slide an object as an action starts, to watch the run react: OBJECT@ACTION:DX,DY,DZ (metres), e.g.
+    /// `salad@5:0.03,0,0`. Actions count from 1 over every action the run starts. May be repeated.
     #[arg(long, value_name = "OBJECT@ACTION:DX,DY,DZ")]
     nudge: Vec<String>,
+    /// A person sets OBJECT down at the centre of REGION as action ACTION starts, e.g. `salad@4:cool`. May be
+    /// repeated.
+    #[arg(long = "move", value_name = "OBJECT@ACTION:REGION")]
+    moves: Vec<String>,
+    /// The held cuboid slips from the gripper halfway through action ACTION (a carry). May be repeated.
+    #[arg(long = "drop", value_name = "ACTION")]
+    drops: Vec<String>,
+    /// Run the first plan open loop: no replanning when the world leaves it (for comparison).
+    #[arg(long)]
+    no_replan: bool,
+    /// At most this many replans per episode.
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    max_replans: usize,
 }
 
 #[derive(clap::Args, Debug)]
@@ -148,6 +161,10 @@ pub fn run(cli: &Cli) -> Result<ExitCode> {
             search: SearchArg::Dijkstra,
             json: false,
             nudge: Vec::new(),
+            moves: Vec::new(),
+            drops: Vec::new(),
+            no_replan: false,
+            max_replans: 8,
         }),
     }
 }
@@ -221,8 +238,8 @@ fn load_problem(
 
 fn location_name(scene: &Scene, location: Location) -> String {
     match location {
-        Location::Region(r) => scene.region(r).name.clone(),
         Location::Transit => "gripper".to_string(),
+        other => other.describe(scene),
     }
 }
 
@@ -230,8 +247,8 @@ fn action_json(scene: &Scene, action: &Action) -> serde_json::Value {
     let text = action.describe(scene);
     match *action {
         Action::Move { to } => json!({"kind": "move", "to": location_name(scene, to), "text": text}),
-        Action::Grasp { object, region } => json!({
-            "kind": "grasp", "object": scene.object(object).name, "region": scene.region(region).name, "text": text
+        Action::Grasp { object, at } => json!({
+            "kind": "grasp", "object": scene.object(object).name, "region": location_name(scene, at), "text": text
         }),
         Action::Carry { object, to } => json!({
             "kind": "carry", "object": scene.object(object).name, "to": location_name(scene, to), "text": text
@@ -392,23 +409,64 @@ impl episode::Observer for Observers {
     }
 }
 
-/// `OBJECT@ACTION:DX,DY,DZ` → a disturbance before action ACTION (1-based).
-fn parse_nudge(text: &str, scene: &Scene, actions: usize) -> Result<episode::Disturbance> {
-    let bad = || anyhow::anyhow!("--nudge `{text}`: expected OBJECT@ACTION:DX,DY,DZ, e.g. salad@5:0.03,0,0");
-    let (object, rest) = text.split_once('@').ok_or_else(bad)?;
-    let (action, delta) = rest.split_once(':').ok_or_else(bad)?;
-    let object = scene.find_object(object).ok_or_else(|| {
-        let known: Vec<&str> = scene.objects().iter().map(|o| o.name.as_str()).collect();
-        anyhow::anyhow!("--nudge `{text}`: the scene has no object `{object}` (objects: {})", known.join(", "))
-    })?;
-    let action: usize = action.parse().map_err(|_| bad())?;
-    if action == 0 || action > actions {
-        anyhow::bail!("--nudge `{text}`: the plan has actions 1 to {actions}");
+/// `ACTION` (1-based, as the user counts) → the 0-based action number.
+fn parse_action(flag: &str, text: &str, action: &str, usage: &str) -> Result<usize> {
+    match action.trim().parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n - 1),
+        _ => anyhow::bail!("{flag} `{text}`: `{action}` is not an action number (they count from 1); expected {usage}"),
     }
-    let values: Vec<f64> =
-        delta.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
-    let [dx, dy, dz] = values[..] else { return Err(bad()) };
-    Ok(episode::Disturbance { before_action: action - 1, object, delta: [dx, dy, dz] })
+}
+
+fn parse_object(flag: &str, text: &str, scene: &Scene, name: &str) -> Result<scene::ObjectId> {
+    scene.find_object(name).ok_or_else(|| {
+        let known: Vec<&str> = scene.objects().iter().map(|o| o.name.as_str()).collect();
+        anyhow::anyhow!("{flag} `{text}`: the scene has no object `{name}` (objects: {})", known.join(", "))
+    })
+}
+
+/// The interference flags of `run`, each parsed and checked against the plan before anything runs.
+fn parse_disturbances(args: &RunArgs, scene: &Scene, plan: &Plan) -> Result<Vec<episode::Disturbance>> {
+    use episode::{Disturbance, Interference};
+    let mut out = Vec::new();
+    const NUDGE: &str = "OBJECT@ACTION:DX,DY,DZ, e.g. salad@5:0.03,0,0";
+    for text in &args.nudge {
+        let bad = || anyhow::anyhow!("--nudge `{text}`: expected {NUDGE}");
+        let (object, rest) = text.split_once('@').ok_or_else(bad)?;
+        let (action, delta) = rest.split_once(':').ok_or_else(bad)?;
+        let object = parse_object("--nudge", text, scene, object)?;
+        let action = parse_action("--nudge", text, action, NUDGE)?;
+        let values: Vec<f64> =
+            delta.split(',').map(|v| v.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+        let [dx, dy, dz] = values[..] else { return Err(bad()) };
+        out.push((
+            "--nudge",
+            text,
+            Disturbance { action, interference: Interference::Nudge { object, delta: [dx, dy, dz] } },
+        ));
+    }
+    const MOVE: &str = "OBJECT@ACTION:REGION, e.g. salad@4:cool";
+    for text in &args.moves {
+        let bad = || anyhow::anyhow!("--move `{text}`: expected {MOVE}");
+        let (object, rest) = text.split_once('@').ok_or_else(bad)?;
+        let (action, region) = rest.split_once(':').ok_or_else(bad)?;
+        let object = parse_object("--move", text, scene, object)?;
+        let action = parse_action("--move", text, action, MOVE)?;
+        let region = scene.find_region(region).ok_or_else(|| {
+            let known: Vec<&str> = scene.regions().iter().map(|r| r.name.as_str()).collect();
+            anyhow::anyhow!("--move `{text}`: the scene has no region `{region}` (regions: {})", known.join(", "))
+        })?;
+        out.push(("--move", text, Disturbance { action, interference: Interference::Move { object, region } }));
+    }
+    for text in &args.drops {
+        let action = parse_action("--drop", text, text, "ACTION, e.g. --drop 6")?;
+        out.push(("--drop", text, Disturbance { action, interference: Interference::Drop }));
+    }
+    let disturbances: Vec<Disturbance> = out.iter().map(|(_, _, d)| *d).collect();
+    if let Err((i, reason)) = episode::check_all(scene, plan, &disturbances) {
+        let (flag, text, _) = out[i];
+        anyhow::bail!("{flag} `{text}`: {reason} (`ltl-twin plan` lists the plan's actions)");
+    }
+    Ok(disturbances)
 }
 
 fn run_episode(args: &RunArgs) -> Result<ExitCode> {
@@ -434,6 +492,10 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     };
     let planning_s = planning.elapsed().as_secs_f64();
     task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
+    let mut options = EpisodeOptions::for_scene(&scene);
+    options.disturbances = parse_disturbances(args, &scene, &plan)?;
+    options.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
+    options.clock = Some(Instant::now);
 
     let recorder = match &out {
         Some(out) => Some(ltl_twin::record::Recorder::create(out, &scene, &model, &arm, Default::default())?),
@@ -447,11 +509,9 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
         bar
     });
     let mut observers = Observers { recorder, progress, actions: plan.actions.len() };
-    let mut options = EpisodeOptions::for_scene(&scene);
-    options.disturbances =
-        args.nudge.iter().map(|n| parse_nudge(n, &scene, plan.actions.len())).collect::<Result<_>>()?;
     let started = Instant::now();
-    let report = episode::run(&scene, &model, &arm, &bindings, &dfa, &plan, &options, &mut observers)?;
+    let setup = episode::Setup { scene: &scene, model: &model, arm: &arm, bindings: &bindings, dfa: &dfa };
+    let report = episode::run(&setup, &plan, &options, &mut observers)?;
     let wall_s = started.elapsed().as_secs_f64();
     if let Some(p) = &observers.progress {
         p.finish_and_clear();
@@ -483,9 +543,26 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     }
     println!("task:      {} ({})", task.name, task.formula_text);
     println!("plan:      {} actions, planned in {:.1} ms", plan.actions.len(), planning_s * 1e3);
+    for i in &report.interferences {
+        match &i.skipped {
+            None => println!("interfered: action {} at {:.1} s: {}", i.action, i.time_s, i.text),
+            Some(why) => println!("skipped:   action {}: {} ({why})", i.action, i.text),
+        }
+    }
+    let mut replans = report.replans.iter().peekable();
+    while let Some(r) = replans.next_if(|r| r.after_action == 0) {
+        print_replan(r);
+    }
     for (i, a) in report.actions.iter().enumerate() {
-        let mark = if a.completed { "ok" } else { "FAILED" };
+        let mark = match (a.outcome, a.retried) {
+            (Outcome::Finished, false) => "ok".to_string(),
+            (Outcome::Finished, true) => "ok (grasp retried)".to_string(),
+            (outcome, _) => format!("{outcome:?}"),
+        };
         println!("  {:>2}. {:<32} {:>6.2} s  {mark}", i + 1, a.text, a.duration_s);
+        while let Some(r) = replans.next_if(|r| r.after_action == i + 1) {
+            print_replan(r);
+        }
     }
     println!("time:      {:.1} s simulated in {:.2} s wall, {:.0}x real time", report.sim_time_s, wall_s, rtf);
     println!(
@@ -509,8 +586,20 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
         );
     }
     match &report.failure {
-        None => println!("success:   every action finished and the monitor accepts"),
-        Some(why) => println!("FAILED:    {why}"),
+        None if report.replans.is_empty() => println!("success:   every action finished and the monitor accepts"),
+        None => println!("success:   the monitor accepts, after {} replans", report.replans.len()),
+        Some(why) => println!("FAILED:    {why} ({})", why.kind()),
     }
     Ok(code)
+}
+
+fn print_replan(r: &episode::Replan) {
+    let timing = r.planning_ms.map_or(String::new(), |ms| format!(" in {ms:.2} ms"));
+    println!(
+        "      replanned ({:?}) at {:.1} s{timing}: remaining cost {:.3} → {:.3}",
+        r.cause, r.time_s, r.old_remaining_cost, r.new_cost
+    );
+    for d in &r.differences {
+        println!("        {d}");
+    }
 }

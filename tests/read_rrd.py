@@ -1,4 +1,5 @@
-"""Reads an .rrd with Rerun's own reader and prints the last logged position of every object as JSON.
+"""Reads an .rrd with Rerun's own reader and prints, as JSON, the last logged position of every object
+(`positions`) and every text-log entry in time order (`log`, each `[level, text]`).
 
 Used by tests/integration/episode.rs; needs tests/requirements.txt.
 """
@@ -8,7 +9,10 @@ import sys
 
 from rerun.experimental import RrdReader
 
-frame = RrdReader(sys.argv[1]).store().stream().collect().reader(index="sim_time").to_pandas()
+store = RrdReader(sys.argv[1]).store()
+frame = store.stream().collect().reader(index="sim_time").to_pandas()
+# Several entries can share a simulated instant; the `event` sequence numbers them.
+events = store.stream().collect().reader(index="event").to_pandas()
 prefix = "/world/objects/"
 suffix = ":Transform3D:translation"
 positions = {}
@@ -17,4 +21,9 @@ for column in frame.columns:
         name = column[len(prefix) : -len(suffix)]
         last = frame[column].dropna().iloc[-1]
         positions[name] = [float(v) for v in last[0]]
-print(json.dumps(positions))
+log = []
+if "/log:TextLog:text" in events.columns:
+    for _, row in events[["/log:TextLog:text", "/log:TextLog:level"]].dropna().iterrows():
+        for text, level in zip(row["/log:TextLog:text"], row["/log:TextLog:level"]):
+            log.append([str(level), str(text)])
+print(json.dumps({"positions": positions, "log": log}))

@@ -3,7 +3,8 @@
 //!
 //! | action | phases |
 //! |---|---|
-//! | move / carry to a region | rise to transit height → enter the region's planes at transit height (a floor plane 2 cm below keeps the tool up) → descend |
+//! | move / carry to a region | rise to transit height → (via the transit point, only when the straight way would pass over the robot's base) → enter the region's planes at transit height (a floor plane 2 cm below keeps the tool up) → descend |
+//! | move to an object's spot (off every region) | the same, into a small square around the object |
 //! | move / carry to transit | rise to transit height |
 //! | grasp | close the gripper, holding still |
 //! | place | open the gripper, holding still |
@@ -19,7 +20,7 @@ use nalgebra::Vector3;
 
 use super::controller::{Obstacle, Target, Tick};
 pub use crate::scene::ObjectPose;
-use crate::scene::{ObjectId, RegionId, Scene};
+use crate::scene::{ObjectId, Scene};
 use crate::task::{Action, Location};
 
 /// The object in the gripper and how it hangs.
@@ -46,6 +47,8 @@ pub struct WorldView<'a> {
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
     Rise,
+    /// Pass over the transit point (`loc_inter`) at transit height.
+    Via,
     Enter,
     Descend,
     CloseGripper,
@@ -67,6 +70,11 @@ pub struct SkillOptions {
     pub obstacle_margin: f64,
     /// Height error that ends a rise or an entry (m). Default 0.01.
     pub transit_tolerance: f64,
+    /// A move goes via the transit point when its straight way would pass closer than the arm's `min_reach` plus
+    /// this to the base's axis (over the base the arm stalls) (m). Default 0.05.
+    pub via_margin: f64,
+    /// Half width of the square around the transit point a via passes through (m). Default 0.05.
+    pub via_window: f64,
 }
 
 impl Default for SkillOptions {
@@ -78,6 +86,8 @@ impl Default for SkillOptions {
             place_margin: 0.005,
             obstacle_margin: 0.01,
             transit_tolerance: 0.01,
+            via_margin: 0.05,
+            via_window: 0.05,
         }
     }
 }
@@ -85,11 +95,10 @@ impl Default for SkillOptions {
 /// Every object resting at the centre of its start region, axis aligned (the scene as it starts).
 pub fn start_poses(scene: &Scene) -> Vec<ObjectPose> {
     scene
-        .objects()
-        .iter()
+        .object_ids()
         .map(|o| {
-            let r = scene.region(o.start);
-            ObjectPose { position: [r.centre[0], r.centre[1], scene.table.top_height + o.size[2] / 2.0], yaw: 0.0 }
+            let r = scene.region(scene.object(o).start);
+            ObjectPose { position: [r.centre[0], r.centre[1], scene.resting_height(o)], yaw: 0.0 }
         })
         .collect()
 }
@@ -97,8 +106,9 @@ pub fn start_poses(scene: &Scene) -> Vec<ObjectPose> {
 /// The phases of an action.
 pub fn phases(action: &Action) -> &'static [Phase] {
     match action {
-        Action::Move { to: Location::Region(_) } | Action::Carry { to: Location::Region(_), .. } => {
-            &[Phase::Rise, Phase::Enter, Phase::Descend]
+        Action::Move { to: Location::Region(_) | Location::Spot(_) }
+        | Action::Carry { to: Location::Region(_) | Location::Spot(_), .. } => {
+            &[Phase::Rise, Phase::Via, Phase::Enter, Phase::Descend]
         }
         Action::Move { to: Location::Transit } | Action::Carry { to: Location::Transit, .. } => &[Phase::Rise],
         Action::Grasp { .. } => &[Phase::CloseGripper],
@@ -145,17 +155,32 @@ fn held_radius(view: &WorldView) -> f64 {
     view.held.map_or(0.0, |h| half_diagonal(&view.scene.object(h.object).size))
 }
 
-/// Where a move or carry to `region` ends: the region planes, the final height and the yaw.
+/// Where a move or carry to `to` (a region or a spot) ends: the area planes, the final height, the closing
+/// direction and the object to grasp.
 fn destination(
     view: &WorldView,
-    region: RegionId,
+    to: Location,
     options: &SkillOptions,
 ) -> ([f64; 4], f64, Option<Vector3<f64>>, Option<ObjectId>) {
     let scene = view.scene;
-    let r = scene.region(region);
     let top = scene.table.top_height;
     // The lowest the tool may go: fingertips at the table clearance, plus 4 mm for their swing while closing.
     let lowest = top + scene.controller.table_clearance + view.hand_depth + 0.004;
+    let grasp = |o: ObjectId| {
+        let pose = view.objects[o.index()];
+        let p = pose.position;
+        let w = options.grasp_window;
+        let area = [p[0] - w, p[1] - w, p[0] + w, p[1] + w];
+        let size = scene.object(o).size;
+        (area, (p[2] + options.grasp_offset).max(lowest), Some(short_axis(&size, pose.yaw)), Some(o))
+    };
+    let region = match to {
+        Location::Region(r) => r,
+        // A spot is entered only to grasp the object lying there (the abstraction's rule).
+        Location::Spot(o) => return grasp(o),
+        Location::Transit => unreachable!("moves to transit have no destination phases"),
+    };
+    let r = scene.region(region);
     match view.held {
         Some(held) => {
             let size = scene.object(held.object).size;
@@ -174,14 +199,7 @@ fn destination(
                 r.contains_xy([p[0], p[1]])
             });
             match here {
-                Some(o) => {
-                    let pose = view.objects[o.index()];
-                    let p = pose.position;
-                    let w = options.grasp_window;
-                    let area = [p[0] - w, p[1] - w, p[0] + w, p[1] + w];
-                    let size = scene.object(o).size;
-                    (area, (p[2] + options.grasp_offset).max(lowest), Some(short_axis(&size, pose.yaw)), Some(o))
-                }
+                Some(o) => grasp(o),
                 None => {
                     let (hx, hy) = (r.size[0] / 4.0, r.size[1] / 4.0);
                     let area = [r.centre[0] - hx, r.centre[1] - hy, r.centre[0] + hx, r.centre[1] + hy];
@@ -194,13 +212,13 @@ fn destination(
 
 /// The controller target of `phase` of `action` in the observed world; `tool` is the tool's current position.
 pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], options: &SkillOptions) -> Target {
-    let destination_region = match action {
-        Action::Move { to: Location::Region(r) } | Action::Carry { to: Location::Region(r), .. } => Some(*r),
+    let going_to = match action {
+        Action::Move { to } | Action::Carry { to, .. } if *to != Location::Transit => Some(*to),
         _ => None,
     };
-    match (phase, destination_region) {
-        (Phase::Enter | Phase::Descend, Some(region)) => {
-            let (area, height, closing, grasped) = destination(view, region, options);
+    match (phase, going_to) {
+        (Phase::Enter | Phase::Descend, Some(to)) => {
+            let (area, height, closing, grasped) = destination(view, to, options);
             let transit = transit_height(view.scene);
             let (height, floor) = if phase == Phase::Enter { (transit, Some(transit - 0.02)) } else { (height, None) };
             Target {
@@ -212,36 +230,75 @@ pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], o
                 held_radius: held_radius(view),
             }
         }
-        (Phase::Rise, _) | (Phase::Enter | Phase::Descend, None) => {
-            // Rising leaves straight up: an object the tool is over (it was just at it) is no obstacle now.
-            let mut all = obstacles(view, None, options);
-            all.retain(|o| (o.centre[0] - tool[0]).hypot(o.centre[1] - tool[1]) > o.radius);
+        (Phase::Via, _) => {
+            let t = view.scene.planner.transit;
+            let w = options.via_window;
+            let height = transit_height(view.scene);
             Target {
-                height: transit_height(view.scene),
-                region: None,
+                height,
+                floor: Some(height - 0.02),
+                region: Some([t[0] - w, t[1] - w, t[0] + w, t[1] + w]),
                 closing_direction: None,
-                obstacles: all,
+                obstacles: obstacles(view, None, options),
                 held_radius: held_radius(view),
-                floor: None,
             }
         }
-        (Phase::CloseGripper | Phase::OpenGripper, _) => {
-            // Hold still where the gripper acts; the object under it is not an obstacle.
-            let w = options.grasp_window;
-            let under = match action {
-                Action::Grasp { object, .. } | Action::Place { object, .. } => Some(*object),
-                _ => None,
-            };
-            Target {
-                height: tool[2],
-                region: Some([tool[0] - w, tool[1] - w, tool[0] + w, tool[1] + w]),
-                closing_direction: None,
-                obstacles: obstacles(view, under, options),
-                held_radius: held_radius(view),
-                floor: None,
-            }
-        }
+        (Phase::Rise, _) | (Phase::Enter | Phase::Descend, None) => Target {
+            height: transit_height(view.scene),
+            region: None,
+            closing_direction: None,
+            obstacles: obstacles_beside(view, tool, options),
+            held_radius: held_radius(view),
+            floor: None,
+        },
+        (Phase::CloseGripper | Phase::OpenGripper, _) => hold_still(view, tool, options),
     }
+}
+
+/// Every obstacle but those the tool is over: rising leaves them straight up, holding still goes nowhere near
+/// them (the object being grasped or placed, one that just fell from the gripper).
+fn obstacles_beside(view: &WorldView, tool: [f64; 3], options: &SkillOptions) -> Vec<Obstacle> {
+    let mut all = obstacles(view, None, options);
+    all.retain(|o| (o.centre[0] - tool[0]).hypot(o.centre[1] - tool[1]) > o.radius);
+    all
+}
+
+/// Keep the tool where it is (`tool`), e.g. while the gripper acts or the world settles.
+pub fn hold_still(view: &WorldView, tool: [f64; 3], options: &SkillOptions) -> Target {
+    let w = options.grasp_window;
+    Target {
+        height: tool[2],
+        region: Some([tool[0] - w, tool[1] - w, tool[0] + w, tool[1] + w]),
+        closing_direction: None,
+        obstacles: obstacles_beside(view, tool, options),
+        held_radius: held_radius(view),
+        floor: None,
+    }
+}
+
+/// Is `phase` of `action` needed from where the tool is now? Every phase is, but a via only when the straight
+/// horizontal way from the tool to the destination passes closer than `min_reach + via_margin` to the base.
+pub fn phase_needed(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], options: &SkillOptions) -> bool {
+    let to = match (phase, action) {
+        (Phase::Via, Action::Move { to } | Action::Carry { to, .. }) => *to,
+        (Phase::Via, _) => return false,
+        _ => return true,
+    };
+    let scene = view.scene;
+    let goal = match to {
+        Location::Region(r) => scene.region(r).centre,
+        Location::Spot(o) => {
+            let p = view.objects[o.index()].position;
+            [p[0], p[1]]
+        }
+        Location::Transit => return false,
+    };
+    let base = scene.robot.base;
+    let (a, d) = ([tool[0] - base[0], tool[1] - base[1]], [goal[0] - tool[0], goal[1] - tool[1]]);
+    let length2 = d[0] * d[0] + d[1] * d[1];
+    let t = if length2 > 0.0 { (-(a[0] * d[0] + a[1] * d[1]) / length2).clamp(0.0, 1.0) } else { 0.0 };
+    let closest = (a[0] + t * d[0]).hypot(a[1] + t * d[1]);
+    closest < scene.robot.min_reach + options.via_margin
 }
 
 /// Has the arm finished `phase`? Motion phases end within tolerance (and at rest for the descent); gripper phases
@@ -252,7 +309,9 @@ pub fn phase_done(phase: Phase, tick: &Tick, scene: &Scene, options: &SkillOptio
     let upright = tick.tilt < g.orientation_tolerance;
     match phase {
         Phase::Rise => tick.height_error.abs() < options.transit_tolerance && upright,
-        Phase::Enter => tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright,
+        Phase::Via | Phase::Enter => {
+            tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright
+        }
         Phase::Descend => {
             tick.height_error.abs() < g.position_tolerance
                 && tick.region_excess <= 0.0

@@ -1,24 +1,48 @@
-//! An episode: the loop that executes a plan in the physics twin (Pereira & Adorno §V).
+//! An episode: a plan executed in the physics twin, closed at the task level by a runtime monitor and replanning
+//! (Pereira & Adorno §V for the motion level; the task-level loop is ours).
 //!
 //! ```text
-//! for each plan action, for each of its skill phases, every control period T:
-//!     observe the world → forward kinematics → target from the *observed* object poses → QP → joint velocities
-//!     → T / physics_step physics steps → observers
+//! plan from the observed start
+//! loop:
+//!     accepting?  → success            rejecting sink? → the task can no longer be met
+//!     execute the next action: for each of its skill phases, every control period T:
+//!         observe → forward kinematics → target from the *observed* object poses → QP → joint velocities
+//!         → T / physics_step physics steps → observers
+//!     a missed grasp whose object still lies where planned is retried once, from a fresh approach
+//!     let the world settle; observe the abstract state (node, monitor's DFA state)
+//!     on the plan's expected (node, DFA state)?  → next action
+//!     otherwise (the world left the plan, a grasp missed, the held object slipped)
+//!         → replan from the observed node and the monitor's DFA state (at most `limit` times)
 //! ```
 //!
+//! [`Episode`] owns the world, the controller, the held object, the monitor and the statistics; it executes one
+//! action at a time ([`Episode::execute`]) and says where the world stands ([`Episode::observed_state`]). [`run`]
+//! is the loop above. The observed abstract state comes from [`observe`]; the monitor is [`monitor`].
 //! Grasp phases close the gripper and then attach the cuboid if it lies between the fingers; place phases release
-//! it and open. After each action a **runtime monitor** labels the observed geometry (an object is at a region
-//! when it rests, not attached, with its centre inside the footprint) and steps the task's DFA once per plan node
-//! the action covered. The episode succeeds only if every action finished before its timeout and the monitor
-//! accepts at the end. Outcomes are values in the [`EpisodeReport`]; errors are reserved for bad input.
+//! it and open. Outcomes are values in the [`EpisodeReport`] (typed [`Failure`]s); errors are reserved for bad
+//! input. With [`Replanning::Off`] the episode runs its first plan open loop, as the paper does.
+
+mod interference;
+pub mod monitor;
+pub mod observe;
+mod report;
+
+use std::time::Instant;
+
+pub use interference::{Disturbance, Foresight, Interference, check_all};
+pub use monitor::Monitor;
+pub use observe::{ObservedState, RestOptions};
+pub use report::{
+    ActionReport, EpisodeReport, Failure, FinalObject, InterferenceRecord, Outcome, QpStats, Replan, ReplanCause,
+};
 
 use crate::control::skills::{self, Held, Phase, SkillOptions, WorldView};
 use crate::control::{Controller, QpStatus, Target, Tick};
-use crate::ltl::{Dfa, Letter, StateId};
+use crate::ltl::{Dfa, StateId};
 use crate::robot::{self, Arm, KinematicsData, RobotModel};
-use crate::scene::{ObjectId, Scene, TaskBindings};
+use crate::scene::{ObjectId, ObjectPose, Scene, TaskBindings};
 use crate::sim::{GraspOutcome, GripperCommand, Observation, SimOptions, SimWorld};
-use crate::task::{Action, Plan};
+use crate::task::{self, Action, Labeller, Location, Plan, PlanOptions, Search, Start};
 
 /// Errors of setting an episode up (bad input); what happens during the run is in the report.
 #[derive(Debug, thiserror::Error)]
@@ -31,19 +55,20 @@ pub enum Error {
     Timing { control: f64, physics: f64 },
     #[error("proposition `{0}` of the DFA has no binding")]
     Unbound(String),
+    #[error("the interference in action {}: {reason}", action + 1)]
+    Interference { action: usize, reason: String },
 }
 
-/// An object moved by hand at the start of an action (to show and test that execution follows observations).
-#[derive(Clone, Copy, Debug)]
-pub struct Disturbance {
-    /// Index into the plan's actions.
-    pub before_action: usize,
-    pub object: ObjectId,
-    /// Displacement (m).
-    pub delta: [f64; 3],
+/// Whether the episode replans when the world leaves its plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Replanning {
+    /// Run the first plan open loop (the paper's behaviour); a missed grasp or a lost object ends the episode.
+    Off,
+    /// Replan at most `limit` times.
+    On { limit: usize },
 }
 
-/// Options of [`run`].
+/// Options of an episode. Defaults are stated per field.
 #[derive(Clone, Debug)]
 pub struct EpisodeOptions {
     /// Control period (s). Default: the scene's `simulation.control_period`.
@@ -54,8 +79,19 @@ pub struct EpisodeOptions {
     pub action_timeout: f64,
     /// Simulated time to let a released cuboid settle (s). Default 0.3.
     pub settle_time: f64,
+    /// Longest the episode waits for every object to come to rest before it observes (s). Default 3.
+    pub settle_timeout: f64,
+    /// When an observed object rests. Default [`RestOptions::default`].
+    pub rest: RestOptions,
     /// Default none.
     pub disturbances: Vec<Disturbance>,
+    /// Default `On { limit: 8 }`.
+    pub replanning: Replanning,
+    /// The search of replans. Default A* (the same cost as Dijkstra, a fraction of the nodes).
+    pub search: Search,
+    /// A monotonic clock for measuring replanning time; the library reads no clock of its own. Default none
+    /// (`planning_ms` is then absent).
+    pub clock: Option<fn() -> Instant>,
 }
 
 impl EpisodeOptions {
@@ -66,12 +102,27 @@ impl EpisodeOptions {
             skills: SkillOptions::default(),
             action_timeout: 40.0,
             settle_time: 0.3,
+            settle_timeout: 3.0,
+            rest: RestOptions::default(),
             disturbances: Vec::new(),
+            replanning: Replanning::On { limit: 8 },
+            search: Search::AStar,
+            clock: None,
         }
     }
 }
 
-/// Something that happened, for logs and recordings.
+/// The immutable models an episode runs on, shared by reference.
+#[derive(Clone, Copy)]
+pub struct Setup<'a> {
+    pub scene: &'a Scene,
+    pub model: &'a RobotModel,
+    pub arm: &'a Arm,
+    pub bindings: &'a TaskBindings,
+    pub dfa: &'a Dfa,
+}
+
+/// Something that happened, for logs and recordings. `index` is the action's number, from 0.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum Event {
@@ -80,10 +131,15 @@ pub enum Event {
     PhaseStarted { index: usize, phase: Phase },
     Grasped { object: String },
     GraspFailed { object: String, offset: [f64; 3] },
+    GraspRetried { object: String },
     Released { object: String },
-    Disturbed { object: String, delta: [f64; 3] },
-    Monitor { dfa_state: u32, accepting: bool, labels: Vec<String> },
+    ObjectLost { object: String },
+    Interfered { index: usize, text: String },
+    InterferenceSkipped { index: usize, text: String, reason: String },
+    Monitor { dfa_state: StateId, accepting: bool, labels: Vec<String> },
+    Replanned(Replan),
     TimedOut { index: usize, text: String, phase: Phase },
+    Failed { kind: &'static str, text: String },
 }
 
 /// One control tick, as observers see it.
@@ -113,173 +169,248 @@ impl Observer for NoObserver {
     fn on_event(&mut self, _: f64, _: &Event) {}
 }
 
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct ActionReport {
-    pub text: String,
-    pub completed: bool,
-    pub duration_s: f64,
+/// How [`Episode::execute`] ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ActionOutcome {
+    Finished,
+    TimedOut {
+        phase: Phase,
+    },
+    /// The cuboid was not between the fingers; `offset` is its centre in the tool frame (m).
+    GraspMissed {
+        object: ObjectId,
+        offset: [f64; 3],
+    },
+    /// The held cuboid left the gripper.
+    ObjectLost {
+        object: ObjectId,
+    },
 }
 
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct FinalObject {
-    pub name: String,
-    /// The region it rests in, if any.
-    pub region: Option<String>,
-    pub position: [f64; 3],
-    pub yaw: f64,
+/// What one control tick aims at.
+#[derive(Clone, Copy)]
+enum Goal<'b> {
+    Phase(Phase, &'b Action),
+    /// Keep the tool where it is, e.g. while the world settles.
+    HoldStill,
 }
 
-#[derive(Clone, Debug, Default, serde::Serialize)]
-pub struct QpStats {
-    pub ticks: usize,
-    pub solved: usize,
-    pub infeasible: usize,
-    pub failed: usize,
-    pub mean_iterations: f64,
-    /// Clarabel's own timing (setup and solve).
-    pub mean_solver_time_us: f64,
-    pub max_solver_time_us: f64,
+enum PhaseEnd {
+    Done,
+    TimedOut,
+    Lost(ObjectId),
 }
 
-/// What an episode did.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct EpisodeReport {
-    /// Every action completed and the monitor accepts.
-    pub success: bool,
-    /// The runtime monitor's DFA accepts the observed label trace.
-    pub accepted: bool,
-    /// Why it failed, when it did.
-    pub failure: Option<String>,
-    pub actions: Vec<ActionReport>,
-    /// The labels observed after each plan node, as the monitor read them.
-    pub observed_trace: Vec<Vec<String>>,
-    pub dfa_states: Vec<u32>,
-    pub final_objects: Vec<FinalObject>,
-    /// Smallest safety clearance over the run (m).
-    pub min_constraint_distance_m: f64,
-    pub qp: QpStats,
-    pub sim_time_s: f64,
-}
-
-/// The region each object rests in (centre inside the footprint, not attached, slow, on the table).
-fn resting_regions(scene: &Scene, obs: &Observation) -> Vec<Option<crate::scene::RegionId>> {
-    scene
-        .object_ids()
-        .map(|o| {
-            let pose = obs.objects[o.index()];
-            let resting_height = scene.table.top_height + scene.object(o).size[2] / 2.0;
-            let resting = obs.attached != Some(o)
-                && obs.object_speeds[o.index()] < 0.05
-                && (pose.position[2] - resting_height).abs() < 0.01;
-            resting.then(|| scene.region_at([pose.position[0], pose.position[1]])).flatten()
-        })
-        .collect()
-}
-
-/// `L(observed world)` over the DFA's propositions, and their names.
-fn observed_letter(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, obs: &Observation) -> (Letter, Vec<String>) {
-    let regions = resting_regions(scene, obs);
-    let mut bits = 0;
-    let mut names = Vec::new();
-    for (i, name) in dfa.propositions().iter().enumerate() {
-        let Some(p) = bindings.get(name) else { continue };
-        if regions[p.object.index()].is_some_and(|r| scene.region(r).label == p.label) {
-            bits |= 1 << i;
-            names.push(name.clone());
-        }
-    }
-    (Letter(bits), names)
-}
-
-struct Loop<'a, O: Observer> {
-    scene: &'a Scene,
-    model: &'a RobotModel,
-    arm: &'a Arm,
-    options: &'a EpisodeOptions,
-    sim: SimWorld,
-    controller: Controller<'a>,
-    kinematics: KinematicsData,
-    observer: &'a mut O,
-    held: Option<Held>,
-    substeps: usize,
+#[derive(Default)]
+struct Stats {
     min_clearance: f64,
     qp: QpStats,
     iterations: u64,
     solver_time: f64,
 }
 
-enum PhaseEnd {
-    Done,
-    TimedOut,
+/// The world, the controller and the monitor of one episode (module docs). Owned by the episode loop.
+pub struct Episode<'a, O: Observer> {
+    setup: Setup<'a>,
+    options: &'a EpisodeOptions,
+    sim: SimWorld,
+    controller: Controller<'a>,
+    kinematics: KinematicsData,
+    observer: &'a mut O,
+    labeller: Labeller,
+    monitor: Monitor<'a>,
+    held: Option<Held>,
+    /// Where the hand is, in the abstraction's terms.
+    end_effector: Location,
+    substeps: usize,
+    stats: Stats,
+    actions: Vec<ActionReport>,
+    interferences: Vec<InterferenceRecord>,
 }
 
-impl<'a, O: Observer> Loop<'a, O> {
-    fn tool(&self) -> [f64; 3] {
-        self.kinematics.world_from_link(self.arm.tool).translation.vector.into()
+/// The location an action leaves the hand at.
+fn destination(action: &Action) -> Location {
+    match *action {
+        Action::Move { to } | Action::Carry { to, .. } => to,
+        Action::Grasp { at, .. } => at,
+        Action::Place { region, .. } => Location::Region(region),
+    }
+}
+
+impl<'a, O: Observer> Episode<'a, O> {
+    /// A new twin of the scene with the arm at home; the monitor has read nothing yet.
+    pub fn new(setup: Setup<'a>, options: &'a EpisodeOptions, observer: &'a mut O) -> Result<Self, Error> {
+        let ratio = options.control_period / options.sim.physics_step;
+        let substeps = ratio.round() as usize;
+        if substeps == 0 || (ratio - substeps as f64).abs() > 1e-6 {
+            return Err(Error::Timing { control: options.control_period, physics: options.sim.physics_step });
+        }
+        let labeller = Labeller::new(setup.scene, setup.bindings, setup.dfa).map_err(|e| match e {
+            task::Error::UnboundProposition { name } => Error::Unbound(name),
+            other => Error::Unbound(other.to_string()),
+        })?;
+        let sim = SimWorld::new(setup.scene, setup.model, setup.arm, options.sim)?;
+        let mut kinematics = KinematicsData::new(setup.model);
+        kinematics.world_from_root = robot::mount_pose(setup.scene.robot.base, setup.scene.robot.yaw);
+        Ok(Episode {
+            setup,
+            options,
+            sim,
+            controller: Controller::new(setup.model, setup.arm, setup.scene)?,
+            kinematics,
+            observer,
+            labeller,
+            monitor: Monitor::new(setup.dfa),
+            held: None,
+            end_effector: Location::Transit,
+            substeps,
+            stats: Stats { min_clearance: f64::INFINITY, ..Stats::default() },
+            actions: Vec::new(),
+            interferences: Vec::new(),
+        })
     }
 
-    /// One control period under `phase` of `action`; returns the tick and the observation it acted on.
-    fn tick(&mut self, action: &Action, index: usize, phase: Phase) -> (Tick, Observation) {
+    pub fn monitor(&self) -> &Monitor<'a> {
+        &self.monitor
+    }
+
+    /// The abstract state of the world as observed now, and the monitor's DFA state.
+    pub fn observed_state(&self) -> (ObservedState<'a>, StateId) {
+        let obs = self.sim.observe();
+        (observe::observed_state(self.setup.scene, &obs, self.end_effector, &self.options.rest), self.monitor.state())
+    }
+
+    /// The monitor reads the observed world's label `times` times (module docs of [`monitor`]).
+    pub fn read(&mut self, times: usize) -> StateId {
+        let (observed, _) = self.observed_state();
+        let letter = self.labeller.letter(&observed.node);
+        let z = self.monitor.read(letter, times);
+        let event =
+            Event::Monitor { dfa_state: z, accepting: self.monitor.accepting(), labels: self.monitor.names(letter) };
+        self.event(&event);
+        z
+    }
+
+    fn event(&mut self, event: &Event) {
+        let record = |index: &usize, text: &String, skipped: Option<String>| InterferenceRecord {
+            action: index + 1,
+            text: text.clone(),
+            time_s: self.sim.time(),
+            skipped,
+        };
+        match event {
+            Event::Interfered { index, text } => self.interferences.push(record(index, text, None)),
+            Event::InterferenceSkipped { index, text, reason } => {
+                self.interferences.push(record(index, text, Some(reason.clone())))
+            }
+            _ => {}
+        }
+        self.observer.on_event(self.sim.time(), event);
+    }
+
+    fn tool(&self) -> [f64; 3] {
+        self.kinematics.world_from_link(self.setup.arm.tool).translation.vector.into()
+    }
+
+    /// One control period toward `goal`; returns the target, the tick and the observation it acted on.
+    fn tick(&mut self, goal: Goal, number: usize) -> (Target, Tick, Observation) {
+        let (model, arm) = (self.setup.model, self.setup.arm);
         let obs = self.sim.observe();
         // The hand reaches deepest either as it is or with the fingers closed: descend no lower than both allow,
         // so that closing the fingers (which the QP does not steer) keeps the fingertips off the table.
         let mut closed = obs.q.clone();
-        for (i, j) in self.arm.gripper_joints.iter().enumerate() {
-            closed[self.model.joint(*j).coordinate.expect("gripper joints move")] =
-                self.options.sim.finger_closed[i % 2];
+        for (i, j) in arm.gripper_joints.iter().enumerate() {
+            closed[model.joint(*j).coordinate.expect("gripper joints move")] = self.options.sim.finger_closed[i % 2];
         }
-        robot::forward_kinematics(self.model, &mut self.kinematics, &closed);
+        robot::forward_kinematics(model, &mut self.kinematics, &closed);
         let closed_depth = self.controller.hand_depth(&self.kinematics);
-        robot::forward_kinematics(self.model, &mut self.kinematics, &obs.q);
+        robot::forward_kinematics(model, &mut self.kinematics, &obs.q);
         let view = WorldView {
-            scene: self.scene,
+            scene: self.setup.scene,
             objects: &obs.objects,
             held: self.held,
             hand_depth: self.controller.hand_depth(&self.kinematics).max(closed_depth),
         };
-        let target = skills::target(phase, action, &view, self.tool(), &self.options.skills);
+        let (target, phase) = match goal {
+            Goal::Phase(phase, action) => {
+                (skills::target(phase, action, &view, self.tool(), &self.options.skills), phase)
+            }
+            Goal::HoldStill => (skills::hold_still(&view, self.tool(), &self.options.skills), Phase::OpenGripper),
+        };
         let tick = self.controller.step(&self.kinematics, &target);
         self.sim.command(&tick.velocities);
         for _ in 0..self.substeps {
             self.sim.step();
         }
-        self.min_clearance = self.min_clearance.min(tick.min_clearance);
-        self.qp.ticks += 1;
+        let s = &mut self.stats;
+        s.min_clearance = s.min_clearance.min(tick.min_clearance);
+        s.qp.ticks += 1;
         match tick.status {
-            QpStatus::Solved => self.qp.solved += 1,
-            QpStatus::Infeasible => self.qp.infeasible += 1,
-            QpStatus::Failed => self.qp.failed += 1,
+            QpStatus::Solved => s.qp.solved += 1,
+            QpStatus::Infeasible => s.qp.infeasible += 1,
+            QpStatus::Failed => s.qp.failed += 1,
         }
-        self.iterations += tick.iterations as u64;
-        self.solver_time += tick.solver_time_s;
-        self.qp.max_solver_time_us = self.qp.max_solver_time_us.max(tick.solver_time_s * 1e6);
+        s.iterations += tick.iterations as u64;
+        s.solver_time += tick.solver_time_s;
+        s.qp.max_solver_time_us = s.qp.max_solver_time_us.max(tick.solver_time_s * 1e6);
         let frame = Frame {
             time: self.sim.time(),
             observation: &obs,
             kinematics: &self.kinematics,
             target: &target,
             tick: &tick,
-            action: index,
+            action: number,
             phase,
         };
         self.observer.on_tick(&frame);
-        (tick, obs)
+        (target, tick, obs)
     }
 
-    fn run_phase(&mut self, action: &Action, index: usize, phase: Phase, deadline: f64) -> PhaseEnd {
-        self.observer.on_event(self.sim.time(), &Event::PhaseStarted { index, phase });
+    /// Runs `phase` of `action` until it is done, the deadline passes, or the held object is lost; with
+    /// `drop_halfway`, the held cuboid is released once the tool has covered half the distance to the phase's goal.
+    fn run_phase(
+        &mut self,
+        action: &Action,
+        number: usize,
+        phase: Phase,
+        deadline: f64,
+        drop_halfway: bool,
+    ) -> PhaseEnd {
+        self.event(&Event::PhaseStarted { index: number, phase });
         match phase {
             Phase::CloseGripper => self.sim.set_gripper(GripperCommand::Close),
             Phase::OpenGripper => {
+                // Letting go on purpose: the cuboid is no longer held, so its leaving is no loss.
+                self.held = None;
                 self.sim.release();
                 self.sim.set_gripper(GripperCommand::Open);
             }
             _ => {}
         }
+        let mut initial_distance = None;
+        let mut dropped = !drop_halfway;
         loop {
-            let (tick, _) = self.tick(action, index, phase);
-            let gripper_done = self.sim.observe().gripper_settled;
-            if skills::phase_done(phase, &tick, self.scene, &self.options.skills, gripper_done) {
+            let (target, tick, _) = self.tick(Goal::Phase(phase, action), number);
+            let obs = self.sim.observe();
+            if let Some(held) = self.held
+                && obs.attached != Some(held.object)
+            {
+                return PhaseEnd::Lost(held.object);
+            }
+            if !dropped {
+                let tool = self.tool();
+                let goal = target.region.map_or([tool[0], tool[1]], |a| [(a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0]);
+                let d = ((tool[0] - goal[0]).powi(2) + (tool[1] - goal[1]).powi(2) + (tool[2] - target.height).powi(2))
+                    .sqrt();
+                let d0 = *initial_distance.get_or_insert(d);
+                if d <= d0 / 2.0 {
+                    dropped = true;
+                    let text = "the held cuboid slips from the gripper".to_string();
+                    self.event(&Event::Interfered { index: number, text });
+                    self.sim.release();
+                }
+            }
+            if skills::phase_done(phase, &tick, self.setup.scene, &self.options.skills, obs.gripper_settled) {
                 return PhaseEnd::Done;
             }
             if self.sim.time() > deadline {
@@ -287,153 +418,376 @@ impl<'a, O: Observer> Loop<'a, O> {
             }
         }
     }
-}
 
-/// Executes `plan` in a new physics twin of `scene` (module docs).
-#[allow(clippy::too_many_arguments)]
-pub fn run<O: Observer>(
-    scene: &Scene,
-    model: &RobotModel,
-    arm: &Arm,
-    bindings: &TaskBindings,
-    dfa: &Dfa,
-    plan: &Plan,
-    options: &EpisodeOptions,
-    observer: &mut O,
-) -> Result<EpisodeReport, Error> {
-    let ratio = options.control_period / options.sim.physics_step;
-    let substeps = ratio.round() as usize;
-    if substeps == 0 || (ratio - substeps as f64).abs() > 1e-6 {
-        return Err(Error::Timing { control: options.control_period, physics: options.sim.physics_step });
+    fn phase_needed(&mut self, phase: Phase, action: &Action) -> bool {
+        let obs = self.sim.observe();
+        robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
+        let view = WorldView { scene: self.setup.scene, objects: &obs.objects, held: self.held, hand_depth: 0.0 };
+        skills::phase_needed(phase, action, &view, self.tool(), &self.options.skills)
     }
-    if let Some(p) = dfa.propositions().iter().find(|p| bindings.get(p).is_none()) {
-        return Err(Error::Unbound(p.clone()));
-    }
-    let sim = SimWorld::new(scene, model, arm, options.sim)?;
-    let mut kinematics = KinematicsData::new(model);
-    kinematics.world_from_root = robot::mount_pose(scene.robot.base, scene.robot.yaw);
-    let mut l = Loop {
-        scene,
-        model,
-        arm,
-        options,
-        sim,
-        controller: Controller::new(model, arm, scene)?,
-        kinematics,
-        observer,
-        held: None,
-        substeps,
-        min_clearance: f64::INFINITY,
-        qp: QpStats::default(),
-        iterations: 0,
-        solver_time: 0.0,
-    };
 
-    let monitor = |l: &mut Loop<O>, z: StateId, steps: usize, trace: &mut Vec<Vec<String>>, states: &mut Vec<u32>| {
-        let obs = l.sim.observe();
-        let (letter, names) = observed_letter(scene, bindings, dfa, &obs);
-        let mut z = z;
-        for _ in 0..steps {
-            z = dfa.step(z, letter);
-            trace.push(names.clone());
-            states.push(z.0);
-        }
-        let event = Event::Monitor { dfa_state: z.0, accepting: dfa.is_accepting(z), labels: names };
-        l.observer.on_event(l.sim.time(), &event);
-        z
-    };
-    let mut trace = Vec::new();
-    let mut states = Vec::new();
-    let mut z = monitor(&mut l, dfa.start(), 1, &mut trace, &mut states);
-    let mut actions = Vec::new();
-    let mut failure = None;
-    'actions: for (index, planned) in plan.actions.iter().enumerate() {
-        let text = planned.action.describe(scene);
-        for d in options.disturbances.iter().filter(|d| d.before_action == index) {
-            l.sim.nudge(d.object, d.delta);
-            let event = Event::Disturbed { object: scene.object(d.object).name.clone(), delta: d.delta };
-            l.observer.on_event(l.sim.time(), &event);
-        }
-        l.observer.on_event(l.sim.time(), &Event::ActionStarted { index, text: text.clone() });
-        let started = l.sim.time();
-        let deadline = started + options.action_timeout;
-        for &phase in skills::phases(&planned.action) {
-            if let PhaseEnd::TimedOut = l.run_phase(&planned.action, index, phase, deadline) {
-                l.observer.on_event(l.sim.time(), &Event::TimedOut { index, text: text.clone(), phase });
-                failure = Some(format!("action {} ({text}) timed out in its {phase:?} phase", index + 1));
-                actions.push(ActionReport { text, completed: false, duration_s: l.sim.time() - started });
-                break 'actions;
+    /// Lets the world come to rest, holding the arm still, for at most [`EpisodeOptions::settle_timeout`].
+    pub fn settle(&mut self, number: usize) {
+        let until = self.sim.time() + self.options.settle_timeout;
+        loop {
+            let obs = self.sim.observe();
+            let moving = self
+                .setup
+                .scene
+                .object_ids()
+                .any(|o| obs.attached != Some(o) && obs.object_speeds[o.index()] >= self.options.rest.speed);
+            if !moving || self.sim.time() >= until {
+                return;
             }
-            match (phase, planned.action) {
-                (Phase::CloseGripper, Action::Grasp { object, .. }) => match l.sim.try_grasp(object) {
+            self.tick(Goal::HoldStill, number);
+        }
+    }
+
+    /// Applies the interference of action `number` that happens as it starts.
+    fn interfere_at_start(&mut self, number: usize) {
+        let scene = self.setup.scene;
+        let disturbances: Vec<Disturbance> =
+            self.options.disturbances.iter().filter(|d| d.action == number).copied().collect();
+        for d in disturbances {
+            let text = d.describe(scene);
+            let skipped = match d.interference {
+                Interference::Nudge { object, delta } => {
+                    self.sim.nudge(object, delta);
+                    None
+                }
+                Interference::Move { object, region } => {
+                    let (observed, _) = self.observed_state();
+                    let held = self.sim.observe().attached;
+                    let occupant = |r| observed.node.object_at(r);
+                    match interference::move_blocker(scene, held, occupant, object, region) {
+                        Ok(()) => {
+                            let c = scene.region(region).centre;
+                            let pose = ObjectPose { position: [c[0], c[1], scene.resting_height(object)], yaw: 0.0 };
+                            self.sim.set_object_pose(object, pose);
+                            None
+                        }
+                        Err(reason) => Some(reason),
+                    }
+                }
+                Interference::Drop => None,
+            };
+            let event = match skipped {
+                None if d.interference == Interference::Drop => continue,
+                None => Event::Interfered { index: number, text },
+                Some(reason) => Event::InterferenceSkipped { index: number, text, reason },
+            };
+            self.event(&event);
+        }
+    }
+
+    /// Executes `action` as the episode's next action (module docs).
+    pub fn execute(&mut self, action: &Action) -> ActionOutcome {
+        let number = self.actions.len();
+        self.interfere_at_start(number);
+        let text = action.describe(self.setup.scene);
+        self.event(&Event::ActionStarted { index: number, text: text.clone() });
+        let started = self.sim.time();
+        let drop = self.options.disturbances.iter().any(|d| d.action == number && d.interference == Interference::Drop);
+        let outcome = self.perform(number, action, skills::phases(action), started, drop);
+        if drop && !matches!(action, Action::Carry { .. }) {
+            let reason = "the action carries nothing".to_string();
+            let text = "the held cuboid slips".to_string();
+            self.event(&Event::InterferenceSkipped { index: number, text, reason });
+        }
+        self.actions.push(ActionReport {
+            text,
+            completed: outcome == ActionOutcome::Finished,
+            outcome: outcome_kind(&outcome),
+            retried: false,
+            duration_s: self.sim.time() - started,
+        });
+        self.finish_action(number, action, outcome);
+        outcome
+    }
+
+    /// Retries the grasp that just missed (the last action executed): open, approach the object afresh (rise,
+    /// enter, descend onto it as observed now), close.
+    pub fn retry_grasp(&mut self, action: &Action) -> ActionOutcome {
+        let number = self.actions.len() - 1;
+        let Action::Grasp { object, at } = *action else { return ActionOutcome::Finished };
+        self.event(&Event::GraspRetried { object: self.setup.scene.object(object).name.clone() });
+        let started = self.sim.time();
+        let mut outcome = self.perform(number, action, &[Phase::OpenGripper], started, false);
+        if outcome == ActionOutcome::Finished {
+            let approach = Action::Move { to: at };
+            outcome = self.perform(number, &approach, skills::phases(&approach), started, false);
+        }
+        if outcome == ActionOutcome::Finished {
+            outcome = self.perform(number, action, &[Phase::CloseGripper], started, false);
+        }
+        let report = self.actions.last_mut().expect("the grasp that missed");
+        report.retried = true;
+        report.completed = outcome == ActionOutcome::Finished;
+        report.outcome = outcome_kind(&outcome);
+        report.duration_s += self.sim.time() - started;
+        self.finish_action(number, action, outcome);
+        outcome
+    }
+
+    fn finish_action(&mut self, number: usize, action: &Action, outcome: ActionOutcome) {
+        let text = action.describe(self.setup.scene);
+        self.end_effector = match outcome {
+            ActionOutcome::Finished | ActionOutcome::GraspMissed { .. } => destination(action),
+            ActionOutcome::ObjectLost { .. } | ActionOutcome::TimedOut { .. } => Location::Transit,
+        };
+        if outcome == ActionOutcome::Finished {
+            let duration_s = self.actions[number].duration_s;
+            self.event(&Event::ActionFinished { index: number, text, duration_s });
+        }
+    }
+
+    /// Runs `phases` of `action`; `started` is when the action began (its timeout counts from there).
+    fn perform(&mut self, number: usize, action: &Action, phases: &[Phase], started: f64, drop: bool) -> ActionOutcome {
+        let scene = self.setup.scene;
+        let deadline = started + self.options.action_timeout;
+        // The carrying phase: the lateral travel into the destination, or the rise for a carry to transit.
+        let carrying = phases.iter().rev().find(|p| matches!(p, Phase::Enter | Phase::Rise)).copied();
+        for &phase in phases {
+            if !self.phase_needed(phase, action) {
+                continue;
+            }
+            let drop_here = drop && matches!(action, Action::Carry { .. }) && Some(phase) == carrying;
+            match self.run_phase(action, number, phase, deadline, drop_here) {
+                PhaseEnd::Done => {}
+                PhaseEnd::TimedOut => {
+                    let text = action.describe(scene);
+                    self.event(&Event::TimedOut { index: number, text, phase });
+                    return ActionOutcome::TimedOut { phase };
+                }
+                PhaseEnd::Lost(object) => {
+                    // Open, ready for a fresh grasp.
+                    self.held = None;
+                    self.sim.release();
+                    self.sim.set_gripper(GripperCommand::Open);
+                    self.event(&Event::ObjectLost { object: scene.object(object).name.clone() });
+                    return ActionOutcome::ObjectLost { object };
+                }
+            }
+            match (phase, *action) {
+                (Phase::CloseGripper, Action::Grasp { object, .. }) => match self.sim.try_grasp(object) {
                     GraspOutcome::Attached { tool_above_bottom } => {
-                        l.held = Some(Held { object, tool_above_bottom });
-                        let event = Event::Grasped { object: scene.object(object).name.clone() };
-                        l.observer.on_event(l.sim.time(), &event);
+                        self.held = Some(Held { object, tool_above_bottom });
+                        self.event(&Event::Grasped { object: scene.object(object).name.clone() });
                     }
                     GraspOutcome::NotBetweenFingers { offset } => {
                         let name = scene.object(object).name.clone();
-                        l.observer.on_event(l.sim.time(), &Event::GraspFailed { object: name.clone(), offset });
-                        failure = Some(format!(
-                            "action {} ({text}): the grasp failed, {name} is not between the fingers (offset {:.3}, {:.3}, {:.3} m in the tool frame)",
-                            index + 1,
-                            offset[0],
-                            offset[1],
-                            offset[2]
-                        ));
-                        actions.push(ActionReport { text, completed: false, duration_s: l.sim.time() - started });
-                        break 'actions;
+                        self.event(&Event::GraspFailed { object: name, offset });
+                        return ActionOutcome::GraspMissed { object, offset };
                     }
                 },
                 (Phase::OpenGripper, Action::Place { object, .. }) => {
-                    l.held = None;
-                    l.observer.on_event(l.sim.time(), &Event::Released { object: scene.object(object).name.clone() });
-                    let until = l.sim.time() + options.settle_time;
-                    while l.sim.time() < until {
-                        l.tick(&planned.action, index, Phase::OpenGripper);
+                    self.event(&Event::Released { object: scene.object(object).name.clone() });
+                    let until = self.sim.time() + self.options.settle_time;
+                    while self.sim.time() < until {
+                        self.tick(Goal::Phase(Phase::OpenGripper, action), number);
                     }
                 }
                 _ => {}
             }
         }
-        let duration_s = l.sim.time() - started;
-        l.observer.on_event(l.sim.time(), &Event::ActionFinished { index, text: text.clone(), duration_s });
-        actions.push(ActionReport { text, completed: true, duration_s });
-        z = monitor(&mut l, z, planned.to - planned.from, &mut trace, &mut states);
+        ActionOutcome::Finished
     }
 
-    let obs = l.sim.observe();
-    robot::forward_kinematics(model, &mut l.kinematics, &obs.q);
-    l.observer.on_finish(l.sim.time(), &obs, &l.kinematics);
-    let regions = resting_regions(scene, &obs);
-    let final_objects = scene
-        .object_ids()
-        .map(|o| FinalObject {
-            name: scene.object(o).name.clone(),
-            region: regions[o.index()].map(|r| scene.region(r).name.clone()),
-            position: obs.objects[o.index()].position,
-            yaw: obs.objects[o.index()].yaw,
-        })
-        .collect();
-    let accepted = dfa.is_accepting(z);
-    if failure.is_none() && !accepted {
-        failure = Some("every action finished but the monitor does not accept the observed label trace".into());
+    /// Plans anew from the observed state; `Err` says why the task can no longer be met.
+    fn replan(&mut self, cause: ReplanCause, old: Option<(&Plan, usize)>) -> Result<(Plan, Replan), String> {
+        let setup = self.setup;
+        let (observed, z) = self.observed_state();
+        let (differences, old_remaining_cost) = match old {
+            Some((plan, node)) => (
+                observe::differences(setup.scene, &plan.nodes[node].node, &observed.node),
+                plan.cost - plan.costs[node],
+            ),
+            None => (Vec::new(), 0.0),
+        };
+        let started = self.options.clock.map(|now| now());
+        let start = Start { node: observed.node, dfa_state: z };
+        let result = task::plan_from(
+            &observed.abstraction,
+            setup.bindings,
+            setup.dfa,
+            start,
+            &PlanOptions { search: self.options.search },
+        );
+        let planning_ms = started.zip(self.options.clock).map(|(t, now)| (now() - t).as_secs_f64() * 1e3);
+        let plan = result.map_err(|e| match e {
+            task::Error::NoPlan { explored, .. } => {
+                let facts: Vec<&String> = observed.unreachable.iter().chain(&differences).collect();
+                let facts: Vec<&str> = facts.iter().map(|f| f.as_str()).collect();
+                format!(
+                    "no plan from the observed state satisfies the task (explored {explored} product nodes){}",
+                    if facts.is_empty() { String::new() } else { format!(": {}", facts.join("; ")) }
+                )
+            }
+            other => other.to_string(),
+        })?;
+        let record = Replan {
+            cause,
+            time_s: self.sim.time(),
+            after_action: self.actions.len(),
+            differences,
+            old_remaining_cost,
+            new_cost: plan.cost,
+            planning_ms,
+            product_nodes: plan.stats.product_nodes_generated,
+            plan: plan.actions.iter().map(|a| a.action.describe(setup.scene)).collect(),
+        };
+        self.event(&Event::Replanned(record.clone()));
+        Ok((plan, record))
     }
-    let mut qp = l.qp.clone();
-    if qp.ticks > 0 {
-        qp.mean_iterations = l.iterations as f64 / qp.ticks as f64;
-        qp.mean_solver_time_us = l.solver_time * 1e6 / qp.ticks as f64;
+
+    /// Is `object` still where `action` (a grasp) expects it?
+    fn still_where_planned(&self, action: &Action) -> bool {
+        let Action::Grasp { object, at } = *action else { return false };
+        self.observed_state().0.node.object_location(object) == at
     }
-    Ok(EpisodeReport {
-        success: failure.is_none(),
-        accepted,
-        failure,
-        actions,
-        observed_trace: trace,
-        dfa_states: states,
-        final_objects,
-        min_constraint_distance_m: l.min_clearance,
-        qp,
-        sim_time_s: l.sim.time(),
-    })
+
+    /// Ends the episode: the final world to the observers, and the report.
+    fn finish(mut self, failure: Option<Failure>, replans: Vec<Replan>) -> EpisodeReport {
+        let scene = self.setup.scene;
+        if let Some(f) = &failure {
+            self.event(&Event::Failed { kind: f.kind(), text: f.to_string() });
+        }
+        let obs = self.sim.observe();
+        robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
+        self.observer.on_finish(self.sim.time(), &obs, &self.kinematics);
+        let observed = observe::observed_state(scene, &obs, self.end_effector, &self.options.rest);
+        let final_objects = scene
+            .object_ids()
+            .map(|o| FinalObject {
+                name: scene.object(o).name.clone(),
+                region: observed.node.object_location(o).region().map(|r| scene.region(r).name.clone()),
+                position: obs.objects[o.index()].position,
+                yaw: obs.objects[o.index()].yaw,
+            })
+            .collect();
+        let mut qp = self.stats.qp.clone();
+        if qp.ticks > 0 {
+            qp.mean_iterations = self.stats.iterations as f64 / qp.ticks as f64;
+            qp.mean_solver_time_us = self.stats.solver_time * 1e6 / qp.ticks as f64;
+        }
+        let accepted = self.monitor.accepting();
+        EpisodeReport {
+            success: failure.is_none() && accepted,
+            accepted,
+            failure,
+            actions: self.actions,
+            replans,
+            interferences: self.interferences,
+            observed_trace: self.monitor.trace().to_vec(),
+            dfa_states: self.monitor.states().iter().map(|z| z.0).collect(),
+            final_objects,
+            min_constraint_distance_m: self.stats.min_clearance,
+            qp,
+            sim_time_s: self.sim.time(),
+        }
+    }
+}
+
+fn outcome_kind(outcome: &ActionOutcome) -> Outcome {
+    match outcome {
+        ActionOutcome::Finished => Outcome::Finished,
+        ActionOutcome::TimedOut { .. } => Outcome::TimedOut,
+        ActionOutcome::GraspMissed { .. } => Outcome::GraspMissed,
+        ActionOutcome::ObjectLost { .. } => Outcome::ObjectLost,
+    }
+}
+
+/// The failure an action's outcome is, when the episode does not replan.
+fn failure_of(scene: &Scene, number: usize, action: &Action, outcome: ActionOutcome) -> Option<Failure> {
+    let text = action.describe(scene);
+    let name = |o: ObjectId| scene.object(o).name.clone();
+    let action = number + 1;
+    match outcome {
+        ActionOutcome::Finished => None,
+        ActionOutcome::TimedOut { phase } => Some(Failure::TimedOut { action, text, phase }),
+        ActionOutcome::GraspMissed { object, offset } => {
+            Some(Failure::GraspMissed { action, text, object: name(object), offset })
+        }
+        ActionOutcome::ObjectLost { object } => Some(Failure::ObjectLost { action, text, object: name(object) }),
+    }
+}
+
+/// Executes the task in a new physics twin, starting from `plan` (made from the scene's start), replanning as
+/// the options say (module docs).
+pub fn run<O: Observer>(
+    setup: &Setup,
+    plan: &Plan,
+    options: &EpisodeOptions,
+    observer: &mut O,
+) -> Result<EpisodeReport, Error> {
+    let scene = setup.scene;
+    interference::check_all(scene, plan, &options.disturbances)
+        .map_err(|(i, reason)| Error::Interference { action: options.disturbances[i].action, reason })?;
+    let mut episode = Episode::new(*setup, options, observer)?;
+    episode.read(1);
+    let mut plan = plan.clone();
+    let mut replans = Vec::new();
+    // The plan node the world should be at, and why it is not, when it is not.
+    let mut pending = {
+        let (observed, z) = episode.observed_state();
+        (observed.node != plan.nodes[0].node || z != plan.nodes[0].dfa_state).then_some(ReplanCause::Deviation)
+    };
+    let mut expected_node = 0;
+    let mut next = 0;
+    let failure = loop {
+        if episode.monitor.accepting() {
+            break None;
+        }
+        if episode.monitor.rejected() {
+            let reason = "the observed label trace drove the task's DFA into its rejecting sink".to_string();
+            break Some(Failure::TaskUnsatisfiable { reason });
+        }
+        if let (Some(cause), Replanning::On { limit }) = (pending.take(), options.replanning) {
+            if replans.len() >= limit {
+                break Some(Failure::ReplanLimit { limit });
+            }
+            match episode.replan(cause, Some((&plan, expected_node))) {
+                Ok((new, record)) => {
+                    replans.push(record);
+                    plan = new;
+                    next = 0;
+                }
+                Err(reason) => break Some(Failure::TaskUnsatisfiable { reason }),
+            }
+        }
+        let Some(planned) = plan.actions.get(next).copied() else { break Some(Failure::NotAccepted) };
+        let number = episode.actions.len();
+        let mut outcome = episode.execute(&planned.action);
+        if matches!(outcome, ActionOutcome::GraspMissed { .. })
+            && options.replanning != Replanning::Off
+            && episode.still_where_planned(&planned.action)
+        {
+            outcome = episode.retry_grasp(&planned.action);
+        }
+        let stop = match outcome {
+            ActionOutcome::TimedOut { .. } => true,
+            ActionOutcome::Finished => false,
+            _ => options.replanning == Replanning::Off,
+        };
+        if stop {
+            break failure_of(scene, number, &planned.action, outcome);
+        }
+        episode.settle(number);
+        let covered = if outcome == ActionOutcome::Finished { planned.to - planned.from } else { 1 };
+        episode.read(covered);
+        let (observed, z) = episode.observed_state();
+        let expected = &plan.nodes[planned.to];
+        pending = match outcome {
+            ActionOutcome::Finished if observed.node == expected.node && z == expected.dfa_state => None,
+            ActionOutcome::Finished => Some(ReplanCause::Deviation),
+            ActionOutcome::GraspMissed { .. } => Some(ReplanCause::GraspMissed),
+            _ => Some(ReplanCause::ObjectLost),
+        };
+        expected_node = planned.to;
+        if pending.is_none() || options.replanning == Replanning::Off {
+            pending = None;
+            next += 1;
+        }
+    };
+    Ok(episode.finish(failure, replans))
 }

@@ -12,7 +12,7 @@
 //! | `world/tool` | the tool point per frame; `world/tool_path/<action>` the path of each finished action |
 //! | `world/constraints/region`, `world/constraints/cylinders` | the active region planes and obstacle cylinders |
 //! | `plots/height_error`, `plots/min_clearance`, `plots/qp_solver_us`, `plots/joint_velocity/<j>` | scalars |
-//! | `log` | plan steps and events (grasp, release, monitor state, failures) |
+//! | `log` | plan steps and events (grasp, release, monitor state, interference, replans, failures), also on the `event` sequence timeline |
 //!
 //! The recording carries a blueprint: the viewer opens on the 3D view beside the plots and the log.
 //!
@@ -52,6 +52,9 @@ pub mod paths {
     pub const LOG: &str = "log";
     /// The timeline.
     pub const SIM_TIME: &str = "sim_time";
+    /// A sequence timeline numbering the text-log entries, so that entries logged at one simulated instant
+    /// stay apart for readers that index by time.
+    pub const EVENT: &str = "event";
 }
 
 /// Errors of the recorder.
@@ -86,6 +89,8 @@ pub struct Recorder {
     objects: Vec<String>,
     tool: crate::robot::LinkId,
     last_frame: f64,
+    /// Text-log entries so far (the [`paths::EVENT`] sequence).
+    events: i64,
     path: Vec<[f32; 3]>,
     joint_names: Vec<String>,
 }
@@ -161,6 +166,7 @@ impl Recorder {
             objects: scene.objects().iter().map(|o| o.name.clone()).collect(),
             tool: arm.tool,
             last_frame: f64::NEG_INFINITY,
+            events: 0,
             path: Vec::new(),
             joint_names: arm.joints.iter().map(|j| model.joint(*j).name.clone()).collect(),
         };
@@ -334,22 +340,50 @@ impl Observer for Recorder {
             Event::GraspFailed { object, offset } => {
                 format!("grasp failed: {object} is not between the fingers (offset {offset:?} m in the tool frame)")
             }
+            Event::GraspRetried { object } => format!("retrying the grasp of {object} from a fresh approach"),
             Event::Released { object } => format!("released {object}"),
-            Event::Disturbed { object, delta } => format!("{object} moved by {delta:?} m"),
+            Event::ObjectLost { object } => format!("{object} slipped from the gripper"),
+            Event::Interfered { index, text } => format!("interference in action {}: {text}", index + 1),
+            Event::InterferenceSkipped { index, text, reason } => {
+                format!("interference in action {} skipped ({text}): {reason}", index + 1)
+            }
             Event::Monitor { dfa_state, accepting, labels } => {
                 format!(
-                    "monitor: DFA state {dfa_state}{} after [{}]",
+                    "monitor: DFA state {}{} after [{}]",
+                    dfa_state.0,
                     if *accepting { " (accepting)" } else { "" },
                     labels.join(", ")
                 )
             }
+            Event::Replanned(r) => format!(
+                "REPLANNED after action {} ({:?}): {}; remaining cost {:.3} → {:.3}; new plan: {}",
+                r.after_action,
+                r.cause,
+                if r.differences.is_empty() {
+                    "no difference in the state".to_string()
+                } else {
+                    r.differences.join("; ")
+                },
+                r.old_remaining_cost,
+                r.new_cost,
+                r.plan.join(", ")
+            ),
             Event::TimedOut { index, text, phase } => format!("action {} ({text}) timed out in {phase:?}", index + 1),
+            Event::Failed { kind, text } => format!("FAILED ({kind}): {text}"),
         };
         let level = match event {
-            Event::GraspFailed { .. } | Event::TimedOut { .. } => "ERROR",
+            Event::GraspFailed { .. } | Event::TimedOut { .. } | Event::Failed { .. } | Event::ObjectLost { .. } => {
+                "ERROR"
+            }
+            Event::Replanned(_)
+            | Event::Interfered { .. }
+            | Event::InterferenceSkipped { .. }
+            | Event::GraspRetried { .. } => "WARN",
             Event::PhaseStarted { .. } => "DEBUG",
             _ => "INFO",
         };
+        self.events += 1;
+        s.set_time_sequence(paths::EVENT, self.events);
         let _ = s.log(paths::LOG, &TextLog::new(text).with_level(level));
     }
 

@@ -474,6 +474,24 @@ impl Scene {
     }
 
     /// The region whose footprint contains the point `[x, y]`, if any.
+    /// Height of object `o`'s centre when it rests upright on the table top.
+    pub fn resting_height(&self, o: ObjectId) -> f64 {
+        self.table.top_height + self.object(o).size[2] / 2.0
+    }
+
+    /// Horizontal distance of `p` from the robot's base is within the arm's working band.
+    pub fn within_reach(&self, p: [f64; 2]) -> bool {
+        let b = self.robot.base;
+        let d = (p[0] - b[0]).hypot(p[1] - b[1]);
+        self.robot.min_reach <= d && d <= self.robot.reach
+    }
+
+    /// `p` lies on the table top's footprint.
+    pub fn on_table(&self, p: [f64; 2]) -> bool {
+        let t = &self.table;
+        (0..2).all(|i| (p[i] - t.centre[i]).abs() <= t.size[i] / 2.0)
+    }
+
     pub fn region_at(&self, p: [f64; 2]) -> Option<RegionId> {
         self.regions.iter().position(|r| r.contains_xy(p)).map(|i| RegionId(i as u8))
     }

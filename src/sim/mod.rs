@@ -86,6 +86,8 @@ pub struct Observation {
     pub objects: Vec<ObjectPose>,
     /// Linear speed of every object (m/s).
     pub object_speeds: Vec<f64>,
+    /// Angle between every object's own z axis and the world's (rad): 0 upright, π/2 on its side.
+    pub object_tilts: Vec<f64>,
     /// The object attached to the hand, if any.
     pub attached: Option<ObjectId>,
     /// The fingers have reached their open or closed positions.
@@ -169,14 +171,14 @@ impl SimWorld {
             );
         }
         let mut objects = Vec::new();
-        for o in scene.objects() {
+        for (id, o) in scene.object_ids().zip(scene.objects()) {
             let r = scene.region(o.start);
             let (body, _) = world.insert(
                 RigidBodyBuilder::dynamic()
                     .translation(Vector::new(
                         r.centre[0] as Real,
                         r.centre[1] as Real,
-                        (t.top_height + o.size[2] / 2.0) as Real,
+                        scene.resting_height(id) as Real,
                     ))
                     .can_sleep(false),
                 ColliderBuilder::cuboid(
@@ -350,15 +352,16 @@ impl SimWorld {
             q[c] = l.joint.coords()[3] as f64;
             q_dot[c] = velocities[l.assembly_id()] as f64;
         }
-        let objects = self
-            .objects
+        let poses: Vec<Isometry3<f64>> =
+            self.objects.iter().map(|&h| convert::isometry_from_rapier(self.world.bodies[h].position())).collect();
+        let objects = poses
             .iter()
-            .map(|&h| {
-                let pose = convert::isometry_from_rapier(self.world.bodies[h].position());
+            .map(|pose| {
                 let x_axis = pose.rotation * Vector3::x();
                 ObjectPose { position: pose.translation.vector.into(), yaw: x_axis.y.atan2(x_axis.x) }
             })
             .collect();
+        let object_tilts = poses.iter().map(|pose| (pose.rotation * Vector3::z()).z.clamp(-1.0, 1.0).acos()).collect();
         let object_speeds = self.objects.iter().map(|&h| self.world.bodies[h].linvel().length() as f64).collect();
         let settled =
             self.finger_coordinates.iter().enumerate().all(|(i, &c)| (q[c] - self.finger_goal(i)).abs() < 0.05);
@@ -368,6 +371,7 @@ impl SimWorld {
             q_dot,
             objects,
             object_speeds,
+            object_tilts,
             attached: self.attachment.map(|(o, _)| o),
             gripper_settled: settled,
         }
@@ -430,6 +434,15 @@ impl SimWorld {
         let t = body.translation() + convert::rapier_vector(&Vector3::from(delta));
         body.set_translation(t, true);
         body.set_linvel(Vector::ZERO, true);
+    }
+
+    /// Sets an object down at `pose`, upright and at rest (a person moving it, for tests and demonstrations).
+    pub fn set_object_pose(&mut self, object: ObjectId, pose: ObjectPose) {
+        let isometry = Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw);
+        let body = &mut self.world.bodies[self.objects[object.index()]];
+        body.set_position(convert::rapier_from_isometry(&isometry), true);
+        body.set_linvel(Vector::ZERO, true);
+        body.set_angvel(Vector::ZERO, true);
     }
 
     pub fn time(&self) -> f64 {

@@ -16,8 +16,15 @@
 //! `p(region)` is the region's centre on the table top; `p(Transit)` is the scene's transit point. So a plan's cost
 //! is the end-effector travel along region → transit → region legs plus a constant per grasp and place.
 //!
-//! Nodes pack into one `u128` ([`NodeKey`]): 2 bits of action, 5 of end-effector location, 4 of held object and
-//! 5 per object location (regions `0..30`, 31 for `Transit`), which bounds scenes to 15 objects and 30 regions.
+//! **Spots.** Planning from an observed state (replanning) meets objects that rest outside every region: one fell
+//! from the gripper, or a person put it down between regions. Such an object `o` lies at `Spot(o)`, a location of
+//! its own at its observed footprint ([`Spot`]): the star reaches it (`MOVE` only, while `o` lies there), `o` can be
+//! grasped there if the spot is graspable (upright on the table), nothing can be placed there, and it carries no
+//! label. The scene's start has no spots; [`Abstraction::with_spots`] adds them.
+//!
+//! Nodes pack into one `u128` ([`NodeKey`]): 2 bits of action, 6 of end-effector location, 4 of held object and
+//! 6 per object location (regions `0..30`, spots `32 + o`, 63 for `Transit`), which bounds scenes to 15 objects and
+//! 30 regions and leaves 26 bits for the product search's DFA state.
 
 use crate::scene::{MAX_OBJECTS, MAX_REGIONS, ObjectId, RegionId, Scene};
 
@@ -39,31 +46,57 @@ impl ActionKind {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Location {
     Region(RegionId),
+    /// Where this object was observed resting outside every region (module docs); only it can lie there.
+    Spot(ObjectId),
     /// `loc_inter`: between regions, above the table. An object here is in the gripper.
     Transit,
 }
 
-const TRANSIT_CODE: u8 = 31;
-const LOCATION_BITS: u32 = 5;
+const SPOT_CODE: u8 = 32;
+const TRANSIT_CODE: u8 = 63;
+const LOCATION_BITS: u32 = 6;
 
 impl Location {
     fn code(self) -> u8 {
         match self {
             Location::Region(r) => r.0,
+            Location::Spot(o) => SPOT_CODE + o.0,
             Location::Transit => TRANSIT_CODE,
         }
     }
 
     fn from_code(code: u8) -> Location {
-        if code == TRANSIT_CODE { Location::Transit } else { Location::Region(RegionId(code)) }
+        match code {
+            TRANSIT_CODE => Location::Transit,
+            SPOT_CODE.. => Location::Spot(ObjectId(code - SPOT_CODE)),
+            _ => Location::Region(RegionId(code)),
+        }
     }
 
     pub fn region(self) -> Option<RegionId> {
         match self {
             Location::Region(r) => Some(r),
-            Location::Transit => None,
+            Location::Spot(_) | Location::Transit => None,
         }
     }
+
+    /// "prep", "where the meat lies", "transit".
+    pub fn describe(self, scene: &Scene) -> String {
+        match self {
+            Location::Region(r) => scene.region(r).name.clone(),
+            Location::Spot(o) => format!("{}'s spot", scene.object(o).name),
+            Location::Transit => "transit".to_string(),
+        }
+    }
+}
+
+/// An observed resting place outside every region (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Spot {
+    /// The footprint's centre on the table (world x, y).
+    pub centre: [f64; 2],
+    /// The object lies upright on the table within reach, so the hand can grasp it.
+    pub graspable: bool,
 }
 
 /// A node of the abstraction.
@@ -109,40 +142,62 @@ pub struct Abstraction<'a> {
     scene: &'a Scene,
     /// End-effector travel between each region and the transit point.
     transit_distance: Vec<f64>,
+    /// Per object: the spot it was observed at, if any, and the travel between it and the transit point.
+    spots: Vec<Option<(Spot, f64)>>,
     /// `fits[object][region]`: the cuboid fits the region's footprint.
     fits: Vec<Vec<bool>>,
 }
 
 impl<'a> Abstraction<'a> {
+    /// The abstraction of the scene as it starts: no spots.
     pub fn new(scene: &'a Scene) -> Abstraction<'a> {
+        Abstraction::with_spots(scene, &[])
+    }
+
+    /// The abstraction with `spots[o]` the spot of object `o` where one was observed (module docs).
+    pub fn with_spots(scene: &'a Scene, spots: &[Option<Spot>]) -> Abstraction<'a> {
         debug_assert!(scene.objects().len() <= MAX_OBJECTS && scene.regions().len() <= MAX_REGIONS);
         let t = scene.planner.transit;
-        let transit_distance = scene
-            .regions()
-            .iter()
-            .map(|r| ((r.centre[0] - t[0]).powi(2) + (r.centre[1] - t[1]).powi(2) + t[2].powi(2)).sqrt())
-            .collect();
+        let leg = |c: [f64; 2]| ((c[0] - t[0]).powi(2) + (c[1] - t[1]).powi(2) + t[2].powi(2)).sqrt();
+        let transit_distance = scene.regions().iter().map(|r| leg(r.centre)).collect();
+        let spots =
+            scene.object_ids().map(|o| spots.get(o.index()).copied().flatten().map(|s| (s, leg(s.centre)))).collect();
         let fits = scene.objects().iter().map(|o| scene.regions().iter().map(|r| o.fits(r)).collect()).collect();
-        Abstraction { scene, transit_distance, fits }
+        Abstraction { scene, transit_distance, spots, fits }
     }
 
     pub fn scene(&self) -> &'a Scene {
         self.scene
     }
 
+    /// The spot of object `o`, if it has one.
+    pub fn spot(&self, o: ObjectId) -> Option<Spot> {
+        self.spots[o.index()].map(|(s, _)| s)
+    }
+
+    /// Every object's spot, by object id.
+    pub fn spots(&self) -> Vec<Option<Spot>> {
+        self.spots.iter().map(|s| s.map(|(s, _)| s)).collect()
+    }
+
     /// `MOVE` at `Transit` with an empty gripper, every object in its start region.
     pub fn start(&self) -> AbstractNode {
-        let mut objects = [Location::Transit; MAX_OBJECTS];
-        for (slot, o) in objects.iter_mut().zip(self.scene.objects()) {
-            *slot = Location::Region(o.start);
-        }
-        AbstractNode {
-            action: ActionKind::Move,
-            end_effector: Location::Transit,
-            held: None,
-            object_count: self.scene.objects().len() as u8,
-            objects,
-        }
+        let starts: Vec<Location> = self.scene.objects().iter().map(|o| Location::Region(o.start)).collect();
+        self.node(ActionKind::Move, Location::Transit, None, &starts)
+    }
+
+    /// A node from its parts; `objects[o]` is object `o`'s location. Whether it is a valid node of this
+    /// abstraction is the verifier's to say ([`super::verify::check_node`]).
+    pub fn node(
+        &self,
+        action: ActionKind,
+        end_effector: Location,
+        held: Option<ObjectId>,
+        objects: &[Location],
+    ) -> AbstractNode {
+        let mut slots = [Location::Transit; MAX_OBJECTS];
+        slots[..objects.len()].copy_from_slice(objects);
+        AbstractNode { action, end_effector, held, object_count: self.scene.objects().len() as u8, objects: slots }
     }
 
     /// Travel of the end effector between two locations adjacent on the star (one of them `Transit`).
@@ -151,19 +206,27 @@ impl<'a> Abstraction<'a> {
             (Location::Region(r), Location::Transit) | (Location::Transit, Location::Region(r)) => {
                 self.transit_distance[r.index()]
             }
+            (Location::Spot(o), Location::Transit) | (Location::Transit, Location::Spot(o)) => {
+                self.spots[o.index()].map_or(f64::NAN, |(_, d)| d)
+            }
             _ => f64::NAN,
         }
     }
 
-    /// The shortest region–transit leg.
+    /// Every location–transit leg: regions', then spots'.
+    fn legs(&self) -> impl Iterator<Item = f64> + '_ {
+        self.transit_distance.iter().copied().chain(self.spots.iter().flatten().map(|(_, d)| *d))
+    }
+
+    /// The shortest location–transit leg.
     pub fn shortest_leg(&self) -> f64 {
-        self.transit_distance.iter().copied().fold(f64::INFINITY, f64::min)
+        self.legs().fold(f64::INFINITY, f64::min)
     }
 
     /// The cheapest positive edge cost: a lower bound on every `MOVE`, `HOLD`-move, `GRASP` and `PLACE` edge.
     pub fn cheapest_positive_cost(&self) -> f64 {
         let p = &self.scene.planner;
-        self.transit_distance.iter().copied().fold(p.grasp_cost.min(p.place_cost), f64::min)
+        self.legs().fold(p.grasp_cost.min(p.place_cost), f64::min)
     }
 
     /// Appends the successors of `node` with their edge costs to `out` (the table of the module docs).
@@ -174,15 +237,32 @@ impl<'a> Abstraction<'a> {
                 for r in self.scene.region_ids() {
                     out.push((node.with(action, Location::Region(r)), self.transit_distance[r.index()]));
                 }
+                // A spot is worth reaching only to grasp what lies there.
+                if action == ActionKind::Move {
+                    for (i, spot) in self.spots.iter().enumerate() {
+                        let o = ObjectId(i as u8);
+                        if let Some((s, d)) = spot
+                            && s.graspable
+                            && node.object_location(o) == Location::Spot(o)
+                        {
+                            out.push((node.with(action, Location::Spot(o)), *d));
+                        }
+                    }
+                }
             }
-            Location::Region(r) => out.push((node.with(action, Location::Transit), self.transit_distance[r.index()])),
+            from => out.push((node.with(action, Location::Transit), self.travel(from, Location::Transit))),
         };
         match node.action {
             ActionKind::Move => {
                 star(out, ActionKind::Move);
-                if let Location::Region(r) = node.end_effector
-                    && let Some(o) = node.object_at(r)
-                {
+                let lying_here = match node.end_effector {
+                    Location::Region(r) => node.object_at(r),
+                    Location::Spot(o) => (node.object_location(o) == Location::Spot(o)
+                        && self.spot(o).is_some_and(|s| s.graspable))
+                    .then_some(o),
+                    Location::Transit => None,
+                };
+                if let Some(o) = lying_here {
                     let mut grasped = node.with(ActionKind::Grasp, node.end_effector);
                     grasped.held = Some(o);
                     grasped.objects[o.index()] = Location::Transit;
@@ -220,6 +300,7 @@ impl<'a> Abstraction<'a> {
     }
 
     pub fn decode(&self, key: NodeKey) -> AbstractNode {
+        // Only the object count is taken from the start node; every field is overwritten below.
         let k = key.0;
         let mask = (1u128 << LOCATION_BITS) - 1;
         let mut node = self.start();
@@ -237,7 +318,11 @@ impl<'a> Abstraction<'a> {
 
     /// Size of the whole reachable abstraction (a breadth-first search from the start node).
     pub fn reachable_node_count(&self) -> usize {
-        let start = self.start();
+        self.reachable_from(self.start())
+    }
+
+    /// Number of nodes reachable from `start` (a breadth-first search).
+    pub fn reachable_from(&self, start: AbstractNode) -> usize {
         let mut seen = std::collections::HashSet::from([self.encode(&start)]);
         let mut queue = vec![start];
         let mut successors = Vec::new();

@@ -11,7 +11,7 @@
 //! | grasp `o`: read `ℓ − bits(o)` | approach `o`'s region (unless `o = last`, the ee is elsewhere) and `GRASP` | `grasp + (o ≠ last) · t` |
 //! | place `o` with bits `b'`: read `ℓ | b'` | carry to a region whose label gives `b'` and `PLACE`; a different label means a different region, so a trip through transit | `place + (b' ≠ b) · 2t` |
 //!
-//! `t` is the shortest region–transit leg; `b'` ranges over the bits of every region `o` fits (occupancy is
+//! `t` is the shortest location–transit leg (regions' and spots'); `b'` ranges over the bits of every region `o` fits (occupancy is
 //! ignored). Every real path maps to a relaxed path no dearer, so `h(v, z) = H(z, L(v), mode(v))` is admissible
 //! (a held object's `b` is unknown at a real node: the minimum over `b` is taken). It is not always consistent, so
 //! the search reopens a settled node that gets cheaper. `H` comes from one Dijkstra on the reversed relaxed graph,
@@ -219,7 +219,8 @@ impl RelaxedCosts {
             None => {
                 let last = match node.end_effector {
                     Location::Region(r) => node.object_at(r).and_then(bound_index),
-                    Location::Transit => None,
+                    Location::Spot(o) if node.object_location(o) == Location::Spot(o) => bound_index(o),
+                    Location::Spot(_) | Location::Transit => None,
                 };
                 self.free(zl, last)
             }

@@ -13,10 +13,11 @@ pub mod plan;
 pub mod search;
 pub mod verify;
 
-pub use abstraction::{AbstractNode, Abstraction, ActionKind, Location};
+pub use abstraction::{AbstractNode, Abstraction, ActionKind, Location, Spot};
 pub use plan::{Action, Plan, PlanNode, PlannedAction};
-pub use search::{PlanOptions, Search, SearchStats, plan};
-pub use verify::{VerifyError, verify};
+pub(crate) use search::Labeller;
+pub use search::{PlanOptions, Search, SearchStats, Start, plan, plan_from};
+pub use verify::{VerifyError, verify, verify_from};
 
 /// Errors of planning. "No plan" is an error that says how much was explored.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -25,4 +26,6 @@ pub enum Error {
     NoPlan { explored: usize, settled: usize },
     #[error("proposition `{name}` of the DFA has no binding")]
     UnboundProposition { name: String },
+    #[error("cannot plan from this start: {reason}")]
+    InvalidStart { reason: String },
 }

@@ -20,8 +20,8 @@ pub struct PlanNode {
 pub enum Action {
     /// Move the empty gripper.
     Move { to: Location },
-    /// Close the gripper on `object`, lying in `region`.
-    Grasp { object: ObjectId, region: RegionId },
+    /// Close the gripper on `object`, lying `at` a region or at its own spot.
+    Grasp { object: ObjectId, at: Location },
     /// Move while holding `object`.
     Carry { object: ObjectId, to: Location },
     /// Open the gripper over `region`, leaving `object` there.
@@ -31,16 +31,10 @@ pub enum Action {
 impl Action {
     /// "move to prep", "grasp meat at prep", "carry meat to heat", "place meat at heat".
     pub fn describe(&self, scene: &Scene) -> String {
-        let location = |l: &Location| match l {
-            Location::Region(r) => scene.region(*r).name.clone(),
-            Location::Transit => "transit".to_string(),
-        };
         match self {
-            Action::Move { to } => format!("move to {}", location(to)),
-            Action::Grasp { object, region } => {
-                format!("grasp {} at {}", scene.object(*object).name, scene.region(*region).name)
-            }
-            Action::Carry { object, to } => format!("carry {} to {}", scene.object(*object).name, location(to)),
+            Action::Move { to } => format!("move to {}", to.describe(scene)),
+            Action::Grasp { object, at } => format!("grasp {} at {}", scene.object(*object).name, at.describe(scene)),
+            Action::Carry { object, to } => format!("carry {} to {}", scene.object(*object).name, to.describe(scene)),
             Action::Place { object, region } => {
                 format!("place {} at {}", scene.object(*object).name, scene.region(*region).name)
             }
@@ -56,27 +50,31 @@ pub struct PlannedAction {
     pub to: usize,
 }
 
-/// A plan found by [`super::plan`].
+/// A plan found by [`super::plan`] or [`super::plan_from`].
 #[derive(Clone, Debug)]
 pub struct Plan {
+    /// The path; `nodes[0]` is the start the plan was made from.
     pub nodes: Vec<PlanNode>,
     /// Sum of edge costs: end-effector travel (m) plus the grasp and place constants.
     pub cost: f64,
     pub actions: Vec<PlannedAction>,
     pub stats: SearchStats,
+    /// `costs[i]`: the cost of the path up to `nodes[i]`.
+    pub costs: Vec<f64>,
 }
 
 impl Plan {
     pub(crate) fn new(
         labeller: &Labeller,
         dfa: &Dfa,
-        path: Vec<(AbstractNode, StateId)>,
-        cost: f64,
+        path: Vec<(AbstractNode, StateId, f64)>,
         stats: SearchStats,
     ) -> Plan {
+        let costs: Vec<f64> = path.iter().map(|(_, _, c)| *c).collect();
+        let cost = *costs.last().expect("a path has its start node");
         let nodes = path
             .into_iter()
-            .map(|(node, dfa_state)| {
+            .map(|(node, dfa_state, _)| {
                 let letter = labeller.letter(&node);
                 let label = dfa
                     .propositions()
@@ -89,7 +87,7 @@ impl Plan {
             })
             .collect::<Vec<_>>();
         let actions = derive_actions(&nodes);
-        Plan { nodes, cost, actions, stats }
+        Plan { nodes, cost, actions, stats, costs }
     }
 
     /// The label trace `L(v0) … L(vn)`.
@@ -101,6 +99,11 @@ impl Plan {
     pub fn final_locations(&self) -> &[Location] {
         self.nodes.last().expect("a plan has its start node").node.object_locations()
     }
+
+    /// The cost of the plan from the node its action `index` starts at to its end (0 past the last action).
+    pub fn remaining_cost(&self, index: usize) -> f64 {
+        self.actions.get(index).map_or(0.0, |a| self.cost - self.costs[a.from])
+    }
 }
 
 /// One action per abstraction edge that does something (GRASP→HOLD and PLACE→MOVE only change the action), then a
@@ -111,10 +114,9 @@ fn derive_actions(nodes: &[PlanNode]) -> Vec<PlannedAction> {
         let (a, b) = (&pair[0].node, &pair[1].node);
         let action = match (a.action, b.action) {
             (ActionKind::Move, ActionKind::Move) => Action::Move { to: b.end_effector },
-            (ActionKind::Move, ActionKind::Grasp) => Action::Grasp {
-                object: b.held.expect("GRASP holds an object"),
-                region: a.end_effector.region().expect("grasps happen in regions"),
-            },
+            (ActionKind::Move, ActionKind::Grasp) => {
+                Action::Grasp { object: b.held.expect("GRASP holds an object"), at: a.end_effector }
+            }
             (ActionKind::Hold, ActionKind::Hold) => {
                 Action::Carry { object: a.held.expect("HOLD holds an object"), to: b.end_effector }
             }

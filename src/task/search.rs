@@ -1,8 +1,9 @@
 //! The product `P = R × A_φ`, built lazily and searched by Dijkstra or A* (Pereira & Adorno §III-C).
 //!
 //! A product node is `(v, z)`; `(v, z) → (v', z')` is an edge iff `v → v'` is an abstraction edge and
-//! `z' = δ(z, L(v'))`. The search starts at `(v0, δ(z0, L(v0)))`, so the plan's label trace includes its first
-//! node, and stops when it settles a node whose `z` accepts. Nodes whose `z` is the rejecting sink are never
+//! `z' = δ(z, L(v'))`. [`plan`] starts at `(v0, δ(z0, L(v0)))`, so the plan's label trace includes its first
+//! node; [`plan_from`] starts at any `(v, z)` given (an observed node and the runtime monitor's DFA state, which
+//! has read `L(v)` already). The search stops when it settles a node whose `z` accepts. Nodes whose `z` is the rejecting sink are never
 //! generated. Only nodes the search touches exist: each is a packed key in a hash map and a record in a vector.
 //!
 //! **A\* heuristic.** The costs-to-go of a relaxed problem over DFA states and letters ([`super::heuristic`]).
@@ -122,10 +123,47 @@ fn product_key(node: NodeKey, z: StateId) -> u128 {
     node.0 | (z.0 as u128) << NODE_KEY_BITS
 }
 
+/// Where a plan starts: a node of the abstraction and the DFA state after reading that node's label.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Start {
+    pub node: AbstractNode,
+    pub dfa_state: StateId,
+}
+
 /// The shortest plan from the scene's start to a node whose DFA state accepts (module docs).
 pub fn plan(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, options: &PlanOptions) -> Result<Plan, Error> {
     let abstraction = Abstraction::new(scene);
     let labeller = Labeller::new(scene, bindings, dfa)?;
+    let node = abstraction.start();
+    let start = Start { node, dfa_state: dfa.step(dfa.start(), labeller.letter(&node)) };
+    search(&abstraction, &labeller, dfa, start, options)
+}
+
+/// The shortest plan from `start` (any valid node of `abstraction`, e.g. an observed one, with spots) to a node
+/// whose DFA state accepts. A start whose DFA state accepts gives a plan of no actions.
+pub fn plan_from(
+    abstraction: &Abstraction,
+    bindings: &TaskBindings,
+    dfa: &Dfa,
+    start: Start,
+    options: &PlanOptions,
+) -> Result<Plan, Error> {
+    super::verify::check_node(abstraction, &start.node).map_err(|reason| Error::InvalidStart { reason })?;
+    if start.dfa_state.index() >= dfa.state_count() {
+        return Err(Error::InvalidStart { reason: format!("the DFA has no state {}", start.dfa_state.0) });
+    }
+    let labeller = Labeller::new(abstraction.scene(), bindings, dfa)?;
+    search(abstraction, &labeller, dfa, start, options)
+}
+
+fn search(
+    abstraction: &Abstraction,
+    labeller: &Labeller,
+    dfa: &Dfa,
+    start: Start,
+    options: &PlanOptions,
+) -> Result<Plan, Error> {
+    let scene = abstraction.scene();
     let cheapest = abstraction.cheapest_positive_cost();
     let relaxed = match options.search {
         Search::AStar => RelaxedCosts::build(scene, dfa, &labeller.bits, abstraction.shortest_leg()),
@@ -146,8 +184,7 @@ pub fn plan(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, options: &PlanOpt
         }
     };
 
-    let start = abstraction.start();
-    let z0 = dfa.step(dfa.start(), labeller.letter(&start));
+    let Start { node: start, dfa_state: z0 } = start;
     let mut records = Vec::new();
     let mut index: FxHashMap<u128, u32> = FxHashMap::default();
     let mut queue = BinaryHeap::new();
@@ -177,15 +214,16 @@ pub fn plan(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, options: &PlanOpt
         let z = StateId((key >> NODE_KEY_BITS) as u32);
         if dfa.is_accepting(z) {
             let path = trace_back(&records, record);
-            let nodes: Vec<(AbstractNode, StateId)> = path
+            let nodes: Vec<(AbstractNode, StateId, f64)> = path
                 .iter()
                 .map(|&r| {
-                    let k = records[r as usize].key;
-                    (abstraction.decode(NodeKey(k & NODE_MASK)), StateId((k >> NODE_KEY_BITS) as u32))
+                    let Record { key, cost, .. } = records[r as usize];
+                    (abstraction.decode(NodeKey(key & NODE_MASK)), StateId((key >> NODE_KEY_BITS) as u32), cost)
                 })
                 .collect();
+            debug_assert_eq!(nodes.last().map(|n| n.2), Some(cost));
             let stats = stats(&records, &index, &queue, settled);
-            return Ok(Plan::new(&labeller, dfa, nodes, cost, stats));
+            return Ok(Plan::new(labeller, dfa, nodes, stats));
         }
         let node = abstraction.decode(NodeKey(key & NODE_MASK));
         successors.clear();

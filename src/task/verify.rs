@@ -1,6 +1,8 @@
-//! An independent check of a plan: every step obeys the abstraction's rules (restated here, not taken from the
-//! successor function), each node's label is recomputed from the scene, and the label trace satisfies the formula
-//! under the reference semantics of [`crate::ltl::semantics`] (the DFA is not consulted).
+//! An independent check of a plan: it starts where it was asked to, every step obeys the abstraction's rules
+//! (restated here, not taken from the successor function; travel is recomputed from the scene's coordinates), each
+//! node's label is recomputed from the scene, and the label trace (after the trace observed before the plan's
+//! start, for a plan made mid-task) satisfies the formula under the reference semantics of
+//! [`crate::ltl::semantics`] (the DFA is not consulted).
 
 use super::abstraction::{AbstractNode, Abstraction, ActionKind, Location};
 use super::plan::Plan;
@@ -12,7 +14,7 @@ use crate::scene::{ObjectId, Scene, TaskBindings};
 pub enum VerifyError {
     #[error("the plan has no nodes")]
     Empty,
-    #[error("node 0 is not the start node (MOVE at transit, empty gripper, objects in their start regions)")]
+    #[error("node 0 is not the start the plan was asked to begin at")]
     WrongStart,
     #[error("node {index}: {reason}")]
     BadNode { index: usize, reason: String },
@@ -26,15 +28,30 @@ pub enum VerifyError {
     CostMismatch { claimed: f64, actual: f64 },
 }
 
-/// Checks `plan` against the scene, the bindings and the formula (module docs).
+/// Checks `plan`, made from the scene's start, against the scene, the bindings and the formula (module docs).
 pub fn verify(scene: &Scene, bindings: &TaskBindings, formula: &CoSafe, plan: &Plan) -> Result<(), VerifyError> {
     let abstraction = Abstraction::new(scene);
+    verify_from(&abstraction, bindings, formula, &abstraction.start(), &[], plan)
+}
+
+/// Checks `plan`, made from `start` in `abstraction` (its spots included), after the label trace `history` was
+/// observed before `start` (its own label excluded): the plan's label trace must complete `history` to a trace
+/// that satisfies the formula.
+pub fn verify_from(
+    abstraction: &Abstraction,
+    bindings: &TaskBindings,
+    formula: &CoSafe,
+    start: &AbstractNode,
+    history: &[Vec<String>],
+    plan: &Plan,
+) -> Result<(), VerifyError> {
+    let scene = abstraction.scene();
     let first = plan.nodes.first().ok_or(VerifyError::Empty)?;
-    if first.node != abstraction.start() {
+    if first.node != *start {
         return Err(VerifyError::WrongStart);
     }
     for (index, n) in plan.nodes.iter().enumerate() {
-        check_node(scene, &n.node).map_err(|reason| VerifyError::BadNode { index, reason })?;
+        check_node(abstraction, &n.node).map_err(|reason| VerifyError::BadNode { index, reason })?;
         let actual = label(scene, bindings, formula, &n.node);
         if actual != n.label {
             return Err(VerifyError::WrongLabel { index, claimed: n.label.clone(), actual });
@@ -42,13 +59,14 @@ pub fn verify(scene: &Scene, bindings: &TaskBindings, formula: &CoSafe, plan: &P
     }
     let mut cost = 0.0;
     for (index, pair) in plan.nodes.windows(2).enumerate() {
-        cost += check_step(scene, &abstraction, &pair[0].node, &pair[1].node)
+        cost += check_step(abstraction, &pair[0].node, &pair[1].node)
             .map_err(|reason| VerifyError::BadStep { index, reason })?;
     }
     if (cost - plan.cost).abs() > 1e-9 * cost.max(1.0) {
         return Err(VerifyError::CostMismatch { claimed: plan.cost, actual: cost });
     }
-    if !semantics::satisfied_by_some_prefix(formula.nnf(), &plan.label_trace()) {
+    let trace: Vec<Vec<String>> = history.iter().cloned().chain(plan.label_trace()).collect();
+    if !semantics::satisfied_by_some_prefix(formula.nnf(), &trace) {
         return Err(VerifyError::NotSatisfied);
     }
     Ok(())
@@ -69,12 +87,28 @@ fn label(scene: &Scene, bindings: &TaskBindings, formula: &CoSafe, node: &Abstra
         .collect()
 }
 
-fn check_node(scene: &Scene, node: &AbstractNode) -> Result<(), String> {
+/// Why `node` cannot be a node of `abstraction`, if it cannot: two objects sharing a location, a held object not
+/// at transit, an object at a spot that is not its own or that the abstraction does not have, or an action that
+/// does not match the gripper. [`super::plan_from`] checks its start with it.
+pub(crate) fn check_node(abstraction: &Abstraction, node: &AbstractNode) -> Result<(), String> {
+    let scene = abstraction.scene();
     let locations = node.object_locations();
+    if locations.len() != scene.objects().len() {
+        return Err(format!("the node has {} objects, the scene {}", locations.len(), scene.objects().len()));
+    }
     for (i, a) in locations.iter().enumerate() {
+        let name = &scene.objects()[i].name;
         if let Some(b) = locations[i + 1..].iter().position(|b| b == a) {
-            let (first, second) = (&scene.objects()[i].name, &scene.objects()[i + 1 + b].name);
-            return Err(format!("{first} and {second} share a location"));
+            return Err(format!("{name} and {} share a location", scene.objects()[i + 1 + b].name));
+        }
+        match *a {
+            Location::Spot(o) if o.index() != i || abstraction.spot(o).is_none() => {
+                return Err(format!("{name} lies at a spot that is not its own"));
+            }
+            Location::Region(r) if r.index() >= scene.regions().len() => {
+                return Err(format!("{name} lies in a region the scene does not have"));
+            }
+            _ => {}
         }
     }
     let at_transit: Vec<usize> = (0..locations.len()).filter(|&i| locations[i] == Location::Transit).collect();
@@ -89,7 +123,30 @@ fn check_node(scene: &Scene, node: &AbstractNode) -> Result<(), String> {
     if holds != node.held.is_some() {
         return Err(format!("a {:?} node must {} an object", node.action, if holds { "hold" } else { "not hold" }));
     }
-    Ok(())
+    match node.end_effector {
+        Location::Region(r) if r.index() >= scene.regions().len() => {
+            Err("the end effector is at a region the scene does not have".into())
+        }
+        Location::Spot(o) if abstraction.spot(o).is_none() => {
+            Err("the end effector is at a spot that is not there".into())
+        }
+        _ => Ok(()),
+    }
+}
+
+/// End-effector travel between a location and the transit point, from the scene's coordinates.
+fn leg(abstraction: &Abstraction, a: Location, b: Location) -> Result<f64, String> {
+    let scene = abstraction.scene();
+    let point = match (a, b) {
+        (Location::Transit, other) | (other, Location::Transit) => match other {
+            Location::Region(r) => scene.region(r).centre,
+            Location::Spot(o) => abstraction.spot(o).ok_or("a move to a spot that is not there")?.centre,
+            Location::Transit => return Err("a move must go between a location and transit".into()),
+        },
+        _ => return Err("a move must go between a location and transit".into()),
+    };
+    let t = scene.planner.transit;
+    Ok(((point[0] - t[0]).powi(2) + (point[1] - t[1]).powi(2) + t[2].powi(2)).sqrt())
 }
 
 /// Does every object but `object` keep its location from `a` to `b`?
@@ -98,24 +155,35 @@ fn others_stay(scene: &Scene, a: &AbstractNode, b: &AbstractNode, object: Object
 }
 
 /// The cost of a legal step, or why it is illegal.
-fn check_step(scene: &Scene, abstraction: &Abstraction, a: &AbstractNode, b: &AbstractNode) -> Result<f64, String> {
+fn check_step(abstraction: &Abstraction, a: &AbstractNode, b: &AbstractNode) -> Result<f64, String> {
     use ActionKind::*;
+    let scene = abstraction.scene();
     let same_objects = a.object_locations() == b.object_locations();
-    let star_move = (a.end_effector == Location::Transit) != (b.end_effector == Location::Transit);
     let stays = a.end_effector == b.end_effector;
     match (a.action, b.action) {
         (Move, Move) | (Hold, Hold) => {
-            if !star_move {
-                return Err("a move must go between a region and transit".into());
-            }
             if !same_objects || a.held != b.held {
                 return Err("a move must not change the objects".into());
             }
-            Ok(abstraction.travel(a.end_effector, b.end_effector))
+            if let Location::Spot(o) = b.end_effector {
+                let graspable = abstraction.spot(o).is_some_and(|s| s.graspable);
+                if a.action == Hold || b.object_location(o) != Location::Spot(o) || !graspable {
+                    return Err("a spot is entered only with an empty gripper, to grasp what lies there".into());
+                }
+            }
+            leg(abstraction, a.end_effector, b.end_effector)
         }
         (Move, Grasp) => {
-            let region = a.end_effector.region().ok_or("a grasp must happen in a region")?;
-            let object = a.object_at(region).ok_or("there is no object to grasp here")?;
+            let object = match a.end_effector {
+                Location::Region(r) => a.object_at(r).ok_or("there is no object to grasp here")?,
+                Location::Spot(o) if a.object_location(o) == Location::Spot(o) => {
+                    if !abstraction.spot(o).is_some_and(|s| s.graspable) {
+                        return Err("the object at this spot cannot be grasped".into());
+                    }
+                    o
+                }
+                _ => return Err("a grasp must happen where an object lies".into()),
+            };
             if !stays || b.held != Some(object) || b.object_location(object) != Location::Transit {
                 return Err("a grasp must take the object lying here into the gripper".into());
             }

@@ -2,23 +2,50 @@
 
 use std::path::PathBuf;
 
-use ltl_twin::episode::{self, EpisodeOptions, EpisodeReport, NoObserver};
-use ltl_twin::ltl::{Dfa, TranslateOptions};
+use ltl_twin::episode::{
+    self, Disturbance, EpisodeOptions, EpisodeReport, Failure, Interference, NoObserver, Outcome, ReplanCause,
+    Replanning,
+};
+use ltl_twin::ltl::{Dfa, TranslateOptions, semantics};
 use ltl_twin::scene::{Scene, TaskSpec};
 use ltl_twin::task::{self, PlanOptions, Search};
 
 use super::control::Rig;
 
-pub fn run_task(file: &str, options: impl FnOnce(&mut EpisodeOptions)) -> EpisodeReport {
+/// Runs a task file on the paper's scene (planned with A*), with options set by `options`.
+pub fn run_task(file: &str, options: impl FnOnce(&Scene, &mut EpisodeOptions)) -> EpisodeReport {
     let rig = Rig::paper();
-    let task = TaskSpec::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(file)).unwrap();
+    let task = TaskSpec::load(&root().join(file)).unwrap();
     let scene: &Scene = &rig.scene;
     let bindings = scene.bind(&task).unwrap();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
     let plan = task::plan(scene, &bindings, &dfa, &PlanOptions { search: Search::AStar }).unwrap();
     let mut opts = EpisodeOptions::for_scene(scene);
-    options(&mut opts);
-    episode::run(scene, &rig.model, &rig.arm, &bindings, &dfa, &plan, &opts, &mut NoObserver).unwrap()
+    options(scene, &mut opts);
+    let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
+    let report = episode::run(&setup, &plan, &opts, &mut NoObserver).unwrap();
+    // Whatever happened, the monitor's verdict agrees with the reference semantics on the trace it observed.
+    let holds = semantics::satisfied_by_some_prefix(task.formula.nnf(), &report.observed_trace);
+    assert_eq!(report.accepted, holds, "{file}: the monitor and the oracle agree on {:?}", report.observed_trace);
+    report
+}
+
+/// `object@action:region` (action 1-based, as the CLI counts).
+fn moved(scene: &Scene, object: &str, action: usize, region: &str) -> Disturbance {
+    let interference =
+        Interference::Move { object: scene.find_object(object).unwrap(), region: scene.find_region(region).unwrap() };
+    Disturbance { action: action - 1, interference }
+}
+
+fn dropped(action: usize) -> Disturbance {
+    Disturbance { action: action - 1, interference: Interference::Drop }
+}
+
+fn nudged(scene: &Scene, object: &str, action: usize, delta: [f64; 3]) -> Disturbance {
+    Disturbance {
+        action: action - 1,
+        interference: Interference::Nudge { object: scene.find_object(object).unwrap(), delta },
+    }
 }
 
 fn root() -> PathBuf {
@@ -68,7 +95,7 @@ fn planned_regions(file: &str) -> Vec<(String, String)> {
 #[test]
 fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
     for (name, file) in [("task1", "specs/task1.toml"), ("task2", "specs/task2.toml")] {
-        let report = run_task(file, |_| {});
+        let report = run_task(file, |_, _| {});
         assert!(report.success && report.accepted, "{name}: {:?}", report.failure);
         assert!(report.actions.iter().all(|a| a.completed));
         for (object, region) in planned_regions(file) {
@@ -77,28 +104,142 @@ fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
         }
         assert!(report.min_constraint_distance_m >= -0.001, "{name}: {}", report.min_constraint_distance_m);
         assert_eq!(report.qp.infeasible + report.qp.failed, 0);
+        assert!(report.replans.is_empty(), "{name}: an undisturbed run follows its plan: {:?}", report.replans);
         check_golden(name, &report);
     }
 }
 
 #[test]
 fn the_same_run_twice_in_one_process_ends_in_identical_poses() {
-    let first = run_task("specs/task1.toml", |_| {});
-    let second = run_task("specs/task1.toml", |_| {});
+    let first = run_task("specs/task1.toml", |_, _| {});
+    let second = run_task("specs/task1.toml", |_, _| {});
     let poses = |r: &EpisodeReport| r.final_objects.iter().map(|o| (o.position, o.yaw)).collect::<Vec<_>>();
     assert_eq!(poses(&first), poses(&second));
     assert_eq!(first.sim_time_s, second.sim_time_s);
 }
 
 #[test]
-fn a_cuboid_nudged_inside_its_region_before_its_grasp_is_followed_and_the_run_succeeds() {
-    let rig = Rig::paper();
-    let salad = rig.scene.find_object("salad").unwrap();
+fn a_cuboid_nudged_inside_its_region_before_its_approach_is_followed_without_replanning() {
     // Task 2's fifth action moves to the waiting area for the salad; the salad slides 3 cm just before.
-    let report = run_task("specs/task2.toml", |o| {
-        o.disturbances.push(episode::Disturbance { before_action: 4, object: salad, delta: [0.03, 0.0, 0.0] })
-    });
+    let report = run_task("specs/task2.toml", |s, o| o.disturbances.push(nudged(s, "salad", 5, [0.03, 0.0, 0.0])));
     assert!(report.success, "{:?}", report.failure);
+    assert_eq!(report.interferences.len(), 1, "the nudge happened: {:?}", report.interferences);
+    assert_eq!(report.interferences[0].skipped, None);
+    assert!(report.replans.is_empty(), "the salad stays in its region: the plan still holds");
+    let salad = report.final_objects.iter().find(|o| o.name == "salad").unwrap();
+    assert_eq!(salad.region.as_deref(), Some("pers_left"), "the grasp followed the salad and served it");
+}
+
+/// Checks a repaired run: success, the monitor accepts, the interferences happened and the replans are listed
+/// with their causes.
+fn assert_repaired(what: &str, report: &EpisodeReport, causes: &[ReplanCause]) {
+    assert!(report.success && report.accepted, "{what}: {:?}", report.failure);
+    assert!(report.interferences.iter().all(|i| i.skipped.is_none()), "{what}: {:?}", report.interferences);
+    let got: Vec<ReplanCause> = report.replans.iter().map(|r| r.cause).collect();
+    assert_eq!(got, causes, "{what}: {:?}", report.replans);
+    for r in &report.replans {
+        assert!(!r.plan.is_empty() && r.new_cost > 0.0 && r.product_nodes > 0, "{what}: {r:?}");
+        assert!(r.after_action >= 1 && r.time_s > 0.0, "{what}: {r:?}");
+    }
+}
+
+#[test]
+fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
+    // Task 1: the salad leaves the waiting area as the hand closes on it; Task 2: it is moved to cool while the
+    // book is being placed.
+    let t1 = run_task("specs/task1.toml", |s, o| o.disturbances.push(moved(s, "salad", 2, "cool")));
+    assert_repaired("task1 move", &t1, &[ReplanCause::GraspMissed]);
+    assert_eq!(t1.actions[1].outcome, Outcome::GraspMissed, "the salad was gone: no retry at an empty region");
+    assert!(!t1.actions[1].retried);
+    let t2 = run_task("specs/task2.toml", |s, o| o.disturbances.push(moved(s, "salad", 4, "cool")));
+    assert_repaired("task2 move", &t2, &[ReplanCause::Deviation]);
+    assert_eq!(t2.replans[0].differences, ["salad: planned at wait, observed at cool"]);
+    assert!(t2.actions.iter().any(|a| a.text == "grasp salad at cool"), "the new plan fetches it from cool");
+}
+
+#[test]
+fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
+    for (file, action, object) in [("specs/task1.toml", 11, "meat"), ("specs/task2.toml", 7, "salad")] {
+        let report = run_task(file, |_, o| o.disturbances.push(dropped(action)));
+        assert_repaired(file, &report, &[ReplanCause::ObjectLost]);
+        assert_eq!(report.actions[action - 1].outcome, Outcome::ObjectLost, "{file}");
+        assert!(report.replans[0].differences.iter().any(|d| d.starts_with(object)), "{:?}", report.replans[0]);
+        let regrasp = format!("grasp {object} at ");
+        assert!(report.actions[action..].iter().any(|a| a.text.starts_with(&regrasp)), "{file}: {:?}", report.actions);
+    }
+}
+
+#[test]
+fn a_grasp_that_misses_is_retried_once_from_a_fresh_approach_on_both_paper_tasks() {
+    // The cuboid slides 5 cm (still in its region) as the grasp starts: the closing hand misses it.
+    for (file, object, action) in [("specs/task1.toml", "salad", 2), ("specs/task2.toml", "salad", 6)] {
+        let report = run_task(file, |s, o| o.disturbances.push(nudged(s, object, action, [0.05, 0.0, 0.0])));
+        assert_repaired(file, &report, &[]);
+        let grasp = &report.actions[action - 1];
+        assert!(grasp.retried && grasp.completed && grasp.outcome == Outcome::Finished, "{file}: {grasp:?}");
+    }
+}
+
+#[test]
+fn a_person_undoing_finished_work_has_it_done_again() {
+    // Task 2 serves the salad in its eighth action; as the ninth starts, the salad goes back to the waiting area.
+    let report = run_task("specs/task2.toml", |s, o| o.disturbances.push(moved(s, "salad", 9, "wait")));
+    assert_repaired("undo", &report, &[ReplanCause::Deviation]);
+    let served = report.actions[8..].iter().filter(|a| a.text.starts_with("place salad at pers")).count();
+    assert_eq!(served, 1, "the salad is served again: {:?}", report.actions);
+    let salad = report.final_objects.iter().find(|o| o.name == "salad").unwrap();
+    assert!(salad.region.as_deref().is_some_and(|r| r.starts_with("pers")), "{salad:?}");
+}
+
+#[test]
+fn without_replanning_the_same_interferences_fail() {
+    let no_replan = |o: &mut EpisodeOptions| o.replanning = Replanning::Off;
+    let moved_away = run_task("specs/task2.toml", |s, o| {
+        o.disturbances.push(moved(s, "salad", 4, "cool"));
+        no_replan(o);
+    });
+    assert!(matches!(moved_away.failure, Some(Failure::GraspMissed { .. })), "{:?}", moved_away.failure);
+    let slipped = run_task("specs/task2.toml", |_, o| {
+        o.disturbances.push(dropped(7));
+        no_replan(o);
+    });
+    assert!(matches!(slipped.failure, Some(Failure::ObjectLost { .. })), "{:?}", slipped.failure);
+    assert!(slipped.replans.is_empty() && !slipped.success);
+}
+
+#[test]
+fn the_replan_limit_ends_an_episode_that_keeps_leaving_its_plan() {
+    let report = run_task("specs/task2.toml", |s, o| {
+        o.disturbances.push(moved(s, "salad", 4, "cool"));
+        o.replanning = Replanning::On { limit: 0 };
+    });
+    assert_eq!(report.failure, Some(Failure::ReplanLimit { limit: 0 }));
+    assert!(!report.success);
+}
+
+#[test]
+fn an_interference_that_makes_the_task_unsatisfiable_ends_the_run_saying_so() {
+    // `!p_sp U (p_mh & F p_sp)`: serving the salad before the meat is heated drives the DFA into its sink.
+    let report = run_task("tests/data/tasks/salad_after_meat.toml", |s, o| {
+        o.disturbances.push(moved(s, "salad", 1, "pers_left"))
+    });
+    let Some(Failure::TaskUnsatisfiable { reason }) = &report.failure else { panic!("{:?}", report.failure) };
+    assert!(reason.contains("rejecting sink"), "{reason}");
+    assert!(!report.success && !report.accepted);
+    assert_eq!(report.actions.len(), 1, "nothing runs after the task is lost");
+}
+
+#[test]
+fn the_same_interference_twice_ends_in_identical_poses() {
+    let disturb = |s: &Scene, o: &mut EpisodeOptions| {
+        o.disturbances.extend([moved(s, "salad", 4, "cool"), dropped(7)]);
+    };
+    let first = run_task("specs/task2.toml", disturb);
+    let second = run_task("specs/task2.toml", disturb);
+    assert_repaired("twice", &first, &[ReplanCause::Deviation, ReplanCause::ObjectLost]);
+    let poses = |r: &EpisodeReport| r.final_objects.iter().map(|o| (o.position, o.yaw)).collect::<Vec<_>>();
+    assert_eq!(poses(&first), poses(&second));
+    assert_eq!(first.sim_time_s, second.sim_time_s);
 }
 
 fn ltl_twin(args: &[&str]) -> std::process::Output {
@@ -111,21 +252,32 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// `rerun rrd verify` (from tests/requirements.txt; run as `python3 -m rerun`, whatever the PATH) accepts the file.
+/// `rerun rrd verify` (from tests/requirements.txt; run as `python3 -m rerun`, whatever the PATH) reads the file
+/// and accepts it. Its exit status alone proves nothing: it is 0 when it reads no file at all.
 fn rerun_verifies(path: &std::path::Path) {
     let out = std::process::Command::new("python3")
         .args(["-m", "rerun", "rrd", "verify"])
         .arg(path)
         .output()
         .expect("rerun is installed (tests/requirements.txt)");
-    assert!(out.status.success(), "rerun rrd verify: {}", String::from_utf8_lossy(&out.stderr));
+    let said = String::from_utf8_lossy(&out.stderr).to_string() + &String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && said.contains("1 file verified without error"), "rerun rrd verify: {said}");
 }
 
-/// The last logged object positions, read by Rerun's own reader.
-fn recorded_positions(path: &std::path::Path) -> serde_json::Value {
+/// What Rerun's own reader finds in a recording: the last logged object positions and the text log.
+fn read_back(path: &std::path::Path) -> serde_json::Value {
     let out = std::process::Command::new("python3").arg(root().join("tests/read_rrd.py")).arg(path).output().unwrap();
     assert!(out.status.success(), "read_rrd.py: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The text-log entries of a recording whose text contains `needle`.
+fn log_entries(recording: &serde_json::Value, needle: &str) -> Vec<String> {
+    let log = recording["log"].as_array().unwrap();
+    log.iter()
+        .map(|e| format!("{} {}", e[0].as_str().unwrap(), e[1].as_str().unwrap()))
+        .filter(|e| e.contains(needle))
+        .collect()
 }
 
 #[test]
@@ -138,10 +290,11 @@ fn the_recording_reads_back_in_rerun_with_the_reported_final_positions() {
     assert_eq!(report["success"], true);
     assert!(!dir.join("task2.rrd.partial").exists(), "no partial file is left behind");
     rerun_verifies(&out);
-    let recorded = recorded_positions(&out);
+    let recorded = read_back(&out);
     for (name, object) in report["final_objects"].as_object().unwrap() {
         let reported: Vec<f64> = object["position"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-        let logged: Vec<f64> = recorded[name].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let logged: Vec<f64> =
+            recorded["positions"][name].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         for i in 0..3 {
             assert!((reported[i] - logged[i]).abs() < 1e-5, "{name}: {reported:?} vs {logged:?}");
         }
@@ -149,21 +302,123 @@ fn the_recording_reads_back_in_rerun_with_the_reported_final_positions() {
     for key in ["accepted", "min_constraint_distance_m", "sim_time_s", "wall_time_s", "real_time_factor", "recording"] {
         assert!(!report[key].is_null(), "{key}");
     }
+    assert_eq!(report["failure"], serde_json::Value::Null);
+    assert_eq!(report["replans"], serde_json::json!([]));
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
-fn a_grasp_made_impossible_fails_the_run_with_exit_1_and_a_readable_recording() {
+fn the_issue_command_moves_and_drops_the_salad_and_the_run_replans_to_success() {
+    let dir = temp_dir("replan");
+    let out = dir.join("replan.rrd");
+    let run = ltl_twin(&[
+        "run",
+        "specs/task2.toml",
+        "--move",
+        "salad@4:cool",
+        "--drop",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["success"], true, "{}", report["failure"]);
+    let replans = report["replans"].as_array().unwrap();
+    let causes: Vec<&str> = replans.iter().map(|r| r["cause"].as_str().unwrap()).collect();
+    assert_eq!(causes, ["deviation", "object_lost"]);
+    for r in replans {
+        for key in ["time_s", "old_remaining_cost", "new_cost", "planning_ms"] {
+            assert!(r[key].as_f64().is_some(), "{key}: {r}");
+        }
+        assert!(r["planning_ms"].as_f64().unwrap() < 1000.0, "{r}");
+    }
+    let interferences = report["interferences"].as_array().unwrap();
+    assert_eq!(interferences.len(), 2, "{interferences:?}");
+    assert!(interferences.iter().all(|i| i["skipped"].is_null()), "{interferences:?}");
+    let recording = read_back(&out);
+    assert_eq!(log_entries(&recording, "REPLANNED").len(), 2, "{:?}", recording["log"]);
+    assert!(log_entries(&recording, "salad slipped").iter().all(|e| e.starts_with("ERROR")));
+    assert_eq!(log_entries(&recording, "salad slipped").len(), 1);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_task_made_unsatisfiable_fails_with_exit_1_its_kind_and_a_whole_recording() {
+    let dir = temp_dir("unsat");
+    let out = dir.join("unsat.rrd");
+    let run = ltl_twin(&[
+        "run",
+        "tests/data/tasks/salad_after_meat.toml",
+        "--move",
+        "salad@1:pers_left",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(run.status.code(), Some(1), "{}", String::from_utf8_lossy(&run.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["failure"]["kind"], "task_unsatisfiable");
+    assert!(report["failure"]["text"].as_str().unwrap().contains("can no longer be met"));
+    assert!(out.exists() && !dir.join("unsat.rrd.partial").exists());
+    rerun_verifies(&out);
+    let recording = read_back(&out);
+    let failed = log_entries(&recording, "FAILED (task_unsatisfiable)");
+    assert!(failed.len() == 1 && failed[0].starts_with("ERROR"), "{:?}", recording["log"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_missed_grasp_without_replanning_fails_the_run_with_exit_1_and_a_readable_recording() {
     let dir = temp_dir("fail");
     let out = dir.join("failed.rrd");
-    // The salad is pushed 5 cm away just as the hand closes on it.
-    let run =
-        ltl_twin(&["run", "specs/task2.toml", "--nudge", "salad@6:0.05,0,0", "--out", out.to_str().unwrap(), "--json"]);
+    // The salad is pushed 5 cm away just as the hand closes on it; open loop, nothing repairs it.
+    let run = ltl_twin(&[
+        "run",
+        "specs/task2.toml",
+        "--nudge",
+        "salad@6:0.05,0,0",
+        "--no-replan",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(run.status.code(), Some(1), "{}", String::from_utf8_lossy(&run.stderr));
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(report["success"], false);
-    assert!(report["failure"].as_str().unwrap().contains("grasp failed"), "{}", report["failure"]);
+    assert_eq!(report["failure"]["kind"], "grasp_missed", "{}", report["failure"]);
+    assert!(report["failure"]["text"].as_str().unwrap().contains("grasp missed"), "{}", report["failure"]);
+    assert!(out.exists() && !dir.join("failed.rrd.partial").exists());
     rerun_verifies(&out);
+    let recording = read_back(&out);
+    assert_eq!(log_entries(&recording, "grasp failed").len(), 1, "{:?}", recording["log"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn interference_flags_that_cannot_apply_are_refused_before_anything_runs() {
+    let dir = temp_dir("badflags");
+    let out = dir.join("never.rrd");
+    for (flags, message) in [
+        (&["--move", "salad@1:pers_right"][..], "occupied by book"),
+        (&["--move", "book@3:cool"][..], "book is in the gripper then"),
+        (&["--move", "book@1:kitchen"][..], "no region `kitchen`"),
+        (&["--drop", "2"][..], "not a carry"),
+        (&["--drop", "0"][..], "count from 1"),
+        (&["--drop", "99"][..], "actions 1 to 15"),
+        (&["--nudge", "salad@5:nan,0,0"][..], "finite"),
+        (&["--move", "soup@1:cool"][..], "no object `soup`"),
+    ] {
+        let mut args = vec!["run", "specs/task2.toml", "--search", "astar", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        let run = ltl_twin(&args);
+        assert_eq!(run.status.code(), Some(2), "{flags:?}");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains(message), "{flags:?}: {err}");
+        assert!(run.stdout.is_empty(), "{flags:?}: nothing ran");
+        assert!(!out.exists() && !dir.join("never.rrd.partial").exists(), "{flags:?}: no file is created");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use ltl_twin::ltl::{self, Dfa, Letter, StateId, TranslateOptions};
-use ltl_twin::scene::{self, Binding, Scene, TaskBindings, TaskSpec, synthetic};
-use ltl_twin::task::{self, AbstractNode, Abstraction, Action, Location, PlanOptions, Search};
+use ltl_twin::scene::{self, Binding, ObjectId, Scene, TaskBindings, TaskSpec, synthetic};
+use ltl_twin::task::{self, AbstractNode, Abstraction, Action, Location, PlanOptions, Search, Spot};
 use petgraph::graph::{Graph, NodeIndex};
 use proptest::prelude::*;
 
@@ -118,11 +118,25 @@ fn letter_of(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, node: &AbstractN
 /// Cheapest accepting cost in the explicitly built product, by petgraph's Dijkstra.
 fn brute_force_cost(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa) -> Option<f64> {
     let abstraction = Abstraction::new(scene);
+    let start = abstraction.start();
+    let z0 = dfa.step(dfa.start(), letter_of(scene, bindings, dfa, &start));
+    brute_force_cost_from(&abstraction, bindings, dfa, start, z0)
+}
+
+/// Cheapest accepting cost from `(start, z0)` in the explicitly built product of `abstraction` (spots and all).
+fn brute_force_cost_from(
+    abstraction: &Abstraction,
+    bindings: &TaskBindings,
+    dfa: &Dfa,
+    start: AbstractNode,
+    z0: StateId,
+) -> Option<f64> {
+    let scene = abstraction.scene();
     let mut graph: Graph<(AbstractNode, StateId), f64> = Graph::new();
     let mut index: HashMap<(AbstractNode, StateId), NodeIndex> = HashMap::new();
     let mut id = |graph: &mut Graph<_, _>, key| *index.entry(key).or_insert_with(|| graph.add_node(key));
-    let mut abstract_nodes = vec![abstraction.start()];
-    let mut seen = std::collections::HashSet::from([abstraction.start()]);
+    let mut abstract_nodes = vec![start];
+    let mut seen = std::collections::HashSet::from([start]);
     let mut successors = Vec::new();
     while let Some(u) = abstract_nodes.pop() {
         successors.clear();
@@ -139,11 +153,142 @@ fn brute_force_cost(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa) -> Option
             }
         }
     }
-    let start = abstraction.start();
-    let z0 = dfa.step(dfa.start(), letter_of(scene, bindings, dfa, &start));
     let start = id(&mut graph, (start, z0));
     let costs = petgraph::algo::dijkstra(&graph, start, None, |e| *e.weight());
     costs.iter().filter(|(n, _)| dfa.is_accepting(graph[**n].1)).map(|(_, c)| *c).min_by(f64::total_cmp)
+}
+
+/// The names of a letter's propositions.
+fn names(dfa: &Dfa, letter: Letter) -> Vec<String> {
+    dfa.propositions().iter().enumerate().filter(|(i, _)| letter.contains(*i)).map(|(_, p)| p.clone()).collect()
+}
+
+/// A mid-task start: where a walk through the product leads, the labels read before it and the DFA state.
+struct MidTask<'a> {
+    abstraction: Abstraction<'a>,
+    node: AbstractNode,
+    history: Vec<Vec<String>>,
+    z: StateId,
+}
+
+/// Walks the product from the scene's start, taking successor `choice % n` at each step and stopping short of
+/// the rejecting sink and of acceptance; then, if `spot` names an object lying in a region, moves it to a spot of
+/// its own off the regions (graspable or not), as an observation of a fallen cuboid would.
+fn mid_task<'a>(
+    scene: &'a Scene,
+    bindings: &TaskBindings,
+    dfa: &Dfa,
+    choices: &[usize],
+    spot: Option<(usize, bool)>,
+) -> MidTask<'a> {
+    let plain = Abstraction::new(scene);
+    let letter = |n: &AbstractNode| letter_of(scene, bindings, dfa, n);
+    let mut node = plain.start();
+    let mut before = dfa.start();
+    let mut history = Vec::new();
+    let mut successors = Vec::new();
+    for &choice in choices {
+        successors.clear();
+        plain.successors(&node, &mut successors);
+        let (next, _) = successors[choice % successors.len()];
+        let z = dfa.step(before, letter(&node));
+        let z_next = dfa.step(z, letter(&next));
+        if dfa.distance_to_accepting(z_next).is_none_or(|d| d == 0) {
+            break;
+        }
+        history.push(names(dfa, letter(&node)));
+        before = z;
+        node = next;
+    }
+    let mut spots = vec![None; scene.objects().len()];
+    let mut locations = node.object_locations().to_vec();
+    let mut end_effector = node.end_effector;
+    if let Some((o, graspable)) = spot.map(|(o, g)| (o % scene.objects().len(), g))
+        && locations[o].region().is_some()
+    {
+        spots[o] = Some(Spot { centre: [0.02 * o as f64, -0.3], graspable });
+        if end_effector == locations[o] {
+            end_effector = Location::Transit;
+        }
+        locations[o] = Location::Spot(ObjectId(o as u8));
+    }
+    let abstraction = Abstraction::with_spots(scene, &spots);
+    let node = abstraction.node(node.action, end_effector, node.held, &locations);
+    let z = dfa.step(before, letter(&node));
+    MidTask { abstraction, node, history, z }
+}
+
+/// A task over the scene's objects `o0…` and labels, binding each of [`ATOMS`] as `atom_bindings` says.
+fn random_task(
+    scene: &Scene,
+    formula: ltl::Formula,
+    atom_bindings: &[(usize, usize)],
+) -> (TaskSpec, TaskBindings, Dfa) {
+    let used: Vec<String> = scene.labels().to_vec();
+    let bindings_file = ATOMS
+        .iter()
+        .zip(atom_bindings)
+        .map(|(a, &(o, l))| (a.to_string(), Binding { object: format!("o{o}"), label: used[l % used.len()].clone() }))
+        .collect();
+    let formula = ltl::CoSafe::new(formula).unwrap();
+    let task = TaskSpec {
+        path: "random".into(),
+        name: "random".into(),
+        sentence: None,
+        scene: None,
+        formula_text: formula.formula().to_string(),
+        formula,
+        bindings: bindings_file,
+    };
+    let bindings = scene.bind(&task).unwrap();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+    (task, bindings, dfa)
+}
+
+#[test]
+fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally_cheap_from_both_searches() {
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        // xorshift64: a fixed, reproducible sequence of walks.
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let mut checked = 0;
+    for file in ["specs/task1.toml", "specs/task2.toml"] {
+        let (task, scene, bindings, dfa) = paper(file);
+        for _ in 0..40 {
+            let choices: Vec<usize> = (0..(next() % 30) as usize).map(|_| next() as usize).collect();
+            let spot = (next() % 3 == 0).then(|| ((next() % 4) as usize, next() % 2 == 0));
+            let start = mid_task(&scene, &bindings, &dfa, &choices, spot);
+            if dfa.is_accepting(start.z) {
+                continue;
+            }
+            let from = task::Start { node: start.node, dfa_state: start.z };
+            let plan = |search| task::plan_from(&start.abstraction, &bindings, &dfa, from, &PlanOptions { search });
+            match (plan(Search::Dijkstra), plan(Search::AStar)) {
+                (Ok(d), Ok(a)) => {
+                    assert!((d.cost - a.cost).abs() < 1e-9, "{file}: {} vs {}", d.cost, a.cost);
+                    for p in [&d, &a] {
+                        let verdict = task::verify_from(
+                            &start.abstraction,
+                            &bindings,
+                            &task.formula,
+                            &start.node,
+                            &start.history,
+                            p,
+                        );
+                        assert_eq!(verdict, Ok(()), "{file} from {:?}", start.node);
+                    }
+                    checked += 1;
+                }
+                (Err(task::Error::NoPlan { .. }), Err(task::Error::NoPlan { .. })) => {}
+                (d, a) => panic!("{file}: Dijkstra {d:?}, A* {a:?}"),
+            }
+        }
+    }
+    assert!(checked >= 60, "{checked} mid-task plans checked");
 }
 
 fn small_problem() -> impl Strategy<Value = (Vec<usize>, usize, ltl::Formula, Vec<(usize, usize)>)> {
@@ -163,28 +308,36 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     #[test]
+    fn plans_from_mid_task_states_cost_what_brute_force_costs_and_pass_the_verifier(
+        (labels, objects, formula, atom_bindings) in small_problem(),
+        choices in proptest::collection::vec(0..64usize, 0..14),
+        spot in proptest::option::of((0..3usize, any::<bool>())),
+    ) {
+        let scene = small_scene(&labels, objects);
+        let (task, bindings, dfa) = random_task(&scene, formula, &atom_bindings);
+        let start = mid_task(&scene, &bindings, &dfa, &choices, spot);
+        prop_assume!(!dfa.is_accepting(start.z) && dfa.distance_to_accepting(start.z).is_some());
+        let expected = brute_force_cost_from(&start.abstraction, &bindings, &dfa, start.node, start.z);
+        for search in [Search::Dijkstra, Search::AStar] {
+            let from = task::Start { node: start.node, dfa_state: start.z };
+            match (task::plan_from(&start.abstraction, &bindings, &dfa, from, &PlanOptions { search }), expected) {
+                (Ok(plan), Some(cost)) => {
+                    prop_assert!((plan.cost - cost).abs() < 1e-9, "{search:?}: {} vs brute force {cost}", plan.cost);
+                    let verdict = task::verify_from(&start.abstraction, &bindings, &task.formula, &start.node, &start.history, &plan);
+                    prop_assert_eq!(verdict, Ok(()));
+                }
+                (Err(task::Error::NoPlan { .. }), None) => {}
+                (got, expected) => prop_assert!(false, "{search:?}: {got:?} but brute force says {expected:?}"),
+            }
+        }
+    }
+
+    #[test]
     fn lazy_dijkstra_and_a_star_cost_what_a_brute_force_product_search_costs(
         (labels, objects, formula, atom_bindings) in small_problem()
     ) {
         let scene = small_scene(&labels, objects);
-        let used: Vec<String> = scene.labels().to_vec();
-        let bindings_file = ATOMS
-            .iter()
-            .zip(&atom_bindings)
-            .map(|(a, &(o, l))| (a.to_string(), Binding { object: format!("o{o}"), label: used[l % used.len()].clone() }))
-            .collect();
-        let formula = ltl::CoSafe::new(formula).unwrap();
-        let task = TaskSpec {
-            path: "random".into(),
-            name: "random".into(),
-            sentence: None,
-            scene: None,
-            formula_text: formula.formula().to_string(),
-            formula,
-            bindings: bindings_file,
-        };
-        let bindings = scene.bind(&task).unwrap();
-        let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+        let (task, bindings, dfa) = random_task(&scene, formula, &atom_bindings);
         let expected = brute_force_cost(&scene, &bindings, &dfa);
         prop_assume!(expected != Some(0.0), "a task met at the start tests nothing here");
         for search in [Search::Dijkstra, Search::AStar] {

@@ -1,0 +1,113 @@
+//! Success with and without replanning over a fixed list of interference cases on the paper's two tasks, and the
+//! replanning latency (wall time of each replan, median and max).
+//!
+//! `cargo run --release --example interference` prints one row per case. Each case is what
+//! `ltl-twin run specs/taskN.toml FLAGS` runs (with `--no-replan` for the open-loop column).
+
+use std::path::Path;
+use std::time::Instant;
+
+use ltl_twin::episode::{self, Disturbance, EpisodeOptions, Interference, NoObserver, Replanning};
+use ltl_twin::ltl::{Dfa, TranslateOptions};
+use ltl_twin::robot::{Arm, RobotModel};
+use ltl_twin::scene::{Scene, TaskSpec};
+use ltl_twin::task::{self, PlanOptions, Search};
+
+/// (task file, the `ltl-twin run` flags of the case)
+const CASES: &[(&str, &str)] = &[
+    ("task1", "--move salad@2:cool"),
+    ("task1", "--move salad@5:wait"),
+    ("task1", "--move meat@9:cool"),
+    ("task1", "--move book@5:book"),
+    ("task1", "--move pen@3:cool"),
+    ("task1", "--move meat@13:prep"),
+    ("task1", "--drop 3"),
+    ("task1", "--drop 7"),
+    ("task1", "--drop 11"),
+    ("task1", "--drop 14"),
+    ("task1", "--nudge salad@2:0.05,0,0"),
+    ("task1", "--nudge meat@10:0,0.04,0"),
+    ("task2", "--move salad@4:cool"),
+    ("task2", "--move salad@4:cool --drop 7"),
+    ("task2", "--move salad@9:wait"),
+    ("task2", "--move book@5:pers_right"),
+    ("task2", "--move meat@10:cool"),
+    ("task2", "--move pen@2:cool"),
+    ("task2", "--move meat@13:prep"),
+    ("task2", "--drop 3"),
+    ("task2", "--drop 7"),
+    ("task2", "--drop 11"),
+    ("task2", "--drop 14"),
+    ("task2", "--nudge salad@6:0.05,0,0"),
+];
+
+fn parse(scene: &Scene, flags: &str) -> Vec<Disturbance> {
+    let words: Vec<&str> = flags.split_whitespace().collect();
+    words
+        .chunks(2)
+        .map(|pair| {
+            let (flag, value) = (pair[0], pair[1]);
+            let (action, interference) = match flag {
+                "--drop" => (value, Interference::Drop),
+                _ => {
+                    let (object, rest) = value.split_once('@').unwrap();
+                    let (action, what) = rest.split_once(':').unwrap();
+                    let object = scene.find_object(object).unwrap();
+                    let interference = if flag == "--move" {
+                        Interference::Move { object, region: scene.find_region(what).unwrap() }
+                    } else {
+                        let d: Vec<f64> = what.split(',').map(|v| v.parse().unwrap()).collect();
+                        Interference::Nudge { object, delta: [d[0], d[1], d[2]] }
+                    };
+                    (action, interference)
+                }
+            };
+            Disturbance { action: action.parse::<usize>().unwrap() - 1, interference }
+        })
+        .collect()
+}
+
+fn main() {
+    let mut latencies = Vec::new();
+    let (mut closed_ok, mut open_ok) = (0, 0);
+    println!("| task | interference | replanning: outcome, replans | open loop (`--no-replan`) |");
+    println!("|---|---|---|---|");
+    for (name, flags) in CASES {
+        let task = TaskSpec::load(Path::new(&format!("specs/{name}.toml"))).expect("run from the repository");
+        let scene = Scene::load(task.scene.as_ref().expect("the task names its scene")).unwrap();
+        let model = RobotModel::from_urdf(&scene.robot.urdf).unwrap();
+        let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
+        let arm = Arm::new(&model, &scene.robot.tool_frame, &tips).unwrap();
+        let bindings = scene.bind(&task).unwrap();
+        let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+        let plan = task::plan(&scene, &bindings, &dfa, &PlanOptions { search: Search::Dijkstra }).unwrap();
+        let setup = episode::Setup { scene: &scene, model: &model, arm: &arm, bindings: &bindings, dfa: &dfa };
+        let mut outcomes = Vec::new();
+        for replanning in [Replanning::On { limit: 8 }, Replanning::Off] {
+            let mut options = EpisodeOptions::for_scene(&scene);
+            options.disturbances = parse(&scene, flags);
+            options.replanning = replanning;
+            options.clock = Some(Instant::now);
+            let report = episode::run(&setup, &plan, &options, &mut NoObserver).unwrap();
+            if replanning != Replanning::Off {
+                latencies.extend(report.replans.iter().filter_map(|r| r.planning_ms));
+                closed_ok += usize::from(report.success);
+            } else {
+                open_ok += usize::from(report.success);
+            }
+            let verdict = match &report.failure {
+                None if report.success => "success".to_string(),
+                None => "not accepted".to_string(),
+                Some(f) => f.kind().to_string(),
+            };
+            outcomes.push((verdict, report.replans.len()));
+        }
+        println!("| {name} | `{flags}` | {}, {} | {} |", outcomes[0].0, outcomes[0].1, outcomes[1].0);
+    }
+    latencies.sort_by(f64::total_cmp);
+    let median = latencies.get(latencies.len() / 2).copied().unwrap_or(f64::NAN);
+    let max = latencies.last().copied().unwrap_or(f64::NAN);
+    println!();
+    println!("cases: {}; success with replanning {closed_ok}, open loop {open_ok}", CASES.len());
+    println!("replans: {}; planning time median {median:.2} ms, max {max:.2} ms", latencies.len());
+}

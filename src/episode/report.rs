@@ -1,0 +1,162 @@
+//! What an episode did: the report, its typed failures and its replans.
+
+use crate::control::skills::Phase;
+
+/// Why an episode failed. Serialised with a machine-readable `kind` beside the sentence (`text`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, thiserror::Error)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Failure {
+    #[error("action {action} ({text}) timed out in its {phase:?} phase")]
+    TimedOut { action: usize, text: String, phase: Phase },
+    #[error(
+        "action {action} ({text}): the grasp missed, {object} is not between the fingers (offset {:.3}, {:.3}, {:.3} m in the tool frame)",
+        offset[0], offset[1], offset[2]
+    )]
+    GraspMissed { action: usize, text: String, object: String, offset: [f64; 3] },
+    #[error("action {action} ({text}): {object} slipped from the gripper")]
+    ObjectLost { action: usize, text: String, object: String },
+    #[error("the task can no longer be met: {reason}")]
+    TaskUnsatisfiable { reason: String },
+    #[error("the world left the plan again after {limit} replans (the limit)")]
+    ReplanLimit { limit: usize },
+    #[error("every action finished but the monitor does not accept the observed label trace")]
+    NotAccepted,
+}
+
+impl Failure {
+    /// The machine-readable kind (`timed_out`, `grasp_missed`, …), as in the JSON.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Failure::TimedOut { .. } => "timed_out",
+            Failure::GraspMissed { .. } => "grasp_missed",
+            Failure::ObjectLost { .. } => "object_lost",
+            Failure::TaskUnsatisfiable { .. } => "task_unsatisfiable",
+            Failure::ReplanLimit { .. } => "replan_limit",
+            Failure::NotAccepted => "not_accepted",
+        }
+    }
+}
+
+/// Serialises a failure as its tagged fields plus `text`.
+fn failure_json<S: serde::Serializer>(failure: &Option<Failure>, s: S) -> Result<S::Ok, S::Error> {
+    use serde::Serialize;
+    match failure {
+        None => s.serialize_none(),
+        Some(f) => {
+            let mut value = serde_json::to_value(f).map_err(serde::ser::Error::custom)?;
+            value["text"] = f.to_string().into();
+            value.serialize(s)
+        }
+    }
+}
+
+/// Why the episode replanned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplanCause {
+    /// The observed abstract state is not the one the plan expects.
+    Deviation,
+    /// A grasp missed (after its retry, or with its object gone).
+    GraspMissed,
+    /// The held object left the gripper.
+    ObjectLost,
+}
+
+/// One replan.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Replan {
+    pub cause: ReplanCause,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// The action after which it happened (1-based; 0 before the first).
+    pub after_action: usize,
+    /// How the observed state differs from the planned one, one sentence each.
+    pub differences: Vec<String>,
+    /// Cost the old plan had left from where it expected to be.
+    pub old_remaining_cost: f64,
+    /// Cost of the new plan.
+    pub new_cost: f64,
+    /// Wall time of the planning (ms), when the episode was given a clock.
+    pub planning_ms: Option<f64>,
+    pub product_nodes: usize,
+    /// The new plan's actions.
+    pub plan: Vec<String>,
+}
+
+/// An interference as it happened, or why it was skipped.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct InterferenceRecord {
+    /// The action it was meant for (1-based).
+    pub action: usize,
+    pub text: String,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// `None` when it happened; otherwise why it could not.
+    pub skipped: Option<String>,
+}
+
+/// How an action ended.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    Finished,
+    TimedOut,
+    GraspMissed,
+    ObjectLost,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ActionReport {
+    pub text: String,
+    /// The action finished as planned.
+    pub completed: bool,
+    pub outcome: Outcome,
+    /// A missed grasp was retried from a fresh approach.
+    pub retried: bool,
+    pub duration_s: f64,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FinalObject {
+    pub name: String,
+    /// The region it rests in, if any.
+    pub region: Option<String>,
+    pub position: [f64; 3],
+    pub yaw: f64,
+}
+
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct QpStats {
+    pub ticks: usize,
+    pub solved: usize,
+    pub infeasible: usize,
+    pub failed: usize,
+    pub mean_iterations: f64,
+    /// Clarabel's own timing (setup and solve).
+    pub mean_solver_time_us: f64,
+    pub max_solver_time_us: f64,
+}
+
+/// What an episode did.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct EpisodeReport {
+    /// The monitor accepts and no failure stopped the episode.
+    pub success: bool,
+    /// The runtime monitor's DFA accepts the observed label trace.
+    pub accepted: bool,
+    /// Why it failed, when it did.
+    #[serde(serialize_with = "failure_json")]
+    pub failure: Option<Failure>,
+    /// Every action the episode started, in order.
+    pub actions: Vec<ActionReport>,
+    pub replans: Vec<Replan>,
+    pub interferences: Vec<InterferenceRecord>,
+    /// The labels observed after each plan node, as the monitor read them.
+    pub observed_trace: Vec<Vec<String>>,
+    pub dfa_states: Vec<u32>,
+    pub final_objects: Vec<FinalObject>,
+    /// Smallest safety clearance over the run (m).
+    pub min_constraint_distance_m: f64,
+    pub qp: QpStats,
+    pub sim_time_s: f64,
+}
