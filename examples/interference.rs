@@ -9,7 +9,6 @@ use std::time::Instant;
 
 use ltl_twin::episode::{self, Disturbance, EpisodeOptions, Interference, NoObserver, Replanning};
 use ltl_twin::ltl::{Dfa, TranslateOptions};
-use ltl_twin::robot::{Arm, RobotModel};
 use ltl_twin::scene::{Scene, TaskSpec};
 use ltl_twin::task::{self, PlanOptions, Search};
 
@@ -75,9 +74,7 @@ fn main() {
     for (name, flags) in CASES {
         let task = TaskSpec::load(Path::new(&format!("specs/{name}.toml"))).expect("run from the repository");
         let scene = Scene::load(task.scene.as_ref().expect("the task names its scene")).unwrap();
-        let model = RobotModel::from_urdf(&scene.robot.urdf).unwrap();
-        let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
-        let arm = Arm::new(&model, &scene.robot.tool_frame, &tips).unwrap();
+        let (model, arm) = episode::load_robot(&scene).unwrap();
         let bindings = scene.bind(&task).unwrap();
         let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
         let plan = task::plan(&scene, &bindings, &dfa, &PlanOptions { search: Search::Dijkstra }).unwrap();

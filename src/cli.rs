@@ -8,7 +8,6 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use ltl_twin::episode::{self, EpisodeOptions, Outcome, Replanning};
 use ltl_twin::ltl::{self, Dfa, TranslateOptions, export};
-use ltl_twin::robot::{Arm, RobotModel};
 use ltl_twin::scene::{self, Scene, TaskBindings, TaskSpec};
 use ltl_twin::task::{self, Action, Location, Plan, PlanOptions, Search};
 use serde_json::json;
@@ -477,9 +476,7 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     if let Some(out) = &out {
         ltl_twin::record::check_writable(out)?;
     }
-    let model = RobotModel::from_urdf(&scene.robot.urdf)?;
-    let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
-    let arm = Arm::new(&model, &scene.robot.tool_frame, &tips)?;
+    let (model, arm) = episode::load_robot(&scene)?;
     let planning = Instant::now();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
     let plan = match task::plan(&scene, &bindings, &dfa, &PlanOptions { search: args.search.into() }) {

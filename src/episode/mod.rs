@@ -57,6 +57,17 @@ pub enum Error {
     Unbound(String),
     #[error("the interference in action {}: {reason}", action + 1)]
     Interference { action: usize, reason: String },
+    #[error(transparent)]
+    Robot(#[from] crate::robot::Error),
+}
+
+/// The scene's robot: its model from the URDF the scene names, and the arm with the scene's tool and fingertip
+/// frames. Done once per process; every episode shares both.
+pub fn load_robot(scene: &Scene) -> Result<(RobotModel, Arm), Error> {
+    let model = RobotModel::from_urdf(&scene.robot.urdf)?;
+    let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
+    let arm = Arm::new(&model, &scene.robot.tool_frame, &tips)?;
+    Ok((model, arm))
 }
 
 /// Whether the episode replans when the world leaves its plan.

@@ -108,6 +108,8 @@ pub struct RobotModel {
     /// Joints in an order where every joint comes after the joint of its parent link.
     topological: Vec<JointId>,
     coordinates: usize,
+    /// The parsed URDF, for the physics twin to build its multibody from without reading the file again.
+    urdf: urdf_rs::Robot,
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -117,6 +119,11 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
 }
 
 impl RobotModel {
+    /// The URDF this model was parsed from.
+    pub fn urdf(&self) -> &urdf_rs::Robot {
+        &self.urdf
+    }
+
     pub fn from_urdf(path: &Path) -> Result<RobotModel, Error> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
         RobotModel::from_urdf_str(&text, path)
@@ -234,7 +241,7 @@ impl RobotModel {
                 return Err(invalid("the joints form a cycle".into()));
             }
         }
-        Ok(RobotModel { name: urdf.name, links, joints, topological, coordinates })
+        Ok(RobotModel { name: urdf.name.clone(), links, joints, topological, coordinates, urdf })
     }
 
     pub fn links(&self) -> &[Link] {

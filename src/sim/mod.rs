@@ -28,8 +28,6 @@ use crate::scene::{ObjectId, ObjectPose, Scene};
 /// Errors of building the world.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("{}: rapier could not load the URDF: {message}", path.display())]
-    Urdf { path: PathBuf, message: String },
     #[error("{}: joint `{name}` of the robot model is missing from the physics model", path.display())]
     MissingJoint { path: PathBuf, name: String },
 }
@@ -203,8 +201,10 @@ impl SimWorld {
                 .collision_groups(groups(ARM_GROUP, STATIC_GROUP | OBJECT_GROUP)),
             ..Default::default()
         };
-        let (mut urdf_robot, urdf) = UrdfRobot::from_file(&path, loader, None)
-            .map_err(|e| Error::Urdf { path: path.clone(), message: format!("{e:#}") })?;
+        // The model's parsed URDF: the file is read once per process, not once per episode.
+        let urdf = model.urdf();
+        let mesh_dir = path.parent().unwrap_or(std::path::Path::new("."));
+        let mut urdf_robot = UrdfRobot::from_robot(urdf, loader, mesh_dir);
         let world_from_root = robot::mount_pose(scene.robot.base, scene.robot.yaw);
         urdf_robot.append_transform(&convert::rapier_from_isometry(&world_from_root));
         let joint_names: Vec<String> =

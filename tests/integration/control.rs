@@ -18,9 +18,7 @@ impl Rig {
     pub fn paper() -> Rig {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
         let scene = Scene::load(&root.join("scenes/assistive_table.toml")).unwrap();
-        let model = RobotModel::from_urdf(&scene.robot.urdf).unwrap();
-        let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
-        let arm = Arm::new(&model, &scene.robot.tool_frame, &tips).unwrap();
+        let (model, arm) = ltl_twin::episode::load_robot(&scene).unwrap();
         Rig { scene, model, arm }
     }
 }
