@@ -22,6 +22,9 @@ const DEFAULT_TASK: &str = "specs/task2.toml";
 /// Exit code for input that cannot be used (bad files, bad formulas, unsatisfiable tasks).
 pub const EXIT_BAD_INPUT: u8 = 2;
 
+/// Exit code of `run --expect` when an object is not where its golden says.
+pub const EXIT_GOLDEN_MISMATCH: u8 = 3;
+
 #[derive(Parser, Debug)]
 #[command(
     name = "ltl-twin",
@@ -43,6 +46,82 @@ enum Command {
     Plan(PlanArgs),
     /// Plan a task and execute it in the physics twin, recording the run for Rerun.
     Run(RunArgs),
+    /// Run many randomised episodes of a task in parallel (Monte Carlo), or merge the outputs of shards.
+    Batch(BatchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct BatchArgs {
+    #[command(subcommand)]
+    merge: Option<BatchCommand>,
+    /// The task file (TOML).
+    #[arg(required = true)]
+    task: Option<PathBuf>,
+    /// The scene file; by default the one the task file names.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Episodes in the whole batch (all shards together).
+    #[arg(long, required = true, value_name = "N")]
+    episodes: Option<usize>,
+    /// The batch's seed: episode i has seed S + i.
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    seed: u64,
+    /// Worker threads. Default: one per core.
+    #[arg(long, value_name = "T")]
+    threads: Option<usize>,
+    /// Run only shard K of M (0-based): the episodes i with i mod M = K.
+    #[arg(long, value_name = "K/M")]
+    shard: Option<String>,
+    /// Output directory: episodes.jsonl, summary.json, failed/episode-<i>.rrd. Default runs/<task>.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// The search algorithm of the first plan (replans use A*).
+    #[arg(long, value_enum, default_value_t = SearchArg::Dijkstra)]
+    search: SearchArg,
+    /// Run every episode open loop: no replanning.
+    #[arg(long, conflicts_with = "max_replans")]
+    no_replan: bool,
+    /// At most this many replans per episode.
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    max_replans: usize,
+    /// Override the scene's `randomize.start_offset` (m).
+    #[arg(long, value_name = "M")]
+    start_offset: Option<f64>,
+    /// Override the scene's `randomize.start_yaw` (rad).
+    #[arg(long, value_name = "RAD")]
+    start_yaw: Option<f64>,
+    /// Override the scene's `randomize.mass_scale`: LOW,HIGH.
+    #[arg(long, value_name = "LOW,HIGH")]
+    mass_scale: Option<String>,
+    /// Override the scene's `randomize.friction_scale`: LOW,HIGH.
+    #[arg(long, value_name = "LOW,HIGH")]
+    friction_scale: Option<String>,
+    /// Override the scene's `randomize.interference_rate` (probability per action).
+    #[arg(long, value_name = "P")]
+    interference_rate: Option<f64>,
+    /// Print the summary as JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum BatchCommand {
+    /// Combine the output directories of a batch's shards into the files one unsharded run writes.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct MergeArgs {
+    /// The shards' output directories.
+    #[arg(required = true, value_name = "DIR")]
+    dirs: Vec<PathBuf>,
+    /// Where to write the merged episodes.jsonl and summary.json.
+    #[arg(long, required = true, value_name = "DIR")]
+    out: PathBuf,
+    /// Print the summary as JSON instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -76,11 +155,20 @@ struct RunArgs {
     #[arg(long = "drop", value_name = "ACTION")]
     drops: Vec<String>,
     /// Run the first plan open loop: no replanning when the world leaves it (for comparison).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
     /// At most this many replans per episode.
     #[arg(long, default_value_t = 8, value_name = "N")]
     max_replans: usize,
+    /// Write the final placement of every object to FILE (the golden format of tests/golden/).
+    #[arg(long, value_name = "FILE")]
+    write_golden: Option<PathBuf>,
+    /// Compare the final placements with the golden FILE; exit 3 if any object is elsewhere.
+    #[arg(long, value_name = "FILE")]
+    expect: Option<PathBuf>,
+    /// How far (m) an object may lie from its golden position under --expect.
+    #[arg(long, default_value_t = 0.005, value_name = "METRES", requires = "expect")]
+    tolerance: f64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -164,7 +252,14 @@ pub fn run(cli: &Cli) -> Result<ExitCode> {
             drops: Vec::new(),
             no_replan: false,
             max_replans: 8,
+            write_golden: None,
+            expect: None,
+            tolerance: 0.005,
         }),
+        Some(Command::Batch(args)) => match &args.merge {
+            Some(BatchCommand::Merge(m)) => batch_merge(m),
+            None => batch(args),
+        },
     }
 }
 
@@ -391,8 +486,14 @@ impl episode::Observer for Observers {
         if let Some(r) = &mut self.recorder {
             r.on_event(time, event);
         }
-        if let (Some(p), episode::Event::ActionFinished { .. }) = (&self.progress, event) {
-            p.inc(1);
+        match (&self.progress, event) {
+            (Some(p), episode::Event::ActionFinished { .. }) => p.inc(1),
+            // A new plan: the actions done so far and the new plan's.
+            (Some(p), episode::Event::Replanned(r)) => {
+                self.actions = r.after_action + r.plan.len();
+                p.set_length(self.actions as u64);
+            }
+            _ => {}
         }
     }
 
@@ -476,6 +577,10 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     if let Some(out) = &out {
         ltl_twin::record::check_writable(out)?;
     }
+    let golden = args.expect.as_deref().map(episode::Golden::load).transpose()?;
+    if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
+        anyhow::bail!("--tolerance {}: expected a distance in metres ≥ 0", args.tolerance);
+    }
     let (model, arm) = episode::load_robot(&scene)?;
     let planning = Instant::now();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
@@ -518,7 +623,19 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
         None => None,
     };
     let rtf = report.sim_time_s / wall_s;
-    let code = if report.success { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) };
+    if let Some(path) = &args.write_golden {
+        episode::Golden::of(&report).save(path)?;
+    }
+    let checks = golden.as_ref().map(|g| g.compare(&report, args.tolerance));
+    let golden_ok = checks.as_ref().is_none_or(|c| c.iter().all(|row| row.ok));
+    let code = match (report.success, golden_ok) {
+        (false, _) => ExitCode::from(EXIT_EPISODE_FAILED),
+        (true, false) => ExitCode::from(EXIT_GOLDEN_MISMATCH),
+        (true, true) => ExitCode::SUCCESS,
+    };
+    if let Some(checks) = checks.as_ref().filter(|_| !golden_ok) {
+        eprint!("{}", golden_table(checks, args.tolerance));
+    }
     let recording_bytes = recording.as_ref().and_then(|p| std::fs::metadata(p).ok()).map(|m| m.len());
     if args.json {
         let finals: serde_json::Map<String, serde_json::Value> = report
@@ -535,6 +652,9 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
         value["real_time_factor"] = rtf.into();
         value["recording"] = recording.as_ref().map(|p| p.display().to_string()).into();
         value["recording_bytes"] = recording_bytes.into();
+        if let Some(checks) = &checks {
+            value["golden"] = serde_json::to_value(checks)?;
+        }
         println!("{value}");
         return Ok(code);
     }
@@ -593,10 +713,214 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
 fn print_replan(r: &episode::Replan) {
     let timing = r.planning_ms.map_or(String::new(), |ms| format!(" in {ms:.2} ms"));
     println!(
-        "      replanned ({:?}) at {:.1} s{timing}: remaining cost {:.3} → {:.3}",
-        r.cause, r.time_s, r.old_remaining_cost, r.new_cost
+        "      replanned ({}) at {:.1} s{timing}: remaining cost {:.3} → {:.3}",
+        r.cause.name(),
+        r.time_s,
+        r.old_remaining_cost,
+        r.new_cost
     );
     for d in &r.differences {
         println!("        {d}");
     }
+}
+
+/// The per-object table of a golden comparison, for stderr.
+fn golden_table(checks: &[episode::PlacementCheck], tolerance: f64) -> String {
+    let mut out = format!("placements differ from the golden (tolerance {:.1} mm):\n", tolerance * 1e3);
+    out.push_str(&format!("  {:<8} {:<24} {:<24} {:>10}\n", "object", "expected", "got", "distance"));
+    let at = |region: &Option<String>, p: Option<[f64; 3]>| match p {
+        Some(p) => format!("{} ({:.3}, {:.3})", region.as_deref().unwrap_or("no region"), p[0], p[1]),
+        None => "missing".to_string(),
+    };
+    for c in checks {
+        let got_region = c.got_region.clone().flatten();
+        let mark = if c.ok { "" } else { "  <- differs" };
+        out.push_str(&format!(
+            "  {:<8} {:<24} {:<24} {:>7.1} mm{mark}\n",
+            c.object,
+            at(&c.expected_region, Some(c.expected)),
+            at(&got_region, c.got),
+            c.distance_m * 1e3
+        ));
+    }
+    out
+}
+
+/// `LOW,HIGH` → `[low, high]`.
+fn parse_range(flag: &str, text: &str) -> Result<[f64; 2]> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("{flag} `{text}`: expected LOW,HIGH, e.g. 0.8,1.2"))?;
+    match values[..] {
+        [low, high] => Ok([low, high]),
+        _ => anyhow::bail!("{flag} `{text}`: expected two numbers LOW,HIGH, e.g. 0.8,1.2"),
+    }
+}
+
+fn parse_shard(text: &str) -> Result<ltl_twin::batch::Shard> {
+    let bad = || anyhow::anyhow!("--shard `{text}`: expected K/M with 0 ≤ K < M, e.g. 0/4");
+    let (k, m) = text.split_once('/').ok_or_else(bad)?;
+    let (k, m) = (k.trim().parse().map_err(|_| bad())?, m.trim().parse().map_err(|_| bad())?);
+    ltl_twin::batch::Shard::new(k, m).map_err(|_| bad())
+}
+
+fn batch(args: &BatchArgs) -> Result<ExitCode> {
+    use ltl_twin::batch::{self, BatchConfig, Shard};
+    let task_path = args.task.clone().expect("clap requires the task");
+    let episodes = args.episodes.expect("clap requires --episodes");
+    let (task, scene, bindings) = load_problem(&task_path, args.scene.as_deref())?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?.unwrap_or(Shard::ALL);
+    if args.threads == Some(0) {
+        anyhow::bail!("--threads 0: expected at least one worker thread");
+    }
+    let mut randomize = scene.randomize.clone();
+    if let Some(v) = args.start_offset {
+        randomize.start_offset = v;
+    }
+    if let Some(v) = args.start_yaw {
+        randomize.start_yaw = v;
+    }
+    if let Some(v) = &args.mass_scale {
+        randomize.mass_scale = parse_range("--mass-scale", v)?;
+    }
+    if let Some(v) = &args.friction_scale {
+        randomize.friction_scale = parse_range("--friction-scale", v)?;
+    }
+    if let Some(v) = args.interference_rate {
+        randomize.interference_rate = v;
+    }
+    randomize.check().map_err(|(key, why)| anyhow::anyhow!("--{}: {why}", key.replace('_', "-")))?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", task.name)));
+    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output directory", out.display()))?;
+    ltl_twin::record::check_writable(&out.join("failed").join("probe.rrd"))?;
+
+    let (model, arm) = episode::load_robot(&scene)?;
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
+    let plan = match task::plan(&scene, &bindings, &dfa, &PlanOptions { search: args.search.into() }) {
+        Ok(plan) => plan,
+        Err(error @ task::Error::NoPlan { .. }) => {
+            eprintln!("error: {}: {error}", task.path.display());
+            return Ok(ExitCode::from(EXIT_BAD_INPUT));
+        }
+        Err(error) => return Err(error.into()),
+    };
+    let mut base = EpisodeOptions::for_scene(&scene);
+    base.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
+    base.clock = Some(Instant::now);
+    let config = BatchConfig {
+        task: task.name.clone(),
+        scene: scene.name.clone(),
+        seed: args.seed,
+        episodes,
+        shard,
+        randomize,
+        max_replans: (!args.no_replan).then_some(args.max_replans),
+    };
+    let setup = episode::Setup { scene: &scene, model: &model, arm: &arm, bindings: &bindings, dfa: &dfa };
+    let count = (0..episodes).filter(|&i| shard.contains(i)).count();
+    let progress = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(count as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {msg}  {elapsed} (eta {eta})")
+                .expect("a valid template"),
+        );
+        bar
+    });
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let succeeded = std::sync::atomic::AtomicUsize::new(0);
+    let on_episode = |line: &batch::EpisodeLine| {
+        use std::sync::atomic::Ordering::Relaxed;
+        let n = done.fetch_add(1, Relaxed) + 1;
+        let k = succeeded.fetch_add(usize::from(line.success), Relaxed) + usize::from(line.success);
+        if let Some(bar) = &progress {
+            bar.inc(1);
+            bar.set_message(format!("{k}/{n} succeeded ({:.1} %)", 100.0 * k as f64 / n as f64));
+        }
+    };
+    let threads = args.threads.unwrap_or_else(rayon_threads);
+    let started = Instant::now();
+    let lines = batch::run(&setup, &plan, &base, &config, Some(threads), &on_episode)?;
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(bar) = &progress {
+        bar.finish_and_clear();
+    }
+    let summary = batch::summarize(&config, &lines, Some(wall), Some(threads));
+    batch::write(&out, &lines, &summary)?;
+    // Episodes are deterministic: a failed one runs again, the same, with the recorder.
+    let mut recordings = Vec::new();
+    for line in lines.iter().filter(|l| !l.success) {
+        let path = out.join("failed").join(format!("episode-{}.rrd", line.index));
+        let draw = batch::draw(&scene, &plan, &config.randomize, line.seed);
+        let options = batch::episode_options(&scene, &base, &draw);
+        let mut recorder = ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, Default::default())?;
+        episode::run(&setup, &plan, &options, &mut recorder)?;
+        recordings.push(recorder.finish()?);
+    }
+    print_summary(&summary, &out, args.json)?;
+    for r in &recordings {
+        if !args.json {
+            println!("recorded:  {} (a failed episode, run again)", r.display());
+        }
+    }
+    Ok(if summary.successes == summary.episodes { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) })
+}
+
+/// Rayon's default: one worker per core.
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn batch_merge(args: &MergeArgs) -> Result<ExitCode> {
+    let (lines, summary) = ltl_twin::batch::merge(&args.dirs)?;
+    ltl_twin::batch::write(&args.out, &lines, &summary)?;
+    // The shards' recordings of failed episodes come along.
+    for dir in &args.dirs {
+        let Ok(entries) = std::fs::read_dir(dir.join("failed")) else { continue };
+        std::fs::create_dir_all(args.out.join("failed"))?;
+        for entry in entries.flatten().filter(|e| e.path().extension().is_some_and(|x| x == "rrd")) {
+            std::fs::copy(entry.path(), args.out.join("failed").join(entry.file_name()))?;
+        }
+    }
+    print_summary(&summary, &args.out, args.json)?;
+    Ok(if summary.successes == summary.episodes { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) })
+}
+
+fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(s)?);
+        return Ok(());
+    }
+    let c = &s.config;
+    let shard = if c.shard.count > 1 { format!(", shard {}/{}", c.shard.index, c.shard.count) } else { String::new() };
+    println!("batch:     {} on {}, seed {}, {} episodes{shard}", c.task, c.scene, c.seed, s.episodes);
+    println!(
+        "success:   {}/{} = {:.1} % (95 % Wilson interval {:.1}–{:.1} %)",
+        s.successes,
+        s.episodes,
+        s.success_rate * 100.0,
+        s.success_rate_95[0] * 100.0,
+        s.success_rate_95[1] * 100.0
+    );
+    for (kind, n) in &s.failures_by_kind {
+        println!("  failed:  {n} × {kind}");
+    }
+    let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1}", v * 1e3));
+    println!(
+        "placement: distance from region centre p50 {} mm, p95 {} mm, max {} mm",
+        mm(s.placement_error_m.p50),
+        mm(s.placement_error_m.p95),
+        mm(s.placement_error_m.max)
+    );
+    println!("clearance: smallest {:+.1} mm; {} replans in all", s.min_clearance_m * 1e3, s.replans);
+    if let (Some(wall), Some(rate)) = (s.wall_time_s, s.episodes_per_minute) {
+        let threads = s.threads.map_or(String::new(), |t| format!(" on {t} threads"));
+        println!(
+            "time:      {:.1} s simulated in {wall:.1} s wall{threads}, {rate:.1} episodes per minute",
+            s.sim_time_s
+        );
+    }
+    println!("output:    {}/episodes.jsonl, {}/summary.json", out.display(), out.display());
+    Ok(())
 }

@@ -75,6 +75,9 @@ pub struct SkillOptions {
     pub via_margin: f64,
     /// Half width of the square around the transit point a via passes through (m). Default 0.05.
     pub via_window: f64,
+    /// While travelling at transit height (entering a region, passing the transit point) a floor plane this far
+    /// below keeps the tool up (m). Default 0.02.
+    pub transit_floor: f64,
 }
 
 impl Default for SkillOptions {
@@ -88,6 +91,7 @@ impl Default for SkillOptions {
             transit_tolerance: 0.01,
             via_margin: 0.05,
             via_window: 0.05,
+            transit_floor: 0.02,
         }
     }
 }
@@ -220,7 +224,8 @@ pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], o
         (Phase::Enter | Phase::Descend, Some(to)) => {
             let (area, height, closing, grasped) = destination(view, to, options);
             let transit = transit_height(view.scene);
-            let (height, floor) = if phase == Phase::Enter { (transit, Some(transit - 0.02)) } else { (height, None) };
+            let (height, floor) =
+                if phase == Phase::Enter { (transit, Some(transit - options.transit_floor)) } else { (height, None) };
             Target {
                 height,
                 floor,
@@ -236,7 +241,7 @@ pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], o
             let height = transit_height(view.scene);
             Target {
                 height,
-                floor: Some(height - 0.02),
+                floor: Some(height - options.transit_floor),
                 region: Some([t[0] - w, t[1] - w, t[0] + w, t[1] + w]),
                 closing_direction: None,
                 obstacles: obstacles(view, None, options),

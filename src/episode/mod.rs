@@ -22,6 +22,7 @@
 //! it and open. Outcomes are values in the [`EpisodeReport`] (typed [`Failure`]s); errors are reserved for bad
 //! input. With [`Replanning::Off`] the episode runs its first plan open loop, as the paper does.
 
+pub mod golden;
 mod interference;
 pub mod monitor;
 pub mod observe;
@@ -29,6 +30,7 @@ mod report;
 
 use std::time::Instant;
 
+pub use golden::{Golden, GoldenObject, PlacementCheck};
 pub use interference::{Disturbance, Foresight, Interference, check_all};
 pub use monitor::Monitor;
 pub use observe::{ObservedState, RestOptions};
@@ -96,6 +98,8 @@ pub struct EpisodeOptions {
     pub rest: RestOptions,
     /// Default none.
     pub disturbances: Vec<Disturbance>,
+    /// Per object (by id), how it starts and what it is made of; empty (the default) for the scene as written.
+    pub variation: Vec<ObjectVariation>,
     /// Default `On { limit: 8 }`.
     pub replanning: Replanning,
     /// The search of replans. Default A* (the same cost as Dijkstra, a fraction of the nodes).
@@ -116,11 +120,23 @@ impl EpisodeOptions {
             settle_timeout: 3.0,
             rest: RestOptions::default(),
             disturbances: Vec::new(),
+            variation: Vec::new(),
             replanning: Replanning::On { limit: 8 },
             search: Search::AStar,
             clock: None,
         }
     }
+}
+
+/// How one episode's cuboids differ from the scene as written (a batch draws it from the episode's seed).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ObjectVariation {
+    /// Start offset from the region's centre, world `[x, y]` (m).
+    pub offset: [f64; 2],
+    /// Start yaw (rad).
+    pub yaw: f64,
+    pub mass_scale: f64,
+    pub friction_scale: f64,
 }
 
 /// The immutable models an episode runs on, shared by reference.
@@ -206,6 +222,13 @@ enum Goal<'b> {
     HoldStill,
 }
 
+/// Whether the held cuboid slips during a phase (a `Drop` interference, by its index in the options).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Slip {
+    Never,
+    Halfway(usize),
+}
+
 enum PhaseEnd {
     Done,
     TimedOut,
@@ -237,6 +260,8 @@ pub struct Episode<'a, O: Observer> {
     stats: Stats,
     actions: Vec<ActionReport>,
     interferences: Vec<InterferenceRecord>,
+    /// Per disturbance of the options: applied or skipped already.
+    disturbances_settled: Vec<bool>,
 }
 
 /// The location an action leaves the hand at.
@@ -260,7 +285,14 @@ impl<'a, O: Observer> Episode<'a, O> {
             task::Error::UnboundProposition { name } => Error::Unbound(name),
             other => Error::Unbound(other.to_string()),
         })?;
-        let sim = SimWorld::new(setup.scene, setup.model, setup.arm, options.sim)?;
+        let mut sim = SimWorld::new(setup.scene, setup.model, setup.arm, options.sim)?;
+        for (o, v) in setup.scene.object_ids().zip(&options.variation) {
+            let (object, region) = (setup.scene.object(o), setup.scene.region(setup.scene.object(o).start));
+            let position =
+                [region.centre[0] + v.offset[0], region.centre[1] + v.offset[1], setup.scene.resting_height(o)];
+            sim.set_object_pose(o, ObjectPose { position, yaw: v.yaw });
+            sim.set_object_material(o, object.mass * v.mass_scale, object.friction * v.friction_scale);
+        }
         let mut kinematics = KinematicsData::new(setup.model);
         kinematics.world_from_root = robot::mount_pose(setup.scene.robot.base, setup.scene.robot.yaw);
         Ok(Episode {
@@ -278,6 +310,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             stats: Stats { min_clearance: f64::INFINITY, ..Stats::default() },
             actions: Vec::new(),
             interferences: Vec::new(),
+            disturbances_settled: vec![false; options.disturbances.len()],
         })
     }
 
@@ -378,15 +411,8 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 
     /// Runs `phase` of `action` until it is done, the deadline passes, or the held object is lost; with
-    /// `drop_halfway`, the held cuboid is released once the tool has covered half the distance to the phase's goal.
-    fn run_phase(
-        &mut self,
-        action: &Action,
-        number: usize,
-        phase: Phase,
-        deadline: f64,
-        drop_halfway: bool,
-    ) -> PhaseEnd {
+    /// `Slip::Halfway`, the held cuboid is released once the tool has covered half the distance to the phase's goal.
+    fn run_phase(&mut self, action: &Action, number: usize, phase: Phase, deadline: f64, slip: Slip) -> PhaseEnd {
         self.event(&Event::PhaseStarted { index: number, phase });
         match phase {
             Phase::CloseGripper => self.sim.set_gripper(GripperCommand::Close),
@@ -399,7 +425,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             _ => {}
         }
         let mut initial_distance = None;
-        let mut dropped = !drop_halfway;
+        let mut slip = slip;
         loop {
             let (target, tick, _) = self.tick(Goal::Phase(phase, action), number);
             let obs = self.sim.observe();
@@ -408,16 +434,15 @@ impl<'a, O: Observer> Episode<'a, O> {
             {
                 return PhaseEnd::Lost(held.object);
             }
-            if !dropped {
+            if let Slip::Halfway(i) = slip {
                 let tool = self.tool();
                 let goal = target.region.map_or([tool[0], tool[1]], |a| [(a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0]);
                 let d = ((tool[0] - goal[0]).powi(2) + (tool[1] - goal[1]).powi(2) + (tool[2] - target.height).powi(2))
                     .sqrt();
                 let d0 = *initial_distance.get_or_insert(d);
                 if d <= d0 / 2.0 {
-                    dropped = true;
-                    let text = "the held cuboid slips from the gripper".to_string();
-                    self.event(&Event::Interfered { index: number, text });
+                    slip = Slip::Never;
+                    self.settle_disturbance(i, None);
                     self.sim.release();
                 }
             }
@@ -454,13 +479,58 @@ impl<'a, O: Observer> Episode<'a, O> {
         }
     }
 
-    /// Applies the interference of action `number` that happens as it starts.
-    fn interfere_at_start(&mut self, number: usize) {
+    /// The move a `MoveAny { pick }` stands for in the world as observed now, if any pair is possible.
+    fn resolve_move_any(&self, pick: u64) -> Option<Interference> {
         let scene = self.setup.scene;
-        let disturbances: Vec<Disturbance> =
-            self.options.disturbances.iter().filter(|d| d.action == number).copied().collect();
-        for d in disturbances {
-            let text = d.describe(scene);
+        let (observed, _) = self.observed_state();
+        let held = self.sim.observe().attached;
+        let pairs: Vec<Interference> = scene
+            .object_ids()
+            .filter(|&o| Some(o) != held)
+            .flat_map(|object| scene.region_ids().map(move |region| Interference::Move { object, region }))
+            .filter(|m| {
+                let Interference::Move { object, region } = *m else { return false };
+                observed.node.object_at(region).is_none() && scene.object(object).fits(scene.region(region))
+            })
+            .collect();
+        (!pairs.is_empty()).then(|| pairs[(pick % pairs.len() as u64) as usize])
+    }
+
+    /// Records disturbance `i` as applied (`None`) or skipped (with why), once, as an event and in the report.
+    fn settle_disturbance(&mut self, i: usize, skipped: Option<String>) {
+        if std::mem::replace(&mut self.disturbances_settled[i], true) {
+            return;
+        }
+        let d = self.options.disturbances[i];
+        let text = d.describe(self.setup.scene);
+        let event = match skipped {
+            None => Event::Interfered { index: d.action, text },
+            Some(reason) => Event::InterferenceSkipped { index: d.action, text, reason },
+        };
+        self.event(&event);
+    }
+
+    /// Applies what a person does as the next action starts (its `Nudge`, `Move` and `MoveAny` interference, each
+    /// once); returns whether the world changed.
+    pub fn interfere(&mut self) -> bool {
+        let scene = self.setup.scene;
+        let number = self.actions.len();
+        let mut changed = false;
+        for i in 0..self.options.disturbances.len() {
+            let mut d = self.options.disturbances[i];
+            if self.disturbances_settled[i] || d.action != number || d.interference == Interference::Drop {
+                continue;
+            }
+            if let Interference::MoveAny { pick } = d.interference {
+                match self.resolve_move_any(pick) {
+                    Some(concrete) => d.interference = concrete,
+                    None => {
+                        let reason = "every cuboid is in the gripper or no free region fits one".to_string();
+                        self.settle_disturbance(i, Some(reason));
+                        continue;
+                    }
+                }
+            }
             let skipped = match d.interference {
                 Interference::Nudge { object, delta } => {
                     self.sim.nudge(object, delta);
@@ -480,30 +550,44 @@ impl<'a, O: Observer> Episode<'a, O> {
                         Err(reason) => Some(reason),
                     }
                 }
-                Interference::Drop => None,
+                Interference::Drop | Interference::MoveAny { .. } => unreachable!("resolved above"),
             };
-            let event = match skipped {
-                None if d.interference == Interference::Drop => continue,
-                None => Event::Interfered { index: number, text },
-                Some(reason) => Event::InterferenceSkipped { index: number, text, reason },
-            };
-            self.event(&event);
+            changed |= skipped.is_none();
+            match (skipped, self.options.disturbances[i].interference) {
+                // The event names the concrete move a random one became.
+                (None, Interference::MoveAny { .. }) => {
+                    self.disturbances_settled[i] = true;
+                    self.event(&Event::Interfered { index: number, text: d.describe(scene) });
+                }
+                (skipped, _) => self.settle_disturbance(i, skipped),
+            }
         }
+        changed
     }
 
-    /// Executes `action` as the episode's next action (module docs).
+    /// Executes `action` as the episode's next action (module docs). The interference due as it starts is
+    /// applied first, unless [`Episode::interfere`] applied it already.
     pub fn execute(&mut self, action: &Action) -> ActionOutcome {
         let number = self.actions.len();
-        self.interfere_at_start(number);
+        self.interfere();
         let text = action.describe(self.setup.scene);
         self.event(&Event::ActionStarted { index: number, text: text.clone() });
         let started = self.sim.time();
-        let drop = self.options.disturbances.iter().any(|d| d.action == number && d.interference == Interference::Drop);
-        let outcome = self.perform(number, action, skills::phases(action), started, drop);
-        if drop && !matches!(action, Action::Carry { .. }) {
-            let reason = "the action carries nothing".to_string();
-            let text = "the held cuboid slips".to_string();
-            self.event(&Event::InterferenceSkipped { index: number, text, reason });
+        let drop = (0..self.options.disturbances.len()).find(|&i| {
+            let d = self.options.disturbances[i];
+            !self.disturbances_settled[i] && d.action == number && d.interference == Interference::Drop
+        });
+        let slip = match (drop, action) {
+            (Some(i), Action::Carry { .. }) => Slip::Halfway(i),
+            _ => Slip::Never,
+        };
+        let outcome = self.perform(number, action, skills::phases(action), started, slip);
+        if let Some(i) = drop.filter(|&i| !self.disturbances_settled[i]) {
+            let reason = match action {
+                Action::Carry { .. } => "the carry ended before its halfway point",
+                _ => "the action carries nothing (the plan changed)",
+            };
+            self.settle_disturbance(i, Some(reason.to_string()));
         }
         self.actions.push(ActionReport {
             text,
@@ -523,13 +607,13 @@ impl<'a, O: Observer> Episode<'a, O> {
         let Action::Grasp { object, at } = *action else { return ActionOutcome::Finished };
         self.event(&Event::GraspRetried { object: self.setup.scene.object(object).name.clone() });
         let started = self.sim.time();
-        let mut outcome = self.perform(number, action, &[Phase::OpenGripper], started, false);
+        let mut outcome = self.perform(number, action, &[Phase::OpenGripper], started, Slip::Never);
         if outcome == ActionOutcome::Finished {
             let approach = Action::Move { to: at };
-            outcome = self.perform(number, &approach, skills::phases(&approach), started, false);
+            outcome = self.perform(number, &approach, skills::phases(&approach), started, Slip::Never);
         }
         if outcome == ActionOutcome::Finished {
-            outcome = self.perform(number, action, &[Phase::CloseGripper], started, false);
+            outcome = self.perform(number, action, &[Phase::CloseGripper], started, Slip::Never);
         }
         let report = self.actions.last_mut().expect("the grasp that missed");
         report.retried = true;
@@ -553,7 +637,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 
     /// Runs `phases` of `action`; `started` is when the action began (its timeout counts from there).
-    fn perform(&mut self, number: usize, action: &Action, phases: &[Phase], started: f64, drop: bool) -> ActionOutcome {
+    fn perform(&mut self, number: usize, action: &Action, phases: &[Phase], started: f64, slip: Slip) -> ActionOutcome {
         let scene = self.setup.scene;
         let deadline = started + self.options.action_timeout;
         // The carrying phase: the lateral travel into the destination, or the rise for a carry to transit.
@@ -562,8 +646,8 @@ impl<'a, O: Observer> Episode<'a, O> {
             if !self.phase_needed(phase, action) {
                 continue;
             }
-            let drop_here = drop && matches!(action, Action::Carry { .. }) && Some(phase) == carrying;
-            match self.run_phase(action, number, phase, deadline, drop_here) {
+            let slip_here = if Some(phase) == carrying { slip } else { Slip::Never };
+            match self.run_phase(action, number, phase, deadline, slip_here) {
                 PhaseEnd::Done => {}
                 PhaseEnd::TimedOut => {
                     let text = action.describe(scene);
@@ -627,14 +711,14 @@ impl<'a, O: Observer> Episode<'a, O> {
         let planning_ms = started.zip(self.options.clock).map(|(t, now)| (now() - t).as_secs_f64() * 1e3);
         let plan = result.map_err(|e| match e {
             task::Error::NoPlan { explored, .. } => {
-                let facts: Vec<&String> = observed.unreachable.iter().chain(&differences).collect();
-                let facts: Vec<&str> = facts.iter().map(|f| f.as_str()).collect();
+                let facts: Vec<&str> = observed.unreachable.iter().chain(&differences).map(String::as_str).collect();
                 format!(
-                    "no plan from the observed state satisfies the task (explored {explored} product nodes){}",
+                    "none satisfies the task (explored {explored} product nodes){}",
                     if facts.is_empty() { String::new() } else { format!(": {}", facts.join("; ")) }
                 )
             }
-            other => other.to_string(),
+            // The observation made a node the planner refuses: a bug, reported rather than panicking a batch.
+            other => format!("{other} (a bug in observing the world)"),
         })?;
         let record = Replan {
             cause,
@@ -660,6 +744,13 @@ impl<'a, O: Observer> Episode<'a, O> {
     /// Ends the episode: the final world to the observers, and the report.
     fn finish(mut self, failure: Option<Failure>, replans: Vec<Replan>) -> EpisodeReport {
         let scene = self.setup.scene;
+        for i in 0..self.options.disturbances.len() {
+            // A batch's random interference is drawn for more actions than most episodes run: only those reached count.
+            if !matches!(self.options.disturbances[i].interference, Interference::MoveAny { .. }) {
+                let reason = format!("the episode ended after {} actions", self.actions.len());
+                self.settle_disturbance(i, Some(reason));
+            }
+        }
         if let Some(f) = &failure {
             self.event(&Event::Failed { kind: f.kind(), text: f.to_string() });
         }
@@ -763,11 +854,25 @@ pub fn run<O: Observer>(
                     plan = new;
                     next = 0;
                 }
-                Err(reason) => break Some(Failure::TaskUnsatisfiable { reason }),
+                Err(reason) => break Some(Failure::NoPlan { reason }),
             }
         }
         let Some(planned) = plan.actions.get(next).copied() else { break Some(Failure::NotAccepted) };
         let number = episode.actions.len();
+        // What a person does as the action starts is seen before the action runs: a plan for the old world
+        // would carry on into a region that is no longer free, or grasp where nothing lies.
+        if episode.interfere() {
+            episode.settle(number);
+            let (observed, _) = episode.observed_state();
+            if observed.node != plan.nodes[planned.from].node {
+                episode.read(1);
+                if options.replanning != Replanning::Off {
+                    pending = Some(ReplanCause::Deviation);
+                    expected_node = planned.from;
+                }
+                continue;
+            }
+        }
         let mut outcome = episode.execute(&planned.action);
         if matches!(outcome, ActionOutcome::GraspMissed { .. })
             && options.replanning != Replanning::Off

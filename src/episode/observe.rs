@@ -45,8 +45,8 @@ pub struct ObservedState<'a> {
     pub unreachable: Vec<String>,
 }
 
-/// Why the hand cannot grasp object `o` where it lies, if it cannot.
-fn why_not_graspable(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> Option<String> {
+/// Why object `o` does not rest upright on the table top (module docs), if it does not.
+fn not_resting(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> Option<String> {
     let name = &scene.object(o).name;
     let p = obs.objects[o.index()].position;
     let tilt = obs.object_tilts[o.index()];
@@ -61,21 +61,22 @@ fn why_not_graspable(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestO
             "{name} does not lie on the table top ({:.0} mm above it)",
             (p[2] - scene.resting_height(o)) * 1e3
         ))
-    } else if !scene.within_reach([p[0], p[1]]) {
-        Some(format!("{name} lies out of the arm's reach"))
     } else {
         None
     }
 }
 
-/// Does object `o` rest upright on the table top (module docs)?
-pub(crate) fn rests_upright(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
+/// Does object `o` rest upright on the table top, out of the gripper (module docs)?
+fn rests_upright(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
+    obs.attached != Some(o) && not_resting(scene, obs, o, rest).is_none()
+}
+
+/// Why the hand cannot grasp object `o` where it lies, if it cannot: it does not rest upright, or lies out of reach.
+fn why_not_graspable(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> Option<String> {
     let p = obs.objects[o.index()].position;
-    obs.attached != Some(o)
-        && obs.object_speeds[o.index()] < rest.speed
-        && obs.object_tilts[o.index()] < rest.tilt
-        && (p[2] - scene.resting_height(o)).abs() < rest.height_tolerance
-        && scene.on_table([p[0], p[1]])
+    not_resting(scene, obs, o, rest).or_else(|| {
+        (!scene.within_reach([p[0], p[1]])).then(|| format!("{} lies out of the arm's reach", scene.object(o).name))
+    })
 }
 
 /// Classifies `obs` (module docs); `end_effector` is where the hand is in the abstraction's terms.
@@ -114,8 +115,10 @@ pub fn observed_state<'a>(
     for (_, o, r) in in_regions {
         if locations.contains(&Location::Region(r)) {
             let p = obs.objects[o.index()].position;
+            let why = why_not_graspable(scene, obs, o, rest);
             locations[o.index()] = Location::Spot(o);
-            spots[o.index()] = Some(Spot { centre: [p[0], p[1]], graspable: scene.within_reach([p[0], p[1]]) });
+            spots[o.index()] = Some(Spot { centre: [p[0], p[1]], graspable: why.is_none() });
+            unreachable.extend(why);
         } else {
             locations[o.index()] = Location::Region(r);
         }

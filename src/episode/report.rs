@@ -17,7 +17,9 @@ pub enum Failure {
     ObjectLost { action: usize, text: String, object: String },
     #[error("the task can no longer be met: {reason}")]
     TaskUnsatisfiable { reason: String },
-    #[error("the world left the plan again after {limit} replans (the limit)")]
+    #[error("no plan from the observed state: {reason}")]
+    NoPlan { reason: String },
+    #[error("the world left the plan once the replan limit ({limit}) was used up")]
     ReplanLimit { limit: usize },
     #[error("every action finished but the monitor does not accept the observed label trace")]
     NotAccepted,
@@ -31,6 +33,7 @@ impl Failure {
             Failure::GraspMissed { .. } => "grasp_missed",
             Failure::ObjectLost { .. } => "object_lost",
             Failure::TaskUnsatisfiable { .. } => "task_unsatisfiable",
+            Failure::NoPlan { .. } => "no_plan",
             Failure::ReplanLimit { .. } => "replan_limit",
             Failure::NotAccepted => "not_accepted",
         }
@@ -60,6 +63,17 @@ pub enum ReplanCause {
     GraspMissed,
     /// The held object left the gripper.
     ObjectLost,
+}
+
+impl ReplanCause {
+    /// As in the JSON: `deviation`, `grasp_missed`, `object_lost`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReplanCause::Deviation => "deviation",
+            ReplanCause::GraspMissed => "grasp_missed",
+            ReplanCause::ObjectLost => "object_lost",
+        }
+    }
 }
 
 /// One replan.

@@ -356,9 +356,10 @@ impl Observer for Recorder {
                 )
             }
             Event::Replanned(r) => format!(
-                "REPLANNED after action {} ({:?}): {}; remaining cost {:.3} → {:.3}; new plan: {}",
+                "REPLANNED after action {} ({}{}): {}; remaining cost {:.3} → {:.3}; new plan: {}",
                 r.after_action,
-                r.cause,
+                r.cause.name(),
+                r.planning_ms.map_or(String::new(), |ms| format!(", planned in {ms:.2} ms")),
                 if r.differences.is_empty() {
                     "no difference in the state".to_string()
                 } else {

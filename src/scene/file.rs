@@ -22,6 +22,8 @@ pub struct SceneFile {
     pub controller: ControllerParams,
     #[serde(default)]
     pub simulation: SimulationParams,
+    #[serde(default)]
+    pub randomize: RandomizeParams,
 }
 
 /// The table: a box whose top face is at `top_height`.
@@ -206,5 +208,62 @@ pub struct SimulationParams {
 impl Default for SimulationParams {
     fn default() -> Self {
         SimulationParams { physics_step: 0.002, control_period: 0.008 }
+    }
+}
+
+/// How `ltl-twin batch` varies each episode (drawn from the episode's seed; `run` uses the scene as written).
+#[derive(Clone, Debug, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RandomizeParams {
+    /// Largest offset of each cuboid's start from its region's centre, per axis (m), drawn uniformly and narrowed
+    /// so that the whole footprint (at its drawn yaw) stays inside the region. Default 0.02.
+    pub start_offset: f64,
+    /// Largest start yaw either way (rad), drawn uniformly. Default 0.26 (about 15°).
+    pub start_yaw: f64,
+    /// Range `[low, high]` of the factor on each cuboid's mass, drawn uniformly. Default `[0.8, 1.2]`.
+    pub mass_scale: [f64; 2],
+    /// Range `[low, high]` of the factor on each cuboid's friction, drawn uniformly. Default `[0.8, 1.2]`.
+    pub friction_scale: [f64; 2],
+    /// Probability that, as an action starts (from the second on), a person moves a random cuboid that is not in
+    /// the gripper to a random free region it fits, as `run --move` does. Default 0.
+    pub interference_rate: f64,
+}
+
+impl Default for RandomizeParams {
+    fn default() -> Self {
+        RandomizeParams {
+            start_offset: 0.02,
+            start_yaw: 0.26,
+            mass_scale: [0.8, 1.2],
+            friction_scale: [0.8, 1.2],
+            interference_rate: 0.0,
+        }
+    }
+}
+
+impl RandomizeParams {
+    /// Every value finite and in range; `Err((key, why))` names the key (without the `randomize.` prefix).
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let nonnegative = |key, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err((key, format!("must be a finite number ≥ 0, not {v}")))
+            }
+        };
+        nonnegative("start_offset", self.start_offset)?;
+        nonnegative("start_yaw", self.start_yaw)?;
+        for (key, [low, high]) in [("mass_scale", self.mass_scale), ("friction_scale", self.friction_scale)] {
+            if !(low.is_finite() && high.is_finite() && low > 0.0 && low <= high) {
+                return Err((key, format!("must be [low, high] with 0 < low ≤ high, not [{low}, {high}]")));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.interference_rate) {
+            return Err((
+                "interference_rate",
+                format!("must be a probability in [0, 1], not {}", self.interference_rate),
+            ));
+        }
+        Ok(())
     }
 }

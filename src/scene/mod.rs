@@ -15,7 +15,7 @@ pub mod task;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-pub use file::{ControllerParams, PlannerParams, SimulationParams};
+pub use file::{ControllerParams, PlannerParams, RandomizeParams, SimulationParams};
 pub use task::{Binding, TaskSpec};
 
 use crate::ltl;
@@ -206,6 +206,7 @@ pub struct Scene {
     pub planner: PlannerParams,
     pub controller: ControllerParams,
     pub simulation: SimulationParams,
+    pub randomize: RandomizeParams,
     regions: Vec<Region>,
     labels: Vec<String>,
     objects: Vec<Object>,
@@ -396,6 +397,8 @@ impl Scene {
             return Err(v.bad("controller.damping", "must not be negative"));
         }
 
+        file.randomize.check().map_err(|(key, message)| v.bad(&format!("randomize.{key}"), &message))?;
+
         let folder = path.parent().unwrap_or(Path::new(""));
         let name = file
             .name
@@ -423,6 +426,7 @@ impl Scene {
             planner: file.planner,
             controller: file.controller,
             simulation: file.simulation,
+            randomize: file.randomize,
             regions,
             labels,
             objects,

@@ -71,6 +71,7 @@ pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Erro
         planner: Default::default(),
         controller: Default::default(),
         simulation: Default::default(),
+        randomize: Default::default(),
     };
     Scene::from_file(file, path)
 }

@@ -120,6 +120,7 @@ pub struct SimWorld {
     /// The hand's rigid body (the parent of grasp joints).
     hand: RigidBodyHandle,
     objects: Vec<RigidBodyHandle>,
+    object_colliders: Vec<ColliderHandle>,
     object_sizes: Vec<[f64; 3]>,
     /// Integrated position targets and commanded velocities, per model coordinate.
     q_target: Vec<f64>,
@@ -169,9 +170,10 @@ impl SimWorld {
             );
         }
         let mut objects = Vec::new();
+        let mut object_colliders = Vec::new();
         for (id, o) in scene.object_ids().zip(scene.objects()) {
             let r = scene.region(o.start);
-            let (body, _) = world.insert(
+            let (body, collider) = world.insert(
                 RigidBodyBuilder::dynamic()
                     .translation(Vector::new(
                         r.centre[0] as Real,
@@ -189,6 +191,7 @@ impl SimWorld {
                 .collision_groups(groups(OBJECT_GROUP, STATIC_GROUP | ARM_GROUP | OBJECT_GROUP)),
             );
             objects.push(body);
+            object_colliders.push(collider);
         }
 
         // The arm.
@@ -271,6 +274,7 @@ impl SimWorld {
                 .collect(),
             hand,
             objects,
+            object_colliders,
             object_sizes: scene.objects().iter().map(|o| o.size).collect(),
             q_target: q.clone(),
             v_command: vec![0.0; model.coordinate_count()],
@@ -443,6 +447,15 @@ impl SimWorld {
         body.set_position(convert::rapier_from_isometry(&isometry), true);
         body.set_linvel(Vector::ZERO, true);
         body.set_angvel(Vector::ZERO, true);
+    }
+
+    /// Gives an object another mass (kg) and friction coefficient (a batch's randomisation), before it moves.
+    pub fn set_object_material(&mut self, object: ObjectId, mass: f64, friction: f64) {
+        let collider = &mut self.world.colliders[self.object_colliders[object.index()]];
+        collider.set_mass(mass as Real);
+        collider.set_friction(friction as Real);
+        let body = &mut self.world.bodies[self.objects[object.index()]];
+        body.recompute_mass_properties_from_colliders(&self.world.colliders);
     }
 
     pub fn time(&self) -> f64 {

@@ -300,10 +300,15 @@ impl<'a> Abstraction<'a> {
     }
 
     pub fn decode(&self, key: NodeKey) -> AbstractNode {
-        // Only the object count is taken from the start node; every field is overwritten below.
         let k = key.0;
         let mask = (1u128 << LOCATION_BITS) - 1;
-        let mut node = self.start();
+        let mut node = AbstractNode {
+            action: ActionKind::Move,
+            end_effector: Location::Transit,
+            held: None,
+            object_count: self.scene.objects().len() as u8,
+            objects: [Location::Transit; MAX_OBJECTS],
+        };
         node.action = ActionKind::ALL[(k & 3) as usize];
         node.end_effector = Location::from_code((k >> 2 & mask) as u8);
         let held = (k >> (2 + LOCATION_BITS) & 0xf) as u8;

@@ -28,4 +28,6 @@ pub enum Error {
     UnboundProposition { name: String },
     #[error("cannot plan from this start: {reason}")]
     InvalidStart { reason: String },
+    #[error("the task's DFA has {states} states; the product search packs at most {max}")]
+    DfaTooLarge { states: usize, max: usize },
 }

@@ -99,11 +99,6 @@ impl Plan {
     pub fn final_locations(&self) -> &[Location] {
         self.nodes.last().expect("a plan has its start node").node.object_locations()
     }
-
-    /// The cost of the plan from the node its action `index` starts at to its end (0 past the last action).
-    pub fn remaining_cost(&self, index: usize) -> f64 {
-        self.actions.get(index).map_or(0.0, |a| self.cost - self.costs[a.from])
-    }
 }
 
 /// One action per abstraction edge that does something (GRASP→HOLD and PLACE→MOVE only change the action), then a

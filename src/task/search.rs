@@ -164,6 +164,9 @@ fn search(
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
     let scene = abstraction.scene();
+    if dfa.state_count() as u128 >= 1u128 << (128 - NODE_KEY_BITS) {
+        return Err(Error::DfaTooLarge { states: dfa.state_count(), max: 1usize << (128 - NODE_KEY_BITS) });
+    }
     let cheapest = abstraction.cheapest_positive_cost();
     let relaxed = match options.search {
         Search::AStar => RelaxedCosts::build(scene, dfa, &labeller.bits, abstraction.shortest_leg()),

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use ltl_twin::episode::{
-    self, Disturbance, EpisodeOptions, EpisodeReport, Failure, Interference, NoObserver, Outcome, ReplanCause,
+    self, Disturbance, EpisodeOptions, EpisodeReport, Failure, Golden, Interference, NoObserver, Outcome, ReplanCause,
     Replanning,
 };
 use ltl_twin::ltl::{Dfa, TranslateOptions, semantics};
@@ -52,27 +52,19 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Final object placements of a run, compared with (or, with `LTL_TWIN_UPDATE_GOLDENS=1`, written to)
-/// `tests/golden/<name>.json`.
+/// Final object placements of a run, compared with `tests/golden/<name>.json` within 5 mm, by the same code as
+/// `ltl-twin run --expect`. `LTL_TWIN_UPDATE_GOLDENS=1` (exactly) rewrites the goldens instead, as
+/// `ltl-twin run --write-golden` does.
 fn check_golden(name: &str, report: &EpisodeReport) {
     let path = root().join(format!("tests/golden/{name}.json"));
-    let placements: serde_json::Map<String, serde_json::Value> = report
-        .final_objects
-        .iter()
-        .map(|o| (o.name.clone(), serde_json::json!({ "region": o.region, "position": o.position })))
-        .collect();
-    if std::env::var_os("LTL_TWIN_UPDATE_GOLDENS").is_some() {
-        let text = serde_json::to_string_pretty(&serde_json::json!({ "final_objects": placements })).unwrap();
-        std::fs::write(&path, text + "\n").unwrap();
+    if std::env::var("LTL_TWIN_UPDATE_GOLDENS").as_deref() == Ok("1") {
+        Golden::of(report).save(&path).unwrap();
         return;
     }
-    let golden: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    for o in &report.final_objects {
-        let g = &golden["final_objects"][&o.name];
-        assert_eq!(g["region"].as_str(), o.region.as_deref(), "{name}: {} rests in its golden region", o.name);
-        let expected: Vec<f64> = g["position"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-        let error = (0..3).map(|i| (o.position[i] - expected[i]).powi(2)).sum::<f64>().sqrt();
-        assert!(error < 0.005, "{name}: {} is {:.1} mm from its golden position", o.name, error * 1e3);
+    let golden = Golden::load(&path).unwrap();
+    assert_eq!(golden.final_objects.len(), report.final_objects.len(), "{name}: every object has a golden");
+    for row in golden.compare(report, 0.005) {
+        assert!(row.ok, "{name}: {row:?}");
     }
 }
 
@@ -145,12 +137,13 @@ fn assert_repaired(what: &str, report: &EpisodeReport, causes: &[ReplanCause]) {
 
 #[test]
 fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
-    // Task 1: the salad leaves the waiting area as the hand closes on it; Task 2: it is moved to cool while the
-    // book is being placed.
+    // Task 1: the salad leaves the waiting area just as the hand, there, is about to close on it; Task 2: it is
+    // moved to cool as the book is being placed.
     let t1 = run_task("specs/task1.toml", |s, o| o.disturbances.push(moved(s, "salad", 2, "cool")));
-    assert_repaired("task1 move", &t1, &[ReplanCause::GraspMissed]);
-    assert_eq!(t1.actions[1].outcome, Outcome::GraspMissed, "the salad was gone: no retry at an empty region");
-    assert!(!t1.actions[1].retried);
+    assert_repaired("task1 move", &t1, &[ReplanCause::Deviation]);
+    assert_eq!(t1.replans[0].after_action, 1, "seen before the grasp, not after it missed");
+    assert_eq!(t1.actions[1].text, "move to cool");
+    assert!(t1.actions.iter().all(|a| a.outcome == Outcome::Finished), "{:?}", t1.actions);
     let t2 = run_task("specs/task2.toml", |s, o| o.disturbances.push(moved(s, "salad", 4, "cool")));
     assert_repaired("task2 move", &t2, &[ReplanCause::Deviation]);
     assert_eq!(t2.replans[0].differences, ["salad: planned at wait, observed at cool"]);
@@ -226,7 +219,28 @@ fn an_interference_that_makes_the_task_unsatisfiable_ends_the_run_saying_so() {
     let Some(Failure::TaskUnsatisfiable { reason }) = &report.failure else { panic!("{:?}", report.failure) };
     assert!(reason.contains("rejecting sink"), "{reason}");
     assert!(!report.success && !report.accepted);
-    assert_eq!(report.actions.len(), 1, "nothing runs after the task is lost");
+    assert!(report.actions.is_empty(), "the serving is seen as it happens; nothing runs after: {:?}", report.actions);
+}
+
+#[test]
+fn a_person_filling_the_region_an_action_is_heading_for_is_seen_before_the_action_runs() {
+    // Task 2's seventh action carries the salad to pers_left; the meat is set down there as it starts.
+    let report = run_task("specs/task2.toml", |s, o| o.disturbances.push(moved(s, "meat", 7, "pers_left")));
+    assert_repaired("blocked", &report, &[ReplanCause::Deviation]);
+    assert_eq!(report.replans[0].after_action, 6, "replanned before the carry started");
+    assert!(report.actions[6].text != "carry salad to pers_left", "{:?}", report.actions);
+}
+
+#[test]
+fn an_interference_the_episode_never_reaches_is_reported_as_skipped() {
+    let report = run_task("specs/task2.toml", |s, o| {
+        o.disturbances.extend([moved(s, "salad", 4, "cool"), dropped(40)]);
+    });
+    assert!(report.success, "{:?}", report.failure);
+    let skipped: Vec<_> = report.interferences.iter().filter(|i| i.skipped.is_some()).collect();
+    assert_eq!(skipped.len(), 1, "{:?}", report.interferences);
+    assert_eq!(skipped[0].action, 40);
+    assert!(skipped[0].skipped.as_deref().unwrap().contains("ended after"), "{skipped:?}");
 }
 
 #[test]
@@ -408,6 +422,12 @@ fn interference_flags_that_cannot_apply_are_refused_before_anything_runs() {
         (&["--drop", "0"][..], "count from 1"),
         (&["--drop", "99"][..], "actions 1 to 15"),
         (&["--nudge", "salad@5:nan,0,0"][..], "finite"),
+        (&["--nudge", "salad@5:0,0,-0.5"][..], "down into the table"),
+        (&["--nudge", "salad@5:1e39,0,0"][..], "larger than the table"),
+        (&["--nudge", "salad@5:0.5,0,0"][..], "leave the table"),
+        (&["--nudge", "book@3:0.01,0,0"][..], "book is in the gripper then"),
+        (&["--move", "salad@4:cool", "--move", "meat@4:cool"][..], "occupied by salad"),
+        (&["--no-replan", "--max-replans", "3"][..], "cannot be used with"),
         (&["--move", "soup@1:cool"][..], "no object `soup`"),
     ] {
         let mut args = vec!["run", "specs/task2.toml", "--search", "astar", "--out", out.to_str().unwrap()];

@@ -1,5 +1,6 @@
 //! Integration tests, in one binary so that the dependency tree is linked once.
 
+mod batch;
 mod cli;
 mod control;
 mod episode;

@@ -1,0 +1,508 @@
+//! Monte Carlo batches: many episodes of one task on one scene, each varied from its own seed, run in parallel,
+//! shardable across machines, summarised with a confidence interval.
+//!
+//! **Seeds.** Episode `i` of a batch with seed `S` has seed `S + i` (wrapping) and draws everything from
+//! `ChaCha8Rng::seed_from_u64(S + i)`, in this order: per object (by id) the start yaw, the start offset in x
+//! and y, the mass and friction factors (each uniform in the scene's `[randomize]` ranges, the offset narrowed so
+//! that the footprint at that yaw stays inside the start region); then, for each action number `2 … 2·L` (`L` the
+//! first plan's length), whether a person moves a cuboid as it starts (probability `interference_rate`) and which
+//! (cuboid, free region) pair. An episode is thus fully determined by (task, scene, seed): the same line comes out
+//! whatever the thread count or shard.
+//!
+//! **Shards.** Shard `K/M` runs the episodes `i` with `i mod M = K`: `M` machines together run exactly the
+//! episodes one machine would; [`merge`] puts their outputs back together (refusing overlapping or mismatched
+//! shards).
+//!
+//! **Statistics.** The success rate comes with its 95 % Wilson score interval, for `k` successes in `n`:
+//! centre `(k + z²/2)/(n + z²)`, half-width `z·√(k(n−k)/n + z²/4)/(n + z²)`, `z = 1.96` (defined at `k = 0` and
+//! `k = n`). Placement errors are the horizontal distances of placed cuboids from their region's centre.
+//!
+//! Only this module uses rayon. Every episode owns its world; the models ([`crate::episode::Setup`]) are shared
+//! read-only.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::episode::{
+    self, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference, NoObserver, ObjectVariation, Setup,
+};
+use crate::scene::{RandomizeParams, Scene};
+use crate::task::Plan;
+
+/// Errors of a batch: bad options, unreadable or mismatched shard outputs, files that cannot be written.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("--shard {index}/{count}: expected K/M with 0 ≤ K < M")]
+    BadShard { index: usize, count: usize },
+    #[error("could not start {threads} worker threads: {message}")]
+    Threads { threads: usize, message: String },
+    #[error(transparent)]
+    Episode(#[from] episode::Error),
+    #[error("{}: cannot read the batch output", path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("{}:{line}: not an episode line of a batch: {message}", path.display())]
+    BadLine { path: PathBuf, line: usize, message: String },
+    #[error("{}: not a batch summary: {message}", path.display())]
+    BadSummary { path: PathBuf, message: String },
+    #[error("{}: cannot write the batch output", path.display())]
+    Write { path: PathBuf, source: std::io::Error },
+    #[error("the shards do not belong to one batch: {} has {what} {theirs}, {} has {ours}", first.display(), other.display())]
+    Mismatched { first: PathBuf, other: PathBuf, what: &'static str, ours: String, theirs: String },
+    #[error("{} and {} overlap: both hold episode {index}", first.display(), other.display())]
+    Overlapping { first: PathBuf, other: PathBuf, index: usize },
+    #[error("the shards are incomplete: episodes {missing} of the batch's {episodes} are in none of them")]
+    Incomplete { missing: String, episodes: usize },
+    #[error("nothing to merge: name at least one shard directory")]
+    NothingToMerge,
+}
+
+/// Which part of a batch to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    /// 0-based.
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole batch.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    pub fn new(index: usize, count: usize) -> Result<Shard, Error> {
+        if count == 0 || index >= count { Err(Error::BadShard { index, count }) } else { Ok(Shard { index, count }) }
+    }
+
+    pub fn contains(&self, episode: usize) -> bool {
+        episode % self.count == self.index
+    }
+}
+
+/// What identifies a batch: every shard of one batch has the same config but for its shard.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BatchConfig {
+    pub task: String,
+    pub scene: String,
+    pub seed: u64,
+    /// Episodes in the whole batch (all shards).
+    pub episodes: usize,
+    pub shard: Shard,
+    pub randomize: RandomizeParams,
+    /// Replans allowed per episode; `None` runs open loop.
+    pub max_replans: Option<usize>,
+}
+
+/// What was drawn for one episode.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Draw {
+    /// Per object name.
+    pub objects: BTreeMap<String, DrawnObject>,
+    /// Action numbers (1-based) before which a person moves a cuboid, with the pick among the pairs possible then.
+    pub interference: Vec<(usize, u64)>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DrawnObject {
+    pub offset: [f64; 2],
+    pub yaw: f64,
+    pub mass_scale: f64,
+    pub friction_scale: f64,
+}
+
+/// One episode's line of `episodes.jsonl`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EpisodeLine {
+    pub index: usize,
+    pub seed: u64,
+    pub randomization: Draw,
+    pub success: bool,
+    pub failure_kind: Option<String>,
+    pub failure: Option<String>,
+    pub replans: usize,
+    /// Interferences that happened (skipped ones not counted).
+    pub interferences: usize,
+    pub final_objects: BTreeMap<String, FinalPlacement>,
+    /// Horizontal distance of each cuboid the episode placed from the centre of the region it rests in (m).
+    pub placement_errors_m: BTreeMap<String, f64>,
+    pub min_clearance_m: f64,
+    pub sim_time_s: f64,
+    /// Wall time of the episode (s), when the batch was given a clock; the only field that differs between runs.
+    pub wall_time_s: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FinalPlacement {
+    pub region: Option<String>,
+    pub position: [f64; 3],
+    pub yaw: f64,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Summary {
+    pub config: BatchConfig,
+    pub episodes: usize,
+    pub successes: usize,
+    pub success_rate: f64,
+    /// 95 % Wilson score interval of the success rate.
+    pub success_rate_95: [f64; 2],
+    pub failures_by_kind: BTreeMap<String, usize>,
+    /// Placement distance from region centre over every placed cuboid of every episode (m).
+    pub placement_error_m: Percentiles,
+    /// The smallest safety clearance of any episode (m).
+    pub min_clearance_m: f64,
+    pub replans: usize,
+    pub sim_time_s: f64,
+    /// Wall time of the batch or, merged, the sum of its shards' (s).
+    pub wall_time_s: Option<f64>,
+    pub episodes_per_minute: Option<f64>,
+    pub threads: Option<usize>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Percentiles {
+    pub p50: Option<f64>,
+    pub p95: Option<f64>,
+    pub max: Option<f64>,
+}
+
+/// The 95 % Wilson score interval of `k` successes in `n` trials (module docs); `[0, 1]` for `n = 0`.
+pub fn wilson_95(k: usize, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let (k, n, z) = (k as f64, n as f64, 1.96f64);
+    let z2 = z * z;
+    let centre = (k + z2 / 2.0) / (n + z2);
+    let half = z * (k * (n - k) / n + z2 / 4.0).sqrt() / (n + z2);
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+/// Nearest-rank percentile of sorted values.
+fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
+    Some(sorted[rank.clamp(1, sorted.len()) - 1])
+}
+
+/// The seed of episode `index` of a batch seeded `seed`.
+pub fn episode_seed(seed: u64, index: usize) -> u64 {
+    seed.wrapping_add(index as u64)
+}
+
+/// Draws the variation of one episode from its seed (module docs).
+pub fn draw(scene: &Scene, plan: &Plan, randomize: &RandomizeParams, seed: u64) -> Draw {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut uniform = |low: f64, high: f64| if high > low { rng.random_range(low..=high) } else { low };
+    let mut objects = BTreeMap::new();
+    for o in scene.object_ids() {
+        let object = scene.object(o);
+        let region = scene.region(object.start);
+        let yaw = uniform(-randomize.start_yaw, randomize.start_yaw);
+        // The footprint's axis-aligned half extents at this yaw, and the room left in the region.
+        let (c, s) = (yaw.cos().abs(), yaw.sin().abs());
+        let half = [(c * object.size[0] + s * object.size[1]) / 2.0, (s * object.size[0] + c * object.size[1]) / 2.0];
+        let room = [0, 1].map(|i| (region.size[i] / 2.0 - half[i]).max(0.0).min(randomize.start_offset));
+        let (yaw, room) = if half[0] <= region.size[0] / 2.0 && half[1] <= region.size[1] / 2.0 {
+            (yaw, room)
+        } else {
+            // Turned, it would not fit: it starts axis aligned and centred.
+            (0.0, [0.0, 0.0])
+        };
+        let offset = [uniform(-room[0], room[0]), uniform(-room[1], room[1])];
+        let mass_scale = uniform(randomize.mass_scale[0], randomize.mass_scale[1]);
+        let friction_scale = uniform(randomize.friction_scale[0], randomize.friction_scale[1]);
+        objects.insert(object.name.clone(), DrawnObject { offset, yaw, mass_scale, friction_scale });
+    }
+    let mut interference = Vec::new();
+    for action in 2..=2 * plan.actions.len() {
+        let happens = rng.random_bool(randomize.interference_rate);
+        let pick: u64 = rng.random();
+        if happens {
+            interference.push((action, pick));
+        }
+    }
+    Draw { objects, interference }
+}
+
+/// The episode options of a drawn episode: `base` with the draw's variation and interference added.
+pub fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> EpisodeOptions {
+    let mut options = base.clone();
+    options.variation = scene
+        .objects()
+        .iter()
+        .map(|o| {
+            let d = draw.objects[&o.name];
+            ObjectVariation { offset: d.offset, yaw: d.yaw, mass_scale: d.mass_scale, friction_scale: d.friction_scale }
+        })
+        .collect();
+    options.disturbances.extend(
+        draw.interference
+            .iter()
+            .map(|&(action, pick)| Disturbance { action: action - 1, interference: Interference::MoveAny { pick } }),
+    );
+    options
+}
+
+/// Horizontal distance from its region's centre of every cuboid a completed place action put down, by name.
+fn placement_errors(scene: &Scene, report: &EpisodeReport) -> BTreeMap<String, f64> {
+    let placed = |o: &FinalObject| {
+        report.actions.iter().any(|a| a.completed && a.text.starts_with(&format!("place {} at ", o.name)))
+    };
+    report
+        .final_objects
+        .iter()
+        .filter(|o| placed(o))
+        .filter_map(|o| {
+            let region = scene.find_region(o.region.as_deref()?)?;
+            let c = scene.region(region).centre;
+            Some((o.name.clone(), (o.position[0] - c[0]).hypot(o.position[1] - c[1])))
+        })
+        .collect()
+}
+
+/// One episode of a batch: drawn, run, reduced to its line.
+pub fn run_episode(
+    setup: &Setup,
+    plan: &Plan,
+    base: &EpisodeOptions,
+    randomize: &RandomizeParams,
+    index: usize,
+    seed: u64,
+) -> Result<EpisodeLine, episode::Error> {
+    let seed = episode_seed(seed, index);
+    let draw = draw(setup.scene, plan, randomize, seed);
+    let options = episode_options(setup.scene, base, &draw);
+    let started = base.clock.map(|now| now());
+    let report = episode::run(setup, plan, &options, &mut NoObserver)?;
+    let wall_time_s = started.zip(base.clock).map(|(t, now)| (now() - t).as_secs_f64());
+    Ok(EpisodeLine {
+        index,
+        seed,
+        randomization: draw,
+        success: report.success,
+        failure_kind: report.failure.as_ref().map(|f| f.kind().to_string()),
+        failure: report.failure.as_ref().map(|f| f.to_string()),
+        replans: report.replans.len(),
+        interferences: report.interferences.iter().filter(|i| i.skipped.is_none()).count(),
+        final_objects: report
+            .final_objects
+            .iter()
+            .map(|o| (o.name.clone(), FinalPlacement { region: o.region.clone(), position: o.position, yaw: o.yaw }))
+            .collect(),
+        placement_errors_m: placement_errors(setup.scene, &report),
+        min_clearance_m: report.min_constraint_distance_m,
+        sim_time_s: report.sim_time_s,
+        wall_time_s,
+    })
+}
+
+/// Runs the episodes of `config.shard` on `threads` worker threads (all cores when `None`); `progress` is called
+/// as each episode ends, from the worker that ran it. Lines come back in episode order.
+pub fn run(
+    setup: &Setup,
+    plan: &Plan,
+    base: &EpisodeOptions,
+    config: &BatchConfig,
+    threads: Option<usize>,
+    progress: &(dyn Fn(&EpisodeLine) + Sync),
+) -> Result<Vec<EpisodeLine>, Error> {
+    let indices: Vec<usize> = (0..config.episodes).filter(|&i| config.shard.contains(i)).collect();
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        pool = pool.num_threads(t);
+    }
+    let pool = pool.build().map_err(|e| Error::Threads { threads: threads.unwrap_or(0), message: e.to_string() })?;
+    pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| {
+                let line = run_episode(setup, plan, base, &config.randomize, i, config.seed)?;
+                progress(&line);
+                Ok(line)
+            })
+            .collect()
+    })
+}
+
+/// The summary of a batch's lines (module docs); `wall_time_s` and `threads` as measured by the caller.
+pub fn summarize(
+    config: &BatchConfig,
+    lines: &[EpisodeLine],
+    wall_time_s: Option<f64>,
+    threads: Option<usize>,
+) -> Summary {
+    let episodes = lines.len();
+    let successes = lines.iter().filter(|l| l.success).count();
+    let mut failures_by_kind = BTreeMap::new();
+    for kind in lines.iter().filter_map(|l| l.failure_kind.clone()) {
+        *failures_by_kind.entry(kind).or_insert(0) += 1;
+    }
+    let mut errors: Vec<f64> = lines.iter().flat_map(|l| l.placement_errors_m.values().copied()).collect();
+    errors.sort_by(f64::total_cmp);
+    Summary {
+        config: config.clone(),
+        episodes,
+        successes,
+        success_rate: if episodes == 0 { 0.0 } else { successes as f64 / episodes as f64 },
+        success_rate_95: wilson_95(successes, episodes),
+        failures_by_kind,
+        placement_error_m: Percentiles {
+            p50: percentile(&errors, 50.0),
+            p95: percentile(&errors, 95.0),
+            max: errors.last().copied(),
+        },
+        min_clearance_m: lines.iter().map(|l| l.min_clearance_m).fold(f64::INFINITY, f64::min),
+        replans: lines.iter().map(|l| l.replans).sum(),
+        sim_time_s: lines.iter().map(|l| l.sim_time_s).sum(),
+        wall_time_s,
+        episodes_per_minute: wall_time_s.filter(|w| *w > 0.0).map(|w| episodes as f64 * 60.0 / w),
+        threads,
+    }
+}
+
+const EPISODES_FILE: &str = "episodes.jsonl";
+const SUMMARY_FILE: &str = "summary.json";
+
+/// Writes `file` in `dir` whole or not at all (a temporary file renamed into place).
+fn write_whole(dir: &Path, file: &str, text: &str) -> Result<(), Error> {
+    let path = dir.join(file);
+    let partial = dir.join(format!("{file}.partial"));
+    std::fs::write(&partial, text).and_then(|()| std::fs::rename(&partial, &path)).map_err(|source| {
+        let _ = std::fs::remove_file(&partial);
+        Error::Write { path, source }
+    })
+}
+
+/// Writes `episodes.jsonl` (one line per episode, in episode order) and `summary.json` into `dir` (created).
+pub fn write(dir: &Path, lines: &[EpisodeLine], summary: &Summary) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
+    let mut text = String::new();
+    for line in lines {
+        text.push_str(&serde_json::to_string(line).expect("a line serialises"));
+        text.push('\n');
+    }
+    write_whole(dir, EPISODES_FILE, &text)?;
+    write_whole(dir, SUMMARY_FILE, &(serde_json::to_string_pretty(summary).expect("a summary serialises") + "\n"))
+}
+
+/// Reads a batch output directory: its summary and episode lines.
+pub fn read(dir: &Path) -> Result<(Summary, Vec<EpisodeLine>), Error> {
+    let read = |file: &str| {
+        let path = dir.join(file);
+        std::fs::read_to_string(&path).map(|t| (path.clone(), t)).map_err(|source| Error::Read { path, source })
+    };
+    let (path, text) = read(SUMMARY_FILE)?;
+    let summary: Summary =
+        serde_json::from_str(&text).map_err(|e| Error::BadSummary { path, message: e.to_string() })?;
+    let (path, text) = read(EPISODES_FILE)?;
+    let lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(n, l)| {
+            serde_json::from_str(l).map_err(|e| Error::BadLine {
+                path: path.clone(),
+                line: n + 1,
+                message: e.to_string(),
+            })
+        })
+        .collect::<Result<Vec<EpisodeLine>, Error>>()?;
+    Ok((summary, lines))
+}
+
+/// Combines shard outputs into what the unsharded batch writes: the lines in episode order and their summary
+/// (wall time summed over the shards). Refuses shards of different batches, overlapping shards and an incomplete
+/// set.
+pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
+    let first_dir = dirs.first().ok_or(Error::NothingToMerge)?;
+    let mut shards = Vec::new();
+    for dir in dirs {
+        shards.push((dir.clone(), read(dir)?));
+    }
+    let reference = shards[0].1.0.config.clone();
+    let mut owner: BTreeMap<usize, PathBuf> = BTreeMap::new();
+    let mut lines = Vec::new();
+    let mut wall = Some(0.0);
+    for (dir, (summary, shard_lines)) in &shards {
+        let c = &summary.config;
+        let mismatch = |what, ours: String, theirs: String| Error::Mismatched {
+            first: first_dir.clone(),
+            other: dir.clone(),
+            what,
+            ours,
+            theirs,
+        };
+        let checks: [(&'static str, String, String); 6] = [
+            ("task", c.task.clone(), reference.task.clone()),
+            ("scene", c.scene.clone(), reference.scene.clone()),
+            ("seed", c.seed.to_string(), reference.seed.to_string()),
+            ("episodes", c.episodes.to_string(), reference.episodes.to_string()),
+            ("shard count", c.shard.count.to_string(), reference.shard.count.to_string()),
+            (
+                "randomisation or replan limit",
+                format!("{:?} {:?}", c.randomize, c.max_replans),
+                format!("{:?} {:?}", reference.randomize, reference.max_replans),
+            ),
+        ];
+        for (what, ours, theirs) in checks {
+            if ours != theirs {
+                return Err(mismatch(what, ours, theirs));
+            }
+        }
+        for line in shard_lines {
+            if let Some(other) = owner.insert(line.index, dir.clone()) {
+                return Err(Error::Overlapping { first: other, other: dir.clone(), index: line.index });
+            }
+        }
+        lines.extend(shard_lines.iter().cloned());
+        wall = wall.zip(summary.wall_time_s).map(|(a, b)| a + b);
+    }
+    let missing: Vec<String> =
+        (0..reference.episodes).filter(|i| !owner.contains_key(i)).map(|i| i.to_string()).take(20).collect();
+    if !missing.is_empty() {
+        return Err(Error::Incomplete { missing: missing.join(", "), episodes: reference.episodes });
+    }
+    lines.sort_by_key(|l| l.index);
+    let config = BatchConfig { shard: Shard::ALL, ..reference };
+    let summary = summarize(&config, &lines, wall, None);
+    Ok((lines, summary))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wilson_interval_matches_its_formula_and_stays_inside_zero_one() {
+        let [lo, hi] = wilson_95(0, 10);
+        assert_eq!(lo, 0.0);
+        assert!((hi - 0.2775).abs() < 1e-3, "{hi}");
+        let [lo, hi] = wilson_95(10, 10);
+        assert!((lo - 0.7225).abs() < 1e-3 && hi == 1.0, "{lo} {hi}");
+        let [lo, hi] = wilson_95(50, 100);
+        assert!((lo - 0.4038).abs() < 1e-3 && (hi - 0.5962).abs() < 1e-3, "{lo} {hi}");
+    }
+
+    #[test]
+    fn shards_partition_the_episodes() {
+        let shards: Vec<Shard> = (0..3).map(|k| Shard::new(k, 3).unwrap()).collect();
+        for i in 0..20 {
+            assert_eq!(shards.iter().filter(|s| s.contains(i)).count(), 1);
+        }
+        assert!(Shard::new(3, 3).is_err() && Shard::new(0, 0).is_err());
+    }
+
+    #[test]
+    fn percentiles_are_nearest_rank() {
+        let v: Vec<f64> = (1..=20).map(f64::from).collect();
+        assert_eq!(percentile(&v, 50.0), Some(10.0));
+        assert_eq!(percentile(&v, 95.0), Some(19.0));
+        assert_eq!(percentile(&[], 50.0), None);
+    }
+}

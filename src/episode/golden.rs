@@ -1,0 +1,104 @@
+//! Placement regression checks: the final placement of every object, written as a golden file and compared with
+//! later runs (`ltl-twin run --write-golden FILE`, `--expect FILE --tolerance M`; the project's own goldens in
+//! `tests/golden/` use the same code).
+//!
+//! The file is JSON: `{"final_objects": {"<object>": {"region": "<region>" | null, "position": [x, y, z]}, …}}`
+//! (world metres). A run matches its golden when every object of the golden is in the run, rests in the same
+//! region (or in none, if the golden says `null`), and lies within the tolerance of the golden position
+//! (Euclidean distance).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::EpisodeReport;
+
+/// Errors of reading or writing a golden file.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{}: cannot read the golden file", path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("{}: not a golden file: {message} (expected {{\"final_objects\": {{NAME: {{\"region\", \"position\": [x, y, z]}}}}}})", path.display())]
+    Parse { path: PathBuf, message: String },
+    #[error("{}: cannot write the golden file", path.display())]
+    Write { path: PathBuf, source: std::io::Error },
+}
+
+/// One object's golden placement.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoldenObject {
+    pub region: Option<String>,
+    pub position: [f64; 3],
+}
+
+/// The final placement of every object of a run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Golden {
+    pub final_objects: BTreeMap<String, GoldenObject>,
+}
+
+/// One object compared with its golden placement.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PlacementCheck {
+    pub object: String,
+    pub expected_region: Option<String>,
+    /// `None` when the run has no such object.
+    pub got_region: Option<Option<String>>,
+    pub expected: [f64; 3],
+    pub got: Option<[f64; 3]>,
+    /// Distance between the two positions (m); infinite when the object is missing.
+    pub distance_m: f64,
+    pub ok: bool,
+}
+
+impl Golden {
+    /// The golden of a run: where its objects ended.
+    pub fn of(report: &EpisodeReport) -> Golden {
+        let final_objects = report
+            .final_objects
+            .iter()
+            .map(|o| (o.name.clone(), GoldenObject { region: o.region.clone(), position: o.position }))
+            .collect();
+        Golden { final_objects }
+    }
+
+    pub fn load(path: &Path) -> Result<Golden, Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
+        serde_json::from_str(&text).map_err(|e| Error::Parse { path: path.to_owned(), message: e.to_string() })
+    }
+
+    /// Writes the golden as pretty JSON, whole or not at all (a temporary file renamed into place).
+    pub fn save(&self, path: &Path) -> Result<(), Error> {
+        let text = serde_json::to_string_pretty(self).expect("a golden serialises") + "\n";
+        let partial = path.with_extension("json.partial");
+        let write = |p: &Path| std::fs::write(p, &text);
+        write(&partial).and_then(|()| std::fs::rename(&partial, path)).map_err(|source| {
+            let _ = std::fs::remove_file(&partial);
+            Error::Write { path: path.to_owned(), source }
+        })
+    }
+
+    /// Every golden object compared with the run (module docs); the run matches when every row is `ok`.
+    pub fn compare(&self, report: &EpisodeReport, tolerance: f64) -> Vec<PlacementCheck> {
+        self.final_objects
+            .iter()
+            .map(|(name, expected)| {
+                let got = report.final_objects.iter().find(|o| &o.name == name);
+                let distance_m = got.map_or(f64::INFINITY, |g| {
+                    (0..3).map(|i| (g.position[i] - expected.position[i]).powi(2)).sum::<f64>().sqrt()
+                });
+                let same_region = got.is_some_and(|g| g.region == expected.region);
+                PlacementCheck {
+                    object: name.clone(),
+                    expected_region: expected.region.clone(),
+                    got_region: got.map(|g| g.region.clone()),
+                    expected: expected.position,
+                    got: got.map(|g| g.position),
+                    distance_m,
+                    ok: same_region && distance_m <= tolerance,
+                }
+            })
+            .collect()
+    }
+}

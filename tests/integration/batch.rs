@@ -1,0 +1,248 @@
+//! Monte Carlo batches: determinism across threads and shards, randomisation bounds, merge, and placement goldens
+//! for users (`run --write-golden`, `--expect`).
+
+use std::path::{Path, PathBuf};
+
+use ltl_twin::batch::{self, BatchConfig, EpisodeLine, Shard};
+use ltl_twin::episode::{EpisodeOptions, Setup};
+use ltl_twin::ltl::{Dfa, TranslateOptions};
+use ltl_twin::scene::{RandomizeParams, Scene, TaskBindings, TaskSpec};
+use ltl_twin::task::{self, Plan, PlanOptions, Search};
+
+use super::control::Rig;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+struct Problem {
+    rig: Rig,
+    bindings: TaskBindings,
+    dfa: Dfa,
+    plan: Plan,
+}
+
+fn problem(file: &str) -> Problem {
+    let rig = Rig::paper();
+    let task = TaskSpec::load(&root().join(file)).unwrap();
+    let bindings = rig.scene.bind(&task).unwrap();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+    let plan = task::plan(&rig.scene, &bindings, &dfa, &PlanOptions { search: Search::Dijkstra }).unwrap();
+    Problem { rig, bindings, dfa, plan }
+}
+
+impl Problem {
+    fn setup(&self) -> Setup<'_> {
+        Setup {
+            scene: &self.rig.scene,
+            model: &self.rig.model,
+            arm: &self.rig.arm,
+            bindings: &self.bindings,
+            dfa: &self.dfa,
+        }
+    }
+
+    fn config(&self, episodes: usize, shard: Shard, randomize: RandomizeParams) -> BatchConfig {
+        BatchConfig {
+            task: "t".into(),
+            scene: self.rig.scene.name.clone(),
+            seed: 11,
+            episodes,
+            shard,
+            randomize,
+            max_replans: Some(8),
+        }
+    }
+
+    fn run(&self, config: &BatchConfig, threads: usize) -> Vec<EpisodeLine> {
+        let base = EpisodeOptions::for_scene(&self.rig.scene);
+        batch::run(&self.setup(), &self.plan, &base, config, Some(threads), &|_| {}).unwrap()
+    }
+}
+
+/// The models a batch shares across its worker threads must stay shareable: this fails to build otherwise.
+#[test]
+fn the_shared_models_and_the_options_are_send_and_sync() {
+    fn shared<T: Send + Sync>() {}
+    shared::<Scene>();
+    shared::<ltl_twin::robot::RobotModel>();
+    shared::<ltl_twin::robot::Arm>();
+    shared::<Dfa>();
+    shared::<TaskBindings>();
+    shared::<Plan>();
+    shared::<Setup<'static>>();
+    shared::<EpisodeOptions>();
+}
+
+#[test]
+fn the_same_seed_gives_the_same_episodes_with_one_or_two_threads_and_across_merged_shards() {
+    let p = problem("specs/task1.toml");
+    let randomize = RandomizeParams { interference_rate: 0.05, ..RandomizeParams::default() };
+    let whole = p.config(4, Shard::ALL, randomize.clone());
+    let one = p.run(&whole, 1);
+    let two = p.run(&whole, 2);
+    let dir = std::env::temp_dir().join(format!("ltl-twin-shards-{}", std::process::id()));
+    let mut dirs = Vec::new();
+    for k in 0..2 {
+        let config = p.config(4, Shard::new(k, 2).unwrap(), randomize.clone());
+        let lines = p.run(&config, 1);
+        assert!(lines.iter().all(|l| l.index % 2 == k), "shard {k} runs its own episodes");
+        let out = dir.join(format!("shard{k}"));
+        batch::write(&out, &lines, &batch::summarize(&config, &lines, Some(1.0), Some(1))).unwrap();
+        dirs.push(out);
+    }
+    let (merged, summary) = batch::merge(&dirs).unwrap();
+    let timeless = |lines: &[EpisodeLine]| {
+        lines.iter().map(|l| EpisodeLine { wall_time_s: None, ..l.clone() }).collect::<Vec<_>>()
+    };
+    assert_eq!(one.len(), 4);
+    assert_eq!(timeless(&one), timeless(&two), "1 and 2 threads");
+    assert_eq!(timeless(&one), timeless(&merged), "unsharded and merged shards");
+    let unsharded = batch::summarize(&whole, &one, None, None);
+    assert_eq!(batch::Summary { wall_time_s: None, episodes_per_minute: None, ..summary }, unsharded);
+    // The draws differ from episode to episode.
+    assert_ne!(one[0].randomization, one[1].randomization);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn randomised_starts_keep_every_cuboid_wholly_inside_its_start_region() {
+    let p = problem("specs/task2.toml");
+    let scene = &p.rig.scene;
+    let wide = RandomizeParams { start_offset: 0.05, start_yaw: 0.8, ..RandomizeParams::default() };
+    let mut moved = 0;
+    for seed in 0..500 {
+        let draw = batch::draw(scene, &p.plan, &wide, seed);
+        for o in scene.objects() {
+            let d = draw.objects[&o.name];
+            let r = scene.region(o.start);
+            let (c, s) = (d.yaw.cos(), d.yaw.sin());
+            // Every corner of the turned, shifted footprint lies inside the region.
+            for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+                let (x, y) = (sx * o.size[0] / 2.0, sy * o.size[1] / 2.0);
+                let corner = [d.offset[0] + c * x - s * y, d.offset[1] + s * x + c * y];
+                assert!(
+                    corner[0].abs() <= r.size[0] / 2.0 + 1e-12 && corner[1].abs() <= r.size[1] / 2.0 + 1e-12,
+                    "seed {seed}: {} sticks out of {} at {d:?}",
+                    o.name,
+                    r.name
+                );
+            }
+            assert!(d.offset.iter().all(|v| v.abs() <= wide.start_offset) && d.yaw.abs() <= wide.start_yaw);
+            assert!((0.8..=1.2).contains(&d.mass_scale) && (0.8..=1.2).contains(&d.friction_scale));
+            moved += usize::from(d.offset != [0.0, 0.0]);
+        }
+    }
+    assert!(moved > 1500, "most starts are offset: {moved}");
+}
+
+fn ltl_twin(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin")).args(args).current_dir(root()).output().unwrap()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ltl-twin-batch-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    dir
+}
+
+#[test]
+fn randomised_batches_of_both_paper_tasks_succeed_in_every_episode() {
+    for task in ["specs/task1.toml", "specs/task2.toml"] {
+        let out = temp("paper");
+        let run =
+            ltl_twin(&["batch", task, "--episodes", "16", "--seed", "3", "--out", out.to_str().unwrap(), "--json"]);
+        assert_eq!(
+            run.status.code(),
+            Some(0),
+            "{task}: {}{}",
+            String::from_utf8_lossy(&run.stdout),
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        assert_eq!(summary["episodes"], 16);
+        assert_eq!(summary["successes"], 16, "{task}: {summary}");
+        let interval = summary["success_rate_95"].as_array().unwrap();
+        assert!(interval[0].as_f64().unwrap() > 0.79 && interval[1] == 1.0, "{summary}");
+        assert!(summary["placement_error_m"]["max"].as_f64().unwrap() < 0.05, "{summary}");
+        let lines = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
+        assert_eq!(lines.lines().count(), 16);
+        let written: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(written["successes"], 16);
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
+fn shard(out: &Path, k: usize, seed: &str) {
+    let shard = format!("{k}/2");
+    let run = ltl_twin(&[
+        "batch",
+        "specs/task1.toml",
+        "--episodes",
+        "2",
+        "--seed",
+        seed,
+        "--shard",
+        &shard,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+}
+
+#[test]
+fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
+    let dir = temp("merge");
+    let (a, b, c) = (dir.join("a"), dir.join("b"), dir.join("c"));
+    shard(&a, 0, "5");
+    shard(&b, 1, "5");
+    shard(&c, 1, "6");
+    let merged = dir.join("merged");
+    let ok = ltl_twin(&["batch", "merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert_eq!(std::fs::read_to_string(merged.join("episodes.jsonl")).unwrap().lines().count(), 2);
+    let overlap =
+        ltl_twin(&["batch", "merge", a.to_str().unwrap(), a.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(overlap.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&overlap.stderr).contains("overlap"),
+        "{}",
+        String::from_utf8_lossy(&overlap.stderr)
+    );
+    let mismatch =
+        ltl_twin(&["batch", "merge", a.to_str().unwrap(), c.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(mismatch.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&mismatch.stderr).contains("seed"),
+        "{}",
+        String::from_utf8_lossy(&mismatch.stderr)
+    );
+    let incomplete = ltl_twin(&["batch", "merge", a.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(incomplete.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&incomplete.stderr).contains("incomplete"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn expect_passes_on_its_own_golden_and_fails_with_exit_3_on_one_moved_two_centimetres() {
+    let dir = temp("golden");
+    std::fs::create_dir_all(&dir).unwrap();
+    let golden = dir.join("t1.json");
+    let g = golden.to_str().unwrap();
+    let write = ltl_twin(&["run", "specs/task1.toml", "--no-record", "--write-golden", g]);
+    assert_eq!(write.status.code(), Some(0), "{}", String::from_utf8_lossy(&write.stderr));
+    let same = ltl_twin(&["run", "specs/task1.toml", "--no-record", "--expect", g]);
+    assert_eq!(same.status.code(), Some(0), "{}", String::from_utf8_lossy(&same.stderr));
+    let mut value: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&golden).unwrap()).unwrap();
+    let x = value["final_objects"]["meat"]["position"][0].as_f64().unwrap();
+    value["final_objects"]["meat"]["position"][0] = (x + 0.02).into();
+    std::fs::write(&golden, value.to_string()).unwrap();
+    let moved = ltl_twin(&["run", "specs/task1.toml", "--no-record", "--expect", g]);
+    assert_eq!(moved.status.code(), Some(3));
+    let table = String::from_utf8_lossy(&moved.stderr);
+    let meat = table.lines().find(|l| l.trim_start().starts_with("meat")).unwrap_or_default();
+    assert!(meat.contains("20.0 mm") && meat.contains("differs"), "{table}");
+    assert!(!table.lines().any(|l| l.trim_start().starts_with("salad") && l.contains("differs")), "{table}");
+    std::fs::remove_dir_all(&dir).ok();
+}
