@@ -15,9 +15,9 @@ pub enum Interference {
     /// The held cuboid slips from the gripper halfway through the action's carrying phase and falls wherever
     /// physics takes it.
     Drop,
-    /// As the action starts, a person moves a cuboid that is not in the gripper to a free region it fits, as
-    /// `Move` does: pair `pick % n` of the `n` such (cuboid, region) pairs in the world as observed then (a batch's
-    /// random interference; `pick` comes from the episode's seed).
+    /// As the action starts, a person moves a cuboid that is not in the gripper to a free region it fits and
+    /// that is clear of the hand, as `Move` does: pair `pick % n` of the `n` such (cuboid, region) pairs in the
+    /// world as observed then (a batch's random interference; `pick` comes from the episode's seed).
     MoveAny { pick: u64 },
 }
 

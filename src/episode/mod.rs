@@ -100,6 +100,9 @@ pub struct EpisodeOptions {
     pub disturbances: Vec<Disturbance>,
     /// Per object (by id), how it starts and what it is made of; empty (the default) for the scene as written.
     pub variation: Vec<ObjectVariation>,
+    /// A random interference (`MoveAny`) sets no cuboid down in a region whose footprint comes within this
+    /// distance of the tool (m). Default 0.1.
+    pub hand_clearance: f64,
     /// Default `On { limit: 8 }`.
     pub replanning: Replanning,
     /// The search of replans. Default A* (the same cost as Dijkstra, a fraction of the nodes).
@@ -121,6 +124,7 @@ impl EpisodeOptions {
             rest: RestOptions::default(),
             disturbances: Vec::new(),
             variation: Vec::new(),
+            hand_clearance: 0.1,
             replanning: Replanning::On { limit: 8 },
             search: Search::AStar,
             clock: None,
@@ -479,18 +483,28 @@ impl<'a, O: Observer> Episode<'a, O> {
         }
     }
 
-    /// The move a `MoveAny { pick }` stands for in the world as observed now, if any pair is possible.
-    fn resolve_move_any(&self, pick: u64) -> Option<Interference> {
+    /// The move a `MoveAny { pick }` stands for in the world as observed now, if any pair is possible. A person
+    /// keeps clear of the hand: no cuboid is set down in a region the hand is over or beside.
+    fn resolve_move_any(&mut self, pick: u64) -> Option<Interference> {
         let scene = self.setup.scene;
         let (observed, _) = self.observed_state();
-        let held = self.sim.observe().attached;
+        let obs = self.sim.observe();
+        robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
+        let tool = self.tool();
+        let near_hand = |r: crate::scene::RegionId| {
+            let region = scene.region(r);
+            let reach = region.size[0].hypot(region.size[1]) / 2.0 + self.options.hand_clearance;
+            (region.centre[0] - tool[0]).hypot(region.centre[1] - tool[1]) < reach
+        };
         let pairs: Vec<Interference> = scene
             .object_ids()
-            .filter(|&o| Some(o) != held)
+            .filter(|&o| Some(o) != obs.attached)
             .flat_map(|object| scene.region_ids().map(move |region| Interference::Move { object, region }))
             .filter(|m| {
                 let Interference::Move { object, region } = *m else { return false };
-                observed.node.object_at(region).is_none() && scene.object(object).fits(scene.region(region))
+                observed.node.object_at(region).is_none()
+                    && scene.object(object).fits(scene.region(region))
+                    && !near_hand(region)
             })
             .collect();
         (!pairs.is_empty()).then(|| pairs[(pick % pairs.len() as u64) as usize])
