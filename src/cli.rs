@@ -137,6 +137,9 @@ struct RunArgs {
     /// Do not record.
     #[arg(long)]
     no_record: bool,
+    /// Open the recording in the Rerun viewer (`rerun` on PATH) once it is written.
+    #[arg(long, conflicts_with = "no_record")]
+    view: bool,
     /// The search algorithm for planning.
     #[arg(long, value_enum, default_value_t = SearchArg::Dijkstra)]
     search: SearchArg,
@@ -245,6 +248,7 @@ pub fn run(cli: &Cli) -> Result<ExitCode> {
             scene: None,
             out: None,
             no_record: false,
+            view: false,
             search: SearchArg::Dijkstra,
             json: false,
             nudge: Vec::new(),
@@ -599,8 +603,14 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     options.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
     options.clock = Some(Instant::now);
 
+    let info = run_info(&task, &scene, &dfa, None);
     let recorder = match &out {
-        Some(out) => Some(ltl_twin::record::Recorder::create(out, &scene, &model, &arm, Default::default())?),
+        Some(out) => {
+            let mut recorder =
+                ltl_twin::record::Recorder::create(out, &scene, &model, &arm, &info, Default::default())?;
+            recorder.set_plan(&scene, &plan);
+            Some(recorder)
+        }
         None => None,
     };
     let progress = std::io::stderr().is_terminal().then(|| {
@@ -622,6 +632,9 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
         Some(r) => Some(r.finish()?),
         None => None,
     };
+    if let Some(r) = recording.as_deref().filter(|_| args.view) {
+        open_viewer(r);
+    }
     let rtf = report.sim_time_s / wall_s;
     if let Some(path) = &args.write_golden {
         episode::Golden::of(&report).save(path)?;
@@ -854,7 +867,9 @@ fn batch(args: &BatchArgs) -> Result<ExitCode> {
         let path = out.join("failed").join(format!("episode-{}.rrd", line.index));
         let draw = batch::draw(&scene, &plan, &config.randomize, line.seed);
         let options = batch::episode_options(&scene, &base, &draw);
-        let mut recorder = ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, Default::default())?;
+        let info = run_info(&task, &scene, &dfa, Some(line.seed));
+        let mut recorder = ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, &info, Default::default())?;
+        recorder.set_plan(&scene, &plan);
         episode::run(&setup, &plan, &options, &mut recorder)?;
         recordings.push(recorder.finish()?);
     }
@@ -923,4 +938,43 @@ fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool
     }
     println!("output:    {}/episodes.jsonl, {}/summary.json", out.display(), out.display());
     Ok(())
+}
+
+/// What the recording says about the run.
+fn run_info(task: &TaskSpec, scene: &Scene, dfa: &Dfa, seed: Option<u64>) -> ltl_twin::record::RunInfo {
+    let stats = dfa.stats();
+    ltl_twin::record::RunInfo {
+        task: task.name.clone(),
+        task_file: task.path.clone(),
+        scene: scene.name.clone(),
+        scene_file: scene.path.clone(),
+        sentence: task.sentence.clone(),
+        formula: task.formula_text.clone(),
+        dfa_states: stats.states,
+        dfa_edges: stats.edges,
+        seed,
+    }
+}
+
+/// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it), or says how to get one.
+fn open_viewer(recording: &std::path::Path) {
+    let found =
+        std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join("rerun").is_file()));
+    if !found {
+        eprintln!(
+            "--view: no `rerun` viewer on PATH; install it with `pip install rerun-sdk==0.36.3`, then `rerun {}`",
+            recording.display()
+        );
+        return;
+    }
+    match std::process::Command::new("rerun")
+        .arg(recording)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+    {
+        Ok(_) => eprintln!("--view: opened {} in the Rerun viewer", recording.display()),
+        Err(e) => eprintln!("--view: could not start `rerun`: {e}"),
+    }
 }

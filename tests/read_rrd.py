@@ -1,5 +1,11 @@
-"""Reads an .rrd with Rerun's own reader and prints, as JSON, the last logged position of every object
-(`positions`) and every text-log entry in time order (`log`, each `[level, text]`).
+"""Reads an .rrd with Rerun's own reader and prints, as JSON:
+
+- `positions`: the last logged position of every object;
+- `log`: every text-log entry in order, each `[level, text]`;
+- `plan`: the last plan document (markdown);
+- `dfa_states`: the monitor's DFA state series; `accepting`: its last "accepting" value;
+- `properties`: the recording's properties (`RecordingInfo:name`, `run:task`, `run:outcome`, …);
+- `application_id`, and `blueprints`: how many blueprints the file carries.
 
 Used by tests/integration/episode.rs; needs tests/requirements.txt.
 """
@@ -9,7 +15,8 @@ import sys
 
 from rerun.experimental import RrdReader
 
-store = RrdReader(sys.argv[1]).store()
+rrd = RrdReader(sys.argv[1])
+store = rrd.store()
 frame = store.stream().collect().reader(index="sim_time").to_pandas()
 # Several entries can share a simulated instant; the `event` sequence numbers them.
 events = store.stream().collect().reader(index="event").to_pandas()
@@ -26,4 +33,34 @@ if "/log:TextLog:text" in events.columns:
     for _, row in events[["/log:TextLog:text", "/log:TextLog:level"]].dropna().iterrows():
         for text, level in zip(row["/log:TextLog:text"], row["/log:TextLog:level"]):
             log.append([str(level), str(text)])
-print(json.dumps({"positions": positions, "log": log}))
+
+
+def series(column):
+    if column not in frame.columns:
+        return []
+    return [float(v[0]) for v in frame[column].dropna()]
+
+
+plans = frame["/plan:TextDocument:text"].dropna() if "/plan:TextDocument:text" in frame.columns else []
+properties = {}
+props = store.stream().collect().reader(index=None, contents="/__properties/**").to_pandas()
+for column in props.columns:
+    if column.startswith("property:"):
+        value = props[column].dropna()
+        if len(value):
+            properties[column[len("property:") :]] = str(value.iloc[-1][0])
+accepting = series("/plots/dfa/accepting:Scalars:scalars")
+print(
+    json.dumps(
+        {
+            "positions": positions,
+            "log": log,
+            "plan": str(plans.iloc[-1][0]) if len(plans) else None,
+            "dfa_states": series("/plots/dfa/state:Scalars:scalars"),
+            "accepting": accepting[-1] if accepting else None,
+            "properties": properties,
+            "application_id": rrd.recordings()[0].application_id,
+            "blueprints": len(rrd.blueprints()),
+        }
+    )
+)

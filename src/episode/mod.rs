@@ -703,7 +703,12 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 
     /// Plans anew from the observed state; `Err` says why the task can no longer be met.
-    fn replan(&mut self, cause: ReplanCause, old: Option<(&Plan, usize)>) -> Result<(Plan, Replan), String> {
+    fn replan(
+        &mut self,
+        cause: ReplanCause,
+        old: Option<(&Plan, usize)>,
+        replans_so_far: usize,
+    ) -> Result<(Plan, Replan), String> {
         let setup = self.setup;
         let (observed, z) = self.observed_state();
         let (differences, old_remaining_cost) = match old {
@@ -744,6 +749,8 @@ impl<'a, O: Observer> Episode<'a, O> {
             planning_ms,
             product_nodes: plan.stats.product_nodes_generated,
             plan: plan.actions.iter().map(|a| a.action.describe(setup.scene)).collect(),
+            action_costs: plan.actions.iter().map(|a| plan.costs[a.to] - plan.costs[a.from]).collect(),
+            number: replans_so_far + 1,
         };
         self.event(&Event::Replanned(record.clone()));
         Ok((plan, record))
@@ -862,7 +869,7 @@ pub fn run<O: Observer>(
             if replans.len() >= limit {
                 break Some(Failure::ReplanLimit { limit });
             }
-            match episode.replan(cause, Some((&plan, expected_node))) {
+            match episode.replan(cause, Some((&plan, expected_node)), replans.len()) {
                 Ok((new, record)) => {
                     replans.push(record);
                     plan = new;

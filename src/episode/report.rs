@@ -95,6 +95,10 @@ pub struct Replan {
     pub product_nodes: usize,
     /// The new plan's actions.
     pub plan: Vec<String>,
+    /// The cost of each of them.
+    pub action_costs: Vec<f64>,
+    /// Which replan of the episode this is (1 for the first).
+    pub number: usize,
 }
 
 /// An interference as it happened, or why it was skipped.

@@ -21,13 +21,17 @@
 
 use std::path::{Path, PathBuf};
 
-use re_sdk::blueprint::{
-    Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial3DView, TextLogView, TimeSeriesView, Vertical,
-};
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
-use re_sdk_types::archetypes::{Boxes3D, Cylinders3D, LineStrips3D, Points3D, Scalars, TextLog, Transform3D};
-use re_sdk_types::components::FillMode;
+use re_sdk_types::AnyValues;
+use re_sdk_types::archetypes::{
+    Boxes3D, Cylinders3D, LineStrips3D, Points3D, Scalars, TextDocument, TextLog, Transform3D,
+};
+use re_sdk_types::components::{FillMode, Text};
 use re_sdk_types::datatypes::Quaternion;
+
+mod blueprint;
+
+pub use blueprint::{Eye, eye};
 
 use crate::episode::{Event, Frame, Observer};
 use crate::robot::{Arm, KinematicsData, RobotModel, Shape};
@@ -50,6 +54,10 @@ pub mod paths {
     pub const QP_SOLVER_US: &str = "plots/qp_solver_us";
     pub const JOINT_VELOCITY: &str = "plots/joint_velocity";
     pub const LOG: &str = "log";
+    /// The task, the DFA and the plan (markdown), re-logged as each action starts and after each replan.
+    pub const PLAN: &str = "plan";
+    /// The runtime monitor: `plots/dfa/state` (the DFA state) and `plots/dfa/accepting` (1 once it accepts).
+    pub const DFA: &str = "plots/dfa";
     /// The timeline.
     pub const SIM_TIME: &str = "sim_time";
     /// A sequence timeline numbering the text-log entries, so that entries logged at one simulated instant
@@ -93,6 +101,48 @@ pub struct Recorder {
     events: i64,
     path: Vec<[f32; 3]>,
     joint_names: Vec<String>,
+    table_top: f64,
+    run: RunInfo,
+    /// The plan shown: each action's text and cost, and the episode's number of its first action.
+    plan: Vec<(String, f64)>,
+    plan_first_action: usize,
+    /// Replans so far (the plan shown is the latest).
+    replans: usize,
+    /// The failure kind, once the episode reports one.
+    outcome: Option<String>,
+}
+
+/// What ran, for the recording's identity (application id, recording name, properties) and its plan panel.
+#[derive(Clone, Debug, Default)]
+pub struct RunInfo {
+    pub task: String,
+    pub task_file: PathBuf,
+    pub scene: String,
+    pub scene_file: PathBuf,
+    pub sentence: Option<String>,
+    pub formula: String,
+    pub dfa_states: usize,
+    pub dfa_edges: usize,
+    /// The batch seed of the episode, if it came from one.
+    pub seed: Option<u64>,
+}
+
+impl RunInfo {
+    /// `ltl-twin-task2-assistive_table` (Rerun allows letters, digits, `-` and `_`; anything else becomes `_`).
+    pub fn application_id(&self) -> String {
+        let safe = |s: &str| {
+            s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect::<String>()
+        };
+        format!("ltl-twin-{}-{}", safe(&self.task), safe(&self.scene))
+    }
+
+    /// `task2 on assistive_table`, with `, seed 7` for a batch episode.
+    pub fn recording_name(&self) -> String {
+        match self.seed {
+            Some(seed) => format!("{} on {}, seed {seed}", self.task, self.scene),
+            None => format!("{} on {}", self.task, self.scene),
+        }
+    }
 }
 
 fn rgba(c: Colour) -> [u8; 4] {
@@ -110,21 +160,6 @@ fn transform(iso: &nalgebra::Isometry3<f64>) -> Transform3D {
         [t.x as f32, t.y as f32, t.z as f32],
         Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
     )
-}
-
-/// The layout the viewer opens on: the 3D scene beside the plots and the log.
-fn blueprint() -> Blueprint {
-    let plot = |name: &str, origin: &str| ContainerLike::from(TimeSeriesView::new(name).with_origin(origin));
-    Blueprint::new(Horizontal::new([
-        ContainerLike::from(Spatial3DView::new("scene").with_origin("/world")),
-        ContainerLike::from(Vertical::new([
-            plot("height error (m)", paths::HEIGHT_ERROR),
-            plot("smallest clearance (m)", paths::MIN_CLEARANCE),
-            plot("QP solve (µs)", paths::QP_SOLVER_US),
-            plot("joint velocities (rad/s)", paths::JOINT_VELOCITY),
-            ContainerLike::from(TextLogView::new("log").with_origin(paths::LOG)),
-        ])),
-    ]))
 }
 
 /// Checks that `out` can be written (creating its folder), before any work is done.
@@ -145,18 +180,24 @@ fn partial_path(out: &Path) -> PathBuf {
 }
 
 impl Recorder {
-    /// Opens `<out>.partial` and logs the static scene and robot shapes.
+    /// Opens `<out>.partial`, names the recording after `run` and logs the static scene, the robot shapes, the
+    /// run's properties and the layout.
     pub fn create(
         out: &Path,
         scene: &Scene,
         model: &RobotModel,
         arm: &Arm,
+        run: &RunInfo,
         options: RecorderOptions,
     ) -> Result<Recorder, Error> {
         check_writable(out)?;
         let partial = partial_path(out);
         let rerun_error = |e: &dyn std::fmt::Display| Error::Rerun { path: out.to_owned(), message: e.to_string() };
-        let stream = RecordingStreamBuilder::new("ltl-twin").save(&partial).map_err(|e| rerun_error(&e))?;
+        let application_id = re_sdk::ApplicationId::new_or_unknown(run.application_id());
+        let stream = RecordingStreamBuilder::new(application_id)
+            .recording_name(run.recording_name())
+            .save(&partial)
+            .map_err(|e| rerun_error(&e))?;
         let mut recorder = Recorder {
             stream,
             partial,
@@ -169,10 +210,74 @@ impl Recorder {
             events: 0,
             path: Vec::new(),
             joint_names: arm.joints.iter().map(|j| model.joint(*j).name.clone()).collect(),
+            table_top: scene.table.top_height,
+            run: run.clone(),
+            plan: Vec::new(),
+            plan_first_action: 0,
+            replans: 0,
+            outcome: None,
         };
         recorder.log_static_scene(scene, model).map_err(|e| rerun_error(&e))?;
-        blueprint().send(&recorder.stream, BlueprintActivation::default()).map_err(|e| rerun_error(&e))?;
+        recorder.log_properties("running").map_err(|e| rerun_error(&e))?;
+        blueprint::send(&recorder.stream, &run.application_id(), scene).map_err(|e| rerun_error(&e))?;
         Ok(recorder)
+    }
+
+    /// The run's properties (the viewer shows them with the recording): task and scene files, seed, outcome.
+    fn log_properties(&self, outcome: &str) -> re_sdk::RecordingStreamResult<()> {
+        let r = &self.run;
+        let text = |v: String| [Text::from(v)];
+        let values = AnyValues::default()
+            .with_component::<Text>("task", text(r.task.clone()))
+            .with_component::<Text>("task_file", text(r.task_file.display().to_string()))
+            .with_component::<Text>("scene", text(r.scene.clone()))
+            .with_component::<Text>("scene_file", text(r.scene_file.display().to_string()))
+            .with_component::<Text>(
+                "seed",
+                text(r.seed.map_or("none (the scene as written)".into(), |s| s.to_string())),
+            )
+            .with_component::<Text>("outcome", text(outcome.to_string()));
+        self.stream.send_property("run", &values)
+    }
+
+    /// Shows `plan` (made from the scene's start) in the plan panel, its first action the episode's action 0.
+    pub fn set_plan(&mut self, scene: &Scene, plan: &crate::task::Plan) {
+        self.plan =
+            plan.actions.iter().map(|a| (a.action.describe(scene), plan.costs[a.to] - plan.costs[a.from])).collect();
+        self.plan_first_action = 0;
+        let _ = self.log_plan(None);
+    }
+
+    /// The plan panel's markdown: the task, the DFA's size, the plan with its costs, the current action marked.
+    fn plan_markdown(&self, current: Option<usize>) -> String {
+        let r = &self.run;
+        let mut md = format!("## {}\n\n", r.task);
+        if let Some(sentence) = &r.sentence {
+            md.push_str(&format!("*{sentence}*\n\n"));
+        }
+        md.push_str(&format!(
+            "`{}`\n\nDFA: {} states, {} edges. Scene: {}.\n\n",
+            r.formula, r.dfa_states, r.dfa_edges, r.scene
+        ));
+        let total: f64 = self.plan.iter().map(|(_, c)| c).sum();
+        match self.replans {
+            0 => md.push_str(&format!("### Plan (cost {total:.3})\n\n")),
+            n => md.push_str(&format!("### Plan after replan {n} (cost {total:.3})\n\n")),
+        }
+        md.push_str("| # | action | cost |\n|---|---|---|\n");
+        for (i, (text, cost)) in self.plan.iter().enumerate() {
+            let number = self.plan_first_action + i + 1;
+            if current == Some(number - 1) {
+                md.push_str(&format!("| **▶ {number}** | **{text}** | **{cost:.3}** |\n"));
+            } else {
+                md.push_str(&format!("| {number} | {text} | {cost:.3} |\n"));
+            }
+        }
+        md
+    }
+
+    fn log_plan(&self, current: Option<usize>) -> re_sdk::RecordingStreamResult<()> {
+        self.stream.log(paths::PLAN, &TextDocument::from_markdown(self.plan_markdown(current)))
     }
 
     fn log_static_scene(&mut self, scene: &Scene, model: &RobotModel) -> re_sdk::RecordingStreamResult<()> {
@@ -187,12 +292,13 @@ impl Recorder {
             .with_colors([[150, 120, 90, 255]])
             .with_fill_mode(FillMode::Solid),
         )?;
+        // Walls as outlines: a solid wall would hide the table from most eyes.
         for w in &scene.walls {
             s.log_static(
                 format!("{}/{}", paths::WALLS, w.name),
                 &Boxes3D::from_centers_and_sizes([f32x3(w.centre)], [f32x3(w.size)])
-                    .with_colors([[200, 200, 210, 120]])
-                    .with_fill_mode(FillMode::Solid),
+                    .with_colors([[170, 170, 185, 255]])
+                    .with_fill_mode(FillMode::MajorWireframe),
             )?;
         }
         for r in scene.regions() {
@@ -285,10 +391,12 @@ impl Recorder {
             )?,
             None => s.log(paths::CONSTRAINT_REGION, &Boxes3D::clear_fields())?,
         }
+        // Each keep-out cylinder where it acts: from the table top to its cutting plane.
+        let table = self.table_top;
         let top = frame.target.obstacles.iter();
         let centres: Vec<[f32; 3]> =
-            top.clone().map(|o| [o.centre[0] as f32, o.centre[1] as f32, (o.top / 2.0) as f32]).collect();
-        let lengths: Vec<f32> = top.clone().map(|o| o.top as f32).collect();
+            top.clone().map(|o| [o.centre[0] as f32, o.centre[1] as f32, ((o.top + table) / 2.0) as f32]).collect();
+        let lengths: Vec<f32> = top.clone().map(|o| (o.top - table).max(0.0) as f32).collect();
         let radii: Vec<f32> = top.map(|o| o.radius as f32).collect();
         s.log(
             paths::CONSTRAINT_CYLINDERS,
@@ -303,9 +411,11 @@ impl Recorder {
         Ok(())
     }
 
-    /// Flushes the recording and moves it to its final name.
+    /// Records the outcome, flushes the recording and moves it to its final name.
     pub fn finish(self) -> Result<PathBuf, Error> {
         let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
+        let outcome = self.outcome.clone().unwrap_or_else(|| "success".into());
+        self.log_properties(&outcome).map_err(|e| rerun_error(e.to_string()))?;
         self.stream.flush_blocking().map_err(|e| rerun_error(e.to_string()))?;
         drop(self.stream);
         std::fs::rename(&self.partial, &self.out)
@@ -383,6 +493,23 @@ impl Observer for Recorder {
             Event::PhaseStarted { .. } => "DEBUG",
             _ => "INFO",
         };
+        match event {
+            Event::ActionStarted { index, .. } => {
+                let _ = self.log_plan(Some(*index));
+            }
+            Event::Replanned(r) => {
+                self.plan = r.plan.iter().cloned().zip(r.action_costs.iter().copied()).collect();
+                self.plan_first_action = r.after_action;
+                self.replans = r.number;
+                let _ = self.log_plan(None);
+            }
+            Event::Monitor { dfa_state, accepting, .. } => {
+                let _ = s.log(format!("{}/state", paths::DFA), &Scalars::new([dfa_state.0 as f64]));
+                let _ = s.log(format!("{}/accepting", paths::DFA), &Scalars::new([f64::from(u8::from(*accepting))]));
+            }
+            Event::Failed { kind, .. } => self.outcome = Some((*kind).to_string()),
+            _ => {}
+        }
         self.events += 1;
         s.set_time_sequence(paths::EVENT, self.events);
         let _ = s.log(paths::LOG, &TextLog::new(text).with_level(level));

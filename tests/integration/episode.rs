@@ -298,13 +298,37 @@ fn log_entries(recording: &serde_json::Value, needle: &str) -> Vec<String> {
 fn the_recording_reads_back_in_rerun_with_the_reported_final_positions() {
     let dir = temp_dir("record");
     let out = dir.join("task2.rrd");
-    let run = ltl_twin(&["run", "specs/task2.toml", "--out", out.to_str().unwrap(), "--json"]);
+    // With no viewer on PATH, --view says how to get one and the run is unaffected.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
+        .args(["run", "specs/task2.toml", "--out", out.to_str().unwrap(), "--json", "--view"])
+        .env("PATH", "")
+        .current_dir(root())
+        .output()
+        .unwrap();
     assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("pip install rerun-sdk"), "--view without a viewer");
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(report["success"], true);
     assert!(!dir.join("task2.rrd.partial").exists(), "no partial file is left behind");
     rerun_verifies(&out);
     let recorded = read_back(&out);
+    // The recording says what ran and how it ended.
+    assert_eq!(recorded["application_id"], "ltl-twin-task2-assistive_table");
+    assert_eq!(recorded["blueprints"], 1);
+    let properties = &recorded["properties"];
+    assert_eq!(properties["RecordingInfo:name"], "task2 on assistive_table");
+    assert_eq!(properties["run:task_file"], "specs/task2.toml");
+    assert!(properties["run:scene_file"].as_str().unwrap().ends_with("assistive_table.toml"), "{properties}");
+    assert_eq!(properties["run:outcome"], "success");
+    // The plan panel shows the task and the plan, the last action marked; the DFA series ends accepting.
+    let plan = recorded["plan"].as_str().unwrap();
+    assert!(plan.contains("DFA: 8 states, 20 edges") && plan.contains("Plan (cost 6.207)"), "{plan}");
+    assert!(plan.contains("**▶ 15** | **place meat at heat**"), "{plan}");
+    let states: Vec<f64> = recorded["dfa_states"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(states.len() > report["actions"].as_array().unwrap().len() / 2, "a point per monitor read: {states:?}");
+    assert!(states.windows(2).any(|w| w[0] != w[1]), "the DFA moves: {states:?}");
+    assert_eq!(states.last().copied(), report["dfa_states"].as_array().unwrap().last().unwrap().as_f64());
+    assert_eq!(recorded["accepting"], 1.0);
     for (name, object) in report["final_objects"].as_object().unwrap() {
         let reported: Vec<f64> = object["position"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         let logged: Vec<f64> =
@@ -353,6 +377,8 @@ fn the_issue_command_moves_and_drops_the_salad_and_the_run_replans_to_success() 
     assert!(interferences.iter().all(|i| i["skipped"].is_null()), "{interferences:?}");
     let recording = read_back(&out);
     assert_eq!(log_entries(&recording, "REPLANNED").len(), 2, "{:?}", recording["log"]);
+    assert!(log_entries(&recording, "REPLANNED").iter().all(|e| e.starts_with("WARN") && e.contains("planned in")));
+    assert!(recording["plan"].as_str().unwrap().contains("Plan after replan 2"), "the panel shows the new plan");
     assert!(log_entries(&recording, "salad slipped").iter().all(|e| e.starts_with("ERROR")));
     assert_eq!(log_entries(&recording, "salad slipped").len(), 1);
     std::fs::remove_dir_all(&dir).ok();
@@ -380,6 +406,8 @@ fn a_task_made_unsatisfiable_fails_with_exit_1_its_kind_and_a_whole_recording() 
     let recording = read_back(&out);
     let failed = log_entries(&recording, "FAILED (task_unsatisfiable)");
     assert!(failed.len() == 1 && failed[0].starts_with("ERROR"), "{:?}", recording["log"]);
+    assert_eq!(recording["properties"]["run:outcome"], "task_unsatisfiable");
+    assert_eq!(recording["properties"]["run:task"], "salad_after_meat");
     std::fs::remove_dir_all(&dir).ok();
 }
 
