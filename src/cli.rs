@@ -576,12 +576,17 @@ fn parse_disturbances(args: &RunArgs, scene: &Scene, plan: &Plan) -> Result<Vec<
 fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     let task_path = args.task.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_TASK));
     let (task, scene, bindings) = load_problem(&task_path, args.scene.as_deref())?;
-    let out = (!args.no_record)
-        .then(|| args.out.clone().unwrap_or_else(|| PathBuf::from(format!("recordings/{}.rrd", task.name))));
+    let out = (!args.no_record).then(|| {
+        args.out.clone().unwrap_or_else(|| PathBuf::from(format!("recordings/{}.rrd", file_name(&task.name))))
+    });
     if let Some(out) = &out {
         ltl_twin::record::check_writable(out)?;
     }
     let golden = args.expect.as_deref().map(episode::Golden::load).transpose()?;
+    if let Some(path) = &args.write_golden {
+        // Refused now rather than after the run, and never a directory or a special file.
+        ltl_twin::record::check_writable(path).with_context(|| "--write-golden".to_string())?;
+    }
     if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
         anyhow::bail!("--tolerance {}: expected a distance in metres ≥ 0", args.tolerance);
     }
@@ -636,8 +641,10 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
         open_viewer(r);
     }
     let rtf = report.sim_time_s / wall_s;
-    if let Some(path) = &args.write_golden {
-        episode::Golden::of(&report).save(path)?;
+    match &args.write_golden {
+        Some(path) if report.success => episode::Golden::of(&report).save(path)?,
+        Some(path) => eprintln!("--write-golden: not written to {}: the episode failed", path.display()),
+        None => {}
     }
     let checks = golden.as_ref().map(|g| g.compare(&report, args.tolerance));
     let golden_ok = checks.as_ref().is_none_or(|c| c.iter().all(|row| row.ok));
@@ -747,6 +754,16 @@ fn golden_table(checks: &[episode::PlacementCheck], tolerance: f64) -> String {
     };
     for c in checks {
         let got_region = c.got_region.clone().flatten();
+        if c.expected[0].is_nan() {
+            out.push_str(&format!(
+                "  {:<8} {:<24} {:<24} {:>10}  <- not in the golden\n",
+                c.object,
+                "–",
+                at(&got_region, c.got),
+                "–"
+            ));
+            continue;
+        }
         let mark = if c.ok { "" } else { "  <- differs" };
         out.push_str(&format!(
             "  {:<8} {:<24} {:<24} {:>7.1} mm{mark}\n",
@@ -805,9 +822,18 @@ fn batch(args: &BatchArgs) -> Result<ExitCode> {
         randomize.interference_rate = v;
     }
     randomize.check().map_err(|(key, why)| anyhow::anyhow!("--{}: {why}", key.replace('_', "-")))?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", task.name)));
+    if episodes == 0 || episodes > batch::MAX_EPISODES {
+        anyhow::bail!("--episodes {episodes}: expected 1 to {}", batch::MAX_EPISODES);
+    }
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", file_name(&task.name))));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output directory", out.display()))?;
     ltl_twin::record::check_writable(&out.join("failed").join("probe.rrd"))?;
+    // Recordings of an earlier batch in the same folder would pass for this one's.
+    for entry in std::fs::read_dir(out.join("failed"))?.flatten() {
+        if entry.path().extension().is_some_and(|x| x == "rrd") {
+            std::fs::remove_file(entry.path())?;
+        }
+    }
 
     let (model, arm) = episode::load_robot(&scene)?;
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
@@ -830,9 +856,10 @@ fn batch(args: &BatchArgs) -> Result<ExitCode> {
         shard,
         randomize,
         max_replans: (!args.no_replan).then_some(args.max_replans),
+        search: args.search.into(),
     };
     let setup = episode::Setup { scene: &scene, model: &model, arm: &arm, bindings: &bindings, dfa: &dfa };
-    let count = (0..episodes).filter(|&i| shard.contains(i)).count();
+    let count = config.shard_len();
     let progress = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(count as u64);
         bar.set_style(
@@ -870,8 +897,19 @@ fn batch(args: &BatchArgs) -> Result<ExitCode> {
         let info = run_info(&task, &scene, &dfa, Some(line.seed));
         let mut recorder = ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, &info, Default::default())?;
         recorder.set_plan(&scene, &plan);
-        episode::run(&setup, &plan, &options, &mut recorder)?;
+        let again = episode::run(&setup, &plan, &options, &mut recorder)?;
         recordings.push(recorder.finish()?);
+        let same = again.success == line.success
+            && again
+                .final_objects
+                .iter()
+                .all(|o| line.final_objects.get(&o.name).is_some_and(|f| f.position == o.position));
+        if !same {
+            eprintln!(
+                "warning: episode {} ran differently with the recorder; its recording may not show the failure",
+                line.index
+            );
+        }
     }
     print_summary(&summary, &out, args.json)?;
     for r in &recordings {
@@ -888,14 +926,22 @@ fn rayon_threads() -> usize {
 }
 
 fn batch_merge(args: &MergeArgs) -> Result<ExitCode> {
+    let out = std::fs::canonicalize(&args.out).unwrap_or_else(|_| args.out.clone());
+    if let Some(dir) = args.dirs.iter().find(|d| std::fs::canonicalize(d).is_ok_and(|d| d == out)) {
+        anyhow::bail!(
+            "--out {}: is one of the shards being merged ({}); merge into a new directory",
+            args.out.display(),
+            dir.display()
+        );
+    }
     let (lines, summary) = ltl_twin::batch::merge(&args.dirs)?;
     ltl_twin::batch::write(&args.out, &lines, &summary)?;
-    // The shards' recordings of failed episodes come along.
-    for dir in &args.dirs {
-        let Ok(entries) = std::fs::read_dir(dir.join("failed")) else { continue };
-        std::fs::create_dir_all(args.out.join("failed"))?;
-        for entry in entries.flatten().filter(|e| e.path().extension().is_some_and(|x| x == "rrd")) {
-            std::fs::copy(entry.path(), args.out.join("failed").join(entry.file_name()))?;
+    // The shards' recordings of this batch's failed episodes come along.
+    for line in lines.iter().filter(|l| !l.success) {
+        let name = format!("episode-{}.rrd", line.index);
+        if let Some(from) = args.dirs.iter().map(|d| d.join("failed").join(&name)).find(|p| p.is_file()) {
+            std::fs::create_dir_all(args.out.join("failed"))?;
+            std::fs::copy(from, args.out.join("failed").join(&name))?;
         }
     }
     print_summary(&summary, &args.out, args.json)?;
@@ -928,7 +974,8 @@ fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool
         mm(s.placement_error_m.p95),
         mm(s.placement_error_m.max)
     );
-    println!("clearance: smallest {:+.1} mm; {} replans in all", s.min_clearance_m * 1e3, s.replans);
+    let clearance = s.min_clearance_m.map_or("–".to_string(), |c| format!("{:+.1} mm", c * 1e3));
+    println!("clearance: smallest {clearance}; {} replans in all", s.replans);
     if let (Some(wall), Some(rate)) = (s.wall_time_s, s.episodes_per_minute) {
         let threads = s.threads.map_or(String::new(), |t| format!(" on {t} threads"));
         println!(
@@ -977,4 +1024,12 @@ fn open_viewer(recording: &std::path::Path) {
         Ok(_) => eprintln!("--view: opened {} in the Rerun viewer", recording.display()),
         Err(e) => eprintln!("--view: could not start `rerun`: {e}"),
     }
+}
+
+/// A task name made safe as one file name: letters, digits, `-`, `_` and `.` kept (no leading dot), the rest `_`.
+fn file_name(name: &str) -> String {
+    let safe: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect();
+    let safe = safe.trim_start_matches('.');
+    if safe.is_empty() { "task".to_string() } else { safe.to_string() }
 }

@@ -36,8 +36,12 @@ use crate::task::Plan;
 /// Errors of a batch: bad options, unreadable or mismatched shard outputs, files that cannot be written.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("--shard {index}/{count}: expected K/M with 0 ≤ K < M")]
+    #[error("shard {index}/{count}: expected K/M with 0 ≤ K < M")]
     BadShard { index: usize, count: usize },
+    #[error("{episodes} episodes: a batch has 1 to {max}")]
+    BadSize { episodes: usize, max: usize },
+    #[error("{}: {message}", path.display())]
+    BadShardContents { path: PathBuf, message: String },
     #[error("could not start {threads} worker threads: {message}")]
     Threads { threads: usize, message: String },
     #[error(transparent)]
@@ -93,6 +97,24 @@ pub struct BatchConfig {
     pub randomize: RandomizeParams,
     /// Replans allowed per episode; `None` runs open loop.
     pub max_replans: Option<usize>,
+    /// The search of the first plan (its length sets how many actions random interference is drawn for).
+    pub search: crate::task::Search,
+}
+
+/// The most episodes one batch may have.
+pub const MAX_EPISODES: usize = 10_000_000;
+
+impl BatchConfig {
+    /// The episodes of this config's shard, in order.
+    pub fn shard_episodes(&self) -> impl Iterator<Item = usize> + use<> {
+        let Shard { index, count } = self.shard;
+        (index..self.episodes).step_by(count)
+    }
+
+    /// How many episodes this config's shard has.
+    pub fn shard_len(&self) -> usize {
+        self.episodes.saturating_sub(self.shard.index).div_ceil(self.shard.count)
+    }
 }
 
 /// What was drawn for one episode.
@@ -127,7 +149,8 @@ pub struct EpisodeLine {
     pub final_objects: BTreeMap<String, FinalPlacement>,
     /// Horizontal distance of each cuboid the episode placed from the centre of the region it rests in (m).
     pub placement_errors_m: BTreeMap<String, f64>,
-    pub min_clearance_m: f64,
+    /// Smallest safety clearance (m); `None` if the episode never ran a control tick.
+    pub min_clearance_m: Option<f64>,
     pub sim_time_s: f64,
     /// Wall time of the episode (s), when the batch was given a clock; the only field that differs between runs.
     pub wall_time_s: Option<f64>,
@@ -152,12 +175,13 @@ pub struct Summary {
     pub failures_by_kind: BTreeMap<String, usize>,
     /// Placement distance from region centre over every placed cuboid of every episode (m).
     pub placement_error_m: Percentiles,
-    /// The smallest safety clearance of any episode (m).
-    pub min_clearance_m: f64,
+    /// The smallest safety clearance of any episode (m); `None` without episodes.
+    pub min_clearance_m: Option<f64>,
     pub replans: usize,
     pub sim_time_s: f64,
     /// Wall time of the batch or, merged, the sum of its shards' (s).
     pub wall_time_s: Option<f64>,
+    /// Episodes per minute of wall time; `None` for a merge (its shards ran side by side).
     pub episodes_per_minute: Option<f64>,
     pub threads: Option<usize>,
 }
@@ -198,7 +222,8 @@ pub fn episode_seed(seed: u64, index: usize) -> u64 {
 /// Draws the variation of one episode from its seed (module docs).
 pub fn draw(scene: &Scene, plan: &Plan, randomize: &RandomizeParams, seed: u64) -> Draw {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut uniform = |low: f64, high: f64| if high > low { rng.random_range(low..=high) } else { low };
+    // Always one draw per value, so that changing one range leaves every other draw as it was.
+    let mut uniform = |low: f64, high: f64| low + (high - low) * rng.random::<f64>();
     let mut objects = BTreeMap::new();
     for o in scene.object_ids() {
         let object = scene.object(o);
@@ -296,7 +321,7 @@ pub fn run_episode(
             .map(|o| (o.name.clone(), FinalPlacement { region: o.region.clone(), position: o.position, yaw: o.yaw }))
             .collect(),
         placement_errors_m: placement_errors(setup.scene, &report),
-        min_clearance_m: report.min_constraint_distance_m,
+        min_clearance_m: Some(report.min_constraint_distance_m).filter(|c| c.is_finite()),
         sim_time_s: report.sim_time_s,
         wall_time_s,
     })
@@ -312,7 +337,10 @@ pub fn run(
     threads: Option<usize>,
     progress: &(dyn Fn(&EpisodeLine) + Sync),
 ) -> Result<Vec<EpisodeLine>, Error> {
-    let indices: Vec<usize> = (0..config.episodes).filter(|&i| config.shard.contains(i)).collect();
+    if config.episodes == 0 || config.episodes > MAX_EPISODES {
+        return Err(Error::BadSize { episodes: config.episodes, max: MAX_EPISODES });
+    }
+    let indices: Vec<usize> = config.shard_episodes().collect();
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = threads {
         pool = pool.num_threads(t);
@@ -357,7 +385,7 @@ pub fn summarize(
             p95: percentile(&errors, 95.0),
             max: errors.last().copied(),
         },
-        min_clearance_m: lines.iter().map(|l| l.min_clearance_m).fold(f64::INFINITY, f64::min),
+        min_clearance_m: lines.iter().filter_map(|l| l.min_clearance_m).min_by(f64::total_cmp),
         replans: lines.iter().map(|l| l.replans).sum(),
         sim_time_s: lines.iter().map(|l| l.sim_time_s).sum(),
         wall_time_s,
@@ -438,7 +466,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
             ours,
             theirs,
         };
-        let checks: [(&'static str, String, String); 6] = [
+        let checks: [(&'static str, String, String); 7] = [
+            ("search", format!("{:?}", c.search), format!("{:?}", reference.search)),
             ("task", c.task.clone(), reference.task.clone()),
             ("scene", c.scene.clone(), reference.scene.clone()),
             ("seed", c.seed.to_string(), reference.seed.to_string()),
@@ -455,7 +484,28 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
                 return Err(mismatch(what, ours, theirs));
             }
         }
+        let bad = |message: String| Error::BadShardContents { path: dir.join(EPISODES_FILE), message };
+        if shard_lines.len() != c.shard_len() || summary.episodes != shard_lines.len() {
+            return Err(bad(format!(
+                "shard {}/{} of {} episodes has {} lines (its summary says {}); it should have {}",
+                c.shard.index,
+                c.shard.count,
+                c.episodes,
+                shard_lines.len(),
+                summary.episodes,
+                c.shard_len()
+            )));
+        }
         for line in shard_lines {
+            if line.index >= c.episodes
+                || !c.shard.contains(line.index)
+                || line.seed != episode_seed(c.seed, line.index)
+            {
+                return Err(bad(format!(
+                    "episode {} (seed {}) does not belong to shard {}/{} of seed {}",
+                    line.index, line.seed, c.shard.index, c.shard.count, c.seed
+                )));
+            }
             if let Some(other) = owner.insert(line.index, dir.clone()) {
                 return Err(Error::Overlapping { first: other, other: dir.clone(), index: line.index });
             }
@@ -470,7 +520,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
     }
     lines.sort_by_key(|l| l.index);
     let config = BatchConfig { shard: Shard::ALL, ..reference };
-    let summary = summarize(&config, &lines, wall, None);
+    let summary = Summary { episodes_per_minute: None, ..summarize(&config, &lines, wall, None) };
     Ok((lines, summary))
 }
 

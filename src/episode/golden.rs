@@ -79,9 +79,21 @@ impl Golden {
         })
     }
 
-    /// Every golden object compared with the run (module docs); the run matches when every row is `ok`.
+    /// Every golden object compared with the run, then every object of the run the golden lacks (never `ok`);
+    /// the run matches when every row is `ok`.
     pub fn compare(&self, report: &EpisodeReport, tolerance: f64) -> Vec<PlacementCheck> {
-        self.final_objects
+        let unexpected =
+            report.final_objects.iter().filter(|o| !self.final_objects.contains_key(&o.name)).map(|o| PlacementCheck {
+                object: o.name.clone(),
+                expected_region: None,
+                got_region: Some(o.region.clone()),
+                expected: [f64::NAN; 3],
+                got: Some(o.position),
+                distance_m: f64::INFINITY,
+                ok: false,
+            });
+        let mut rows: Vec<PlacementCheck> = self
+            .final_objects
             .iter()
             .map(|(name, expected)| {
                 let got = report.final_objects.iter().find(|o| &o.name == name);
@@ -99,6 +111,8 @@ impl Golden {
                     ok: same_region && distance_m <= tolerance,
                 }
             })
-            .collect()
+            .collect();
+        rows.extend(unexpected);
+        rows
     }
 }

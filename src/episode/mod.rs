@@ -65,10 +65,38 @@ pub enum Error {
 
 /// The scene's robot: its model from the URDF the scene names, and the arm with the scene's tool and fingertip
 /// frames. Done once per process; every episode shares both.
+/// Refuses a tool frame with no moving joint above it, and a home configuration that is not one value per arm
+/// joint within that joint's limits.
 pub fn load_robot(scene: &Scene) -> Result<(RobotModel, Arm), Error> {
     let model = RobotModel::from_urdf(&scene.robot.urdf)?;
     let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
     let arm = Arm::new(&model, &scene.robot.tool_frame, &tips)?;
+    let bad = |key: &str, message: String| {
+        Error::Robot(crate::robot::Error::Invalid { path: scene.path.clone(), message: format!("`{key}`: {message}") })
+    };
+    if arm.joints.is_empty() {
+        return Err(bad("robot.tool_frame", format!("`{}` has no moving joint above it", scene.robot.tool_frame)));
+    }
+    let home = &scene.robot.home;
+    if home.len() != arm.joints.len() {
+        let message = format!(
+            "has {} values; the arm up to `{}` has {} joints",
+            home.len(),
+            scene.robot.tool_frame,
+            arm.joints.len()
+        );
+        return Err(bad("robot.home", message));
+    }
+    for (i, (&j, &q)) in arm.joints.iter().zip(home).enumerate() {
+        let joint = model.joint(j);
+        if let Some((lower, upper)) = joint.limits()
+            && !(lower..=upper).contains(&q)
+        {
+            let message =
+                format!("value {} ({q}) lies outside joint `{}`'s limits {lower}..{upper}", i + 1, joint.name);
+            return Err(bad("robot.home", message));
+        }
+    }
     Ok((model, arm))
 }
 

@@ -46,14 +46,27 @@ impl SpanTree {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ParseErrorKind {
     Empty,
-    UnexpectedCharacter { found: String },
-    UnexpectedToken { found: String, expected: &'static str },
-    UnexpectedEnd { expected: &'static str },
+    UnexpectedCharacter {
+        found: String,
+    },
+    UnexpectedToken {
+        found: String,
+        expected: &'static str,
+    },
+    UnexpectedEnd {
+        expected: &'static str,
+    },
     UnclosedParenthesis,
     UnmatchedParenthesis,
-    TrailingInput { found: String },
+    TrailingInput {
+        found: String,
+    },
     UnterminatedString,
     EmptyProposition,
+    /// Nested deeper than [`parse::MAX_NESTING`].
+    TooDeep {
+        max: usize,
+    },
 }
 
 /// A syntax error and the span of the input it concerns.
@@ -75,6 +88,9 @@ impl fmt::Display for ParseErrorKind {
             ParseErrorKind::UnexpectedEnd { expected } => write!(f, "the formula ends where {expected} was expected"),
             ParseErrorKind::UnclosedParenthesis => write!(f, "this `(` is never closed"),
             ParseErrorKind::UnmatchedParenthesis => write!(f, "this `)` has no matching `(`"),
+            ParseErrorKind::TooDeep { max } => {
+                write!(f, "the formula nests deeper than {max} levels here; write it flatter (at most {max})")
+            }
             ParseErrorKind::TrailingInput { found } => {
                 write!(f, "the formula is complete but {found} follows; is an operator missing?")
             }
@@ -114,9 +130,28 @@ pub fn parse_co_safe(input: &str) -> Result<CoSafe, Error> {
 
 /// Two lines for a terminal: `input`, then a caret line under `span` (at least one caret, columns in characters).
 pub fn caret_lines(input: &str, span: Span) -> String {
-    let start = input.get(..span.start).map_or(0, |s| s.chars().count());
-    let width = input.get(span.start..span.end).map_or(1, |s| s.chars().count().max(1));
-    format!("{input}\n{}{}", " ".repeat(start), "^".repeat(width))
+    // The line the span starts on (a formula may span several lines of a task file).
+    let start = span.start.min(input.len());
+    let line_start = input[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = input[start..].find('\n').map_or(input.len(), |i| start + i);
+    let line: Vec<char> = input[line_start..line_end].chars().collect();
+    let column = input[line_start..start].chars().count();
+    let end = span.end.clamp(start, line_end);
+    let width = input[start..end].chars().count().max(1);
+    // A long line is shown as a window around the span, so that a huge formula does not flood the terminal.
+    const CONTEXT: usize = 40;
+    const LONGEST: usize = 100;
+    if line.len() <= LONGEST {
+        let text: String = line.iter().collect();
+        return format!("{text}\n{}{}", " ".repeat(column), "^".repeat(width));
+    }
+    let width = width.min(LONGEST - 2 * CONTEXT);
+    let from = column.saturating_sub(CONTEXT);
+    let to = (column + width + CONTEXT).min(line.len());
+    let (lead, tail) = (if from > 0 { "…" } else { "" }, if to < line.len() { "…" } else { "" });
+    let text: String = line[from..to].iter().collect();
+    let offset = column - from + lead.chars().count();
+    format!("{lead}{text}{tail}\n{}{}", " ".repeat(offset), "^".repeat(width))
 }
 
 #[cfg(test)]
@@ -131,5 +166,16 @@ mod tests {
         assert_eq!(subformula, "G !b");
         assert_eq!(&input[span.unwrap().start..span.unwrap().end], "!F b");
         assert_eq!(caret_lines(input, span.unwrap()), "F a & !F b\n      ^^^^");
+    }
+
+    #[test]
+    fn the_caret_stands_under_the_right_line_and_long_lines_are_windowed() {
+        let input = "F a\n& G b";
+        assert_eq!(caret_lines(input, Span { start: 6, end: 9 }), "& G b\n  ^^^");
+        let long = format!("{}G b", "a & ".repeat(100));
+        let lines = caret_lines(&long, Span { start: 400, end: 403 });
+        let (text, caret) = lines.split_once('\n').unwrap();
+        assert!(text.starts_with('…') && text.ends_with("G b") && text.chars().count() < 100, "{text}");
+        assert_eq!(text.chars().nth(caret.find('^').unwrap()), Some('G'), "{lines}");
     }
 }

@@ -8,6 +8,11 @@
 //!
 //! Precedence climbing with Spot's table, lowest first: `-> <->` (right) < `xor` < `|` < `&` < `U W M R` (right)
 //! < prefix operators.
+//!
+//! **Nesting is bounded.** Every algorithm on formulas (NNF, display, the co-safety check, progression, the
+//! reference semantics) recurses over the tree, so the parser refuses a formula nested deeper than
+//! [`MAX_NESTING`] (operators inside operators, or parentheses inside parentheses), pointing at the subformula
+//! where the limit is crossed, instead of letting a later stage overflow the stack. Real tasks nest a few tens deep.
 
 use super::formula::{BinaryOp, Formula, UnaryOp};
 use super::{ParseError, ParseErrorKind, Span, SpanTree};
@@ -167,14 +172,19 @@ impl<'a> Lexer<'a> {
     }
 }
 
+/// The deepest a formula may nest (module docs).
+pub const MAX_NESTING: usize = 256;
+
 struct Parser<'a> {
     lexer: Lexer<'a>,
     tok: Tok,
     span: Span,
+    /// Open parentheses and prefix operators around the current position.
+    open: usize,
 }
 
-/// A parsed subtree and the span tree that mirrors it.
-type Parsed = (Formula, SpanTree);
+/// A parsed subtree, the span tree that mirrors it, and its depth (a leaf is 0).
+type Parsed = (Formula, SpanTree, usize);
 
 impl<'a> Parser<'a> {
     fn advance(&mut self) -> Result<(), ParseError> {
@@ -193,37 +203,66 @@ impl<'a> Parser<'a> {
         ParseError { kind, span: self.span }
     }
 
+    fn too_deep(&self, span: Span) -> ParseError {
+        ParseError { kind: ParseErrorKind::TooDeep { max: MAX_NESTING }, span }
+    }
+
     fn binary(&mut self, min_precedence: u8) -> Result<Parsed, ParseError> {
-        let (mut lhs, mut lhs_spans) = self.prefix()?;
+        let (mut lhs, mut lhs_spans, mut depth) = self.prefix()?;
         while let Tok::Binary(op) = self.tok {
             let p = op.precedence();
             if p < min_precedence {
                 break;
             }
             self.advance()?;
-            let (rhs, rhs_spans) = self.binary(if op.is_right_assoc() { p } else { p + 1 })?;
+            self.open += 1;
+            if self.open > MAX_NESTING {
+                return Err(self.too_deep(self.span));
+            }
+            let (rhs, rhs_spans, rhs_depth) = self.binary(if op.is_right_assoc() { p } else { p + 1 })?;
+            self.open -= 1;
             let span = Span { start: lhs_spans.span.start, end: rhs_spans.span.end };
+            depth = depth.max(rhs_depth) + 1;
+            if depth > MAX_NESTING {
+                return Err(self.too_deep(span));
+            }
             lhs = Formula::binary(op, lhs, rhs);
             lhs_spans = SpanTree { span, children: vec![lhs_spans, rhs_spans] };
         }
-        Ok((lhs, lhs_spans))
+        Ok((lhs, lhs_spans, depth))
     }
 
     fn prefix(&mut self) -> Result<Parsed, ParseError> {
         let start = self.span;
+        if matches!(self.tok, Tok::Unary(_) | Tok::LParen) {
+            self.open += 1;
+            if self.open > MAX_NESTING {
+                return Err(self.too_deep(start));
+            }
+        }
+        // `prefix_inner` closes what was opened here once its operand is parsed.
+        self.prefix_inner(start)
+    }
+
+    fn prefix_inner(&mut self, start: Span) -> Result<Parsed, ParseError> {
         match self.tok.clone() {
             Tok::Unary(op) => {
                 self.advance()?;
-                let (operand, spans) = self.prefix()?;
+                let (operand, spans, depth) = self.prefix()?;
+                self.open -= 1;
                 let span = Span { start: start.start, end: spans.span.end };
-                Ok((Formula::unary(op, operand), SpanTree { span, children: vec![spans] }))
+                if depth + 1 > MAX_NESTING {
+                    return Err(self.too_deep(span));
+                }
+                Ok((Formula::unary(op, operand), SpanTree { span, children: vec![spans] }, depth + 1))
             }
             Tok::LParen => {
                 self.advance()?;
                 if self.tok == Tok::RParen {
                     return Err(self.unexpected("a formula inside the parentheses"));
                 }
-                let (inner, mut spans) = self.binary(0)?;
+                let (inner, mut spans, depth) = self.binary(0)?;
+                self.open -= 1;
                 if self.tok != Tok::RParen {
                     return Err(match self.tok {
                         Tok::End => ParseError { kind: ParseErrorKind::UnclosedParenthesis, span: start },
@@ -232,15 +271,15 @@ impl<'a> Parser<'a> {
                 }
                 spans.span = Span { start: start.start, end: self.span.end };
                 self.advance()?;
-                Ok((inner, spans))
+                Ok((inner, spans, depth))
             }
             Tok::Bool(b) => {
                 self.advance()?;
-                Ok((Formula::Bool(b), SpanTree::leaf(start)))
+                Ok((Formula::Bool(b), SpanTree::leaf(start), 0))
             }
             Tok::Atom(a) => {
                 self.advance()?;
-                Ok((Formula::Atom(a), SpanTree::leaf(start)))
+                Ok((Formula::Atom(a), SpanTree::leaf(start), 0))
             }
             Tok::RParen if self.lexer.src[..start.start].trim().is_empty() => {
                 Err(ParseError { kind: ParseErrorKind::UnmatchedParenthesis, span: start })
@@ -252,14 +291,15 @@ impl<'a> Parser<'a> {
 
 /// Parses `input`, returning the formula and the span of every subformula.
 pub(crate) fn parse_spanned(input: &str) -> Result<(Formula, SpanTree), ParseError> {
-    let mut parser = Parser { lexer: Lexer { src: input, pos: 0 }, tok: Tok::End, span: Span { start: 0, end: 0 } };
+    let mut parser =
+        Parser { lexer: Lexer { src: input, pos: 0 }, tok: Tok::End, span: Span { start: 0, end: 0 }, open: 0 };
     parser.advance()?;
     if parser.tok == Tok::End {
         return Err(ParseError { kind: ParseErrorKind::Empty, span: parser.span });
     }
-    let parsed = parser.binary(0)?;
+    let (formula, spans, _) = parser.binary(0)?;
     match parser.tok {
-        Tok::End => Ok(parsed),
+        Tok::End => Ok((formula, spans)),
         Tok::RParen => Err(ParseError { kind: ParseErrorKind::UnmatchedParenthesis, span: parser.span }),
         _ => Err(ParseError {
             kind: ParseErrorKind::TrailingInput { found: parser.tok.describe() },
@@ -279,6 +319,29 @@ mod tests {
 
     fn a(s: &str) -> Formula {
         Formula::atom(s)
+    }
+
+    #[test]
+    fn formulas_nested_past_the_limit_are_refused_at_the_place_not_by_a_stack_overflow() {
+        let deep = |open: &str, close: &str, n: usize| format!("{}a{}", open.repeat(n), close.repeat(n));
+        let cases = [
+            deep("(", ")", 20_000),
+            deep("!", "", 20_000),
+            deep("F(", ")", 8_000),
+            deep("X ", "", 30_000),
+            deep("F(a & X ", ")", 5_000),
+            std::iter::repeat_n("a", 20_000).collect::<Vec<_>>().join(" & "),
+            std::iter::repeat_n("a", 20_000).collect::<Vec<_>>().join(" U "),
+        ];
+        for text in &cases {
+            let err = parse(text).expect_err("too deep");
+            assert_eq!(err.kind, ParseErrorKind::TooDeep { max: MAX_NESTING }, "{}", &text[..40]);
+            assert!(err.span.end <= text.len() && err.span.start < err.span.end);
+        }
+        // Right at the limit it parses.
+        assert!(parse(&deep("!", "", MAX_NESTING)).is_ok());
+        assert!(parse(&deep("(", ")", MAX_NESTING)).is_ok());
+        assert!(parse(&std::iter::repeat_n("a", MAX_NESTING + 1).collect::<Vec<_>>().join(" & ")).is_ok());
     }
 
     #[test]

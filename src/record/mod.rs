@@ -110,6 +110,8 @@ pub struct Recorder {
     replans: usize,
     /// The failure kind, once the episode reports one.
     outcome: Option<String>,
+    /// The first error writing the recording; the run goes on and [`Recorder::finish`] reports it.
+    error: Option<String>,
 }
 
 /// What ran, for the recording's identity (application id, recording name, properties) and its plan panel.
@@ -145,6 +147,13 @@ impl RunInfo {
     }
 }
 
+/// Keeps the first error of a write in `first` (the run goes on; [`Recorder::finish`] reports it).
+fn keep(first: &mut Option<String>, result: re_sdk::RecordingStreamResult<()>) {
+    if let Err(e) = result {
+        first.get_or_insert(e.to_string());
+    }
+}
+
 fn rgba(c: Colour) -> [u8; 4] {
     [c.0[0], c.0[1], c.0[2], 255]
 }
@@ -162,9 +171,33 @@ fn transform(iso: &nalgebra::Isometry3<f64>) -> Transform3D {
     )
 }
 
-/// Checks that `out` can be written (creating its folder), before any work is done.
+/// Checks that `out` can be written (creating its folder), before any work is done: it must name a regular
+/// file, or none yet, in a writable folder; a directory, a special file (a FIFO, a device) or a symbolic link is
+/// refused, so that nothing but a recording is ever replaced.
 pub fn check_writable(out: &Path) -> Result<(), Error> {
     let unwritable = |source| Error::Unwritable { path: out.to_owned(), source };
+    let refuse = |what: &str| {
+        let message = format!("names {what}; give the path of a .rrd file");
+        Error::Unwritable {
+            path: out.to_owned(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, message),
+        }
+    };
+    if out.as_os_str().to_string_lossy().ends_with('/') || out.file_name().is_none() {
+        return Err(refuse("a directory"));
+    }
+    if let Ok(meta) = std::fs::symlink_metadata(out) {
+        let kind = meta.file_type();
+        if kind.is_symlink() {
+            return Err(refuse("a symbolic link"));
+        }
+        if kind.is_dir() {
+            return Err(refuse("a directory"));
+        }
+        if !kind.is_file() {
+            return Err(refuse("a special file (not a regular file)"));
+        }
+    }
     if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(unwritable)?;
     }
@@ -216,6 +249,7 @@ impl Recorder {
             plan_first_action: 0,
             replans: 0,
             outcome: None,
+            error: None,
         };
         recorder.log_static_scene(scene, model).map_err(|e| rerun_error(&e))?;
         recorder.log_properties("running").map_err(|e| rerun_error(&e))?;
@@ -245,7 +279,8 @@ impl Recorder {
         self.plan =
             plan.actions.iter().map(|a| (a.action.describe(scene), plan.costs[a.to] - plan.costs[a.from])).collect();
         self.plan_first_action = 0;
-        let _ = self.log_plan(None);
+        let result = self.log_plan(None);
+        keep(&mut self.error, result);
     }
 
     /// The plan panel's markdown: the task, the DFA's size, the plan with its costs, the current action marked.
@@ -414,6 +449,12 @@ impl Recorder {
     /// Records the outcome, flushes the recording and moves it to its final name.
     pub fn finish(self) -> Result<PathBuf, Error> {
         let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
+        if let Some(e) = self.error.clone() {
+            // Nothing half-written is left pretending to be a recording.
+            drop(self.stream);
+            let _ = std::fs::remove_file(&self.partial);
+            return Err(rerun_error(e));
+        }
         let outcome = self.outcome.clone().unwrap_or_else(|| "success".into());
         self.log_properties(&outcome).map_err(|e| rerun_error(e.to_string()))?;
         self.stream.flush_blocking().map_err(|e| rerun_error(e.to_string()))?;
@@ -431,7 +472,8 @@ impl Observer for Recorder {
         if frame.time - self.last_frame >= 1.0 / self.options.display_rate {
             self.last_frame = frame.time;
             // A recording that cannot be written is reported by `finish`; the run itself goes on.
-            let _ = self.log_frame(frame);
+            let result = self.log_frame(frame);
+            keep(&mut self.error, result);
         }
     }
 
@@ -442,7 +484,9 @@ impl Observer for Recorder {
             Event::ActionStarted { index, text } => format!("action {}: {text}", index + 1),
             Event::ActionFinished { index, text, duration_s } => {
                 let path = std::mem::take(&mut self.path);
-                let _ = s.log(format!("{}/{index}", paths::TOOL_PATH), &LineStrips3D::new([path]).with_radii([0.002]));
+                let result =
+                    s.log(format!("{}/{index}", paths::TOOL_PATH), &LineStrips3D::new([path]).with_radii([0.002]));
+                keep(&mut self.error, result);
                 format!("action {} done in {duration_s:.2} s: {text}", index + 1)
             }
             Event::PhaseStarted { index, phase } => format!("action {}: {phase:?}", index + 1),
@@ -495,27 +539,33 @@ impl Observer for Recorder {
         };
         match event {
             Event::ActionStarted { index, .. } => {
-                let _ = self.log_plan(Some(*index));
+                let result = self.log_plan(Some(*index));
+                keep(&mut self.error, result);
             }
             Event::Replanned(r) => {
                 self.plan = r.plan.iter().cloned().zip(r.action_costs.iter().copied()).collect();
                 self.plan_first_action = r.after_action;
                 self.replans = r.number;
-                let _ = self.log_plan(None);
+                let result = self.log_plan(None);
+                keep(&mut self.error, result);
             }
             Event::Monitor { dfa_state, accepting, .. } => {
-                let _ = s.log(format!("{}/state", paths::DFA), &Scalars::new([dfa_state.0 as f64]));
-                let _ = s.log(format!("{}/accepting", paths::DFA), &Scalars::new([f64::from(u8::from(*accepting))]));
+                let state = s.log(format!("{}/state", paths::DFA), &Scalars::new([dfa_state.0 as f64]));
+                let accepting =
+                    s.log(format!("{}/accepting", paths::DFA), &Scalars::new([f64::from(u8::from(*accepting))]));
+                keep(&mut self.error, state.and(accepting));
             }
             Event::Failed { kind, .. } => self.outcome = Some((*kind).to_string()),
             _ => {}
         }
         self.events += 1;
         s.set_time_sequence(paths::EVENT, self.events);
-        let _ = s.log(paths::LOG, &TextLog::new(text).with_level(level));
+        let result = s.log(paths::LOG, &TextLog::new(text).with_level(level));
+        keep(&mut self.error, result);
     }
 
     fn on_finish(&mut self, time: f64, observation: &Observation, kinematics: &KinematicsData) {
-        let _ = self.log_poses(time, observation, kinematics);
+        let result = self.log_poses(time, observation, kinematics);
+        keep(&mut self.error, result);
     }
 }

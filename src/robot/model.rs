@@ -139,6 +139,41 @@ impl RobotModel {
             .iter()
             .filter_map(|m| m.color.as_ref().map(|c| (m.name.clone(), c.rgba.0.map(|v| v as f32))))
             .collect();
+        // Every number reaches the physics engine: refuse what it cannot simulate, naming where it is.
+        let finite_pose = |p: &urdf_rs::Pose| p.xyz.0.iter().chain(&p.rpy.0).all(|v| v.is_finite());
+        for l in &urdf.links {
+            let i = &l.inertial;
+            let inertia = [i.inertia.ixx, i.inertia.ixy, i.inertia.ixz, i.inertia.iyy, i.inertia.iyz, i.inertia.izz];
+            if !(i.mass.value.is_finite() && i.mass.value >= 0.0) {
+                return Err(invalid(format!("link `{}`: the mass must be a finite number ≥ 0", l.name)));
+            }
+            if !inertia.iter().all(|v| v.is_finite()) || !finite_pose(&i.origin) {
+                return Err(invalid(format!("link `{}`: the inertia and its origin must be finite", l.name)));
+            }
+            let sizes = |g: &urdf_rs::Geometry| match g {
+                urdf_rs::Geometry::Box { size } => size.0.to_vec(),
+                urdf_rs::Geometry::Cylinder { radius, length } | urdf_rs::Geometry::Capsule { radius, length } => {
+                    vec![*radius, *length]
+                }
+                urdf_rs::Geometry::Sphere { radius } => vec![*radius],
+                urdf_rs::Geometry::Mesh { .. } => vec![],
+            };
+            let shapes = l
+                .visual
+                .iter()
+                .map(|v| (&v.origin, &v.geometry))
+                .chain(l.collision.iter().map(|c| (&c.origin, &c.geometry)));
+            for (origin, geometry) in shapes {
+                if !finite_pose(origin) || !sizes(geometry).iter().all(|v| v.is_finite() && *v >= 0.0) {
+                    return Err(invalid(format!("link `{}`: every shape's origin and size must be finite", l.name)));
+                }
+            }
+        }
+        for j in &urdf.joints {
+            if !finite_pose(&j.origin) || !j.axis.xyz.0.iter().all(|v| v.is_finite()) {
+                return Err(invalid(format!("joint `{}`: the origin and axis must be finite", j.name)));
+            }
+        }
         let mut links: Vec<Link> = Vec::with_capacity(urdf.links.len());
         for l in &urdf.links {
             if links.iter().any(|k| k.name == l.name) {

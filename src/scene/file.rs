@@ -2,7 +2,14 @@
 
 use std::path::PathBuf;
 
-use serde::Deserialize;
+use serde::{Deserialize, Deserializer};
+
+/// A fixed-length array of numbers that refuses any other length (TOML would drop extra values silently).
+fn exactly<'de, D: Deserializer<'de>, const N: usize>(deserializer: D) -> Result<[f64; N], D::Error> {
+    let values = Vec::<f64>::deserialize(deserializer)?;
+    let count = values.len();
+    values.try_into().map_err(|_| serde::de::Error::custom(format!("expected {N} numbers, found {count}")))
+}
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,8 +40,10 @@ pub struct TableFile {
     /// Height of the top face above the floor (m).
     pub top_height: f64,
     /// Centre of the top face, `[x, y]` (m).
+    #[serde(deserialize_with = "exactly")]
     pub centre: [f64; 2],
     /// `[x, y]` extent of the top (m).
+    #[serde(deserialize_with = "exactly")]
     pub size: [f64; 2],
     /// Thickness of the top (m). Default 0.04.
     #[serde(default = "default_table_thickness")]
@@ -51,8 +60,10 @@ fn default_table_thickness() -> f64 {
 pub struct WallFile {
     pub name: String,
     /// Centre `[x, y, z]` (m).
+    #[serde(deserialize_with = "exactly")]
     pub centre: [f64; 3],
     /// Extent `[x, y, z]` (m).
+    #[serde(deserialize_with = "exactly")]
     pub size: [f64; 3],
 }
 
@@ -62,6 +73,7 @@ pub struct RobotFile {
     /// The URDF, relative to the scene file.
     pub urdf: PathBuf,
     /// Base position `[x, y]` on the table top (m).
+    #[serde(deserialize_with = "exactly")]
     pub base: [f64; 2],
     /// Base rotation about z (rad). Default 0.
     #[serde(default)]
@@ -99,8 +111,10 @@ pub struct RegionFile {
     pub name: String,
     pub label: String,
     /// Centre `[x, y]` on the table top (m).
+    #[serde(deserialize_with = "exactly")]
     pub centre: [f64; 2],
     /// Footprint `[x, y]` (m), axis aligned.
+    #[serde(deserialize_with = "exactly")]
     pub size: [f64; 2],
     /// `"#rrggbb"`.
     pub colour: String,
@@ -111,6 +125,7 @@ pub struct RegionFile {
 pub struct ObjectFile {
     pub name: String,
     /// Cuboid extent `[x, y, z]` (m), axis aligned with its region at the start.
+    #[serde(deserialize_with = "exactly")]
     pub size: [f64; 3],
     /// kg.
     pub mass: f64,
@@ -133,6 +148,7 @@ fn default_friction() -> f64 {
 pub struct PlannerParams {
     /// The point the end effector passes through between two locations (`loc_inter`): world `[x, y]` and the
     /// height above the table top (m). Default `[0.3, 0.0, 0.35]`.
+    #[serde(deserialize_with = "exactly")]
     pub transit: [f64; 3],
     /// Cost of a grasp, in metres of travel. Default 0.05.
     pub grasp_cost: f64,
@@ -221,8 +237,10 @@ pub struct RandomizeParams {
     /// Largest start yaw either way (rad), drawn uniformly. Default 0.26 (about 15°).
     pub start_yaw: f64,
     /// Range `[low, high]` of the factor on each cuboid's mass, drawn uniformly. Default `[0.8, 1.2]`.
+    #[serde(deserialize_with = "exactly")]
     pub mass_scale: [f64; 2],
     /// Range `[low, high]` of the factor on each cuboid's friction, drawn uniformly. Default `[0.8, 1.2]`.
+    #[serde(deserialize_with = "exactly")]
     pub friction_scale: [f64; 2],
     /// Probability that, as an action starts (from the second on), a person moves a random cuboid that is not in
     /// the gripper to a random free region it fits, as `run --move` does. Default 0.
@@ -253,9 +271,15 @@ impl RandomizeParams {
         };
         nonnegative("start_offset", self.start_offset)?;
         nonnegative("start_yaw", self.start_yaw)?;
+        if self.start_offset > 1.0 {
+            return Err(("start_offset", format!("must be at most 1 m, not {}", self.start_offset)));
+        }
+        if self.start_yaw > std::f64::consts::PI {
+            return Err(("start_yaw", format!("must be at most π rad, not {}", self.start_yaw)));
+        }
         for (key, [low, high]) in [("mass_scale", self.mass_scale), ("friction_scale", self.friction_scale)] {
-            if !(low.is_finite() && high.is_finite() && low > 0.0 && low <= high) {
-                return Err((key, format!("must be [low, high] with 0 < low ≤ high, not [{low}, {high}]")));
+            if !(low.is_finite() && high.is_finite() && low > 0.0 && low <= high && high <= 100.0) {
+                return Err((key, format!("must be [low, high] with 0 < low ≤ high ≤ 100, not [{low}, {high}]")));
             }
         }
         if !(0.0..=1.0).contains(&self.interference_rate) {

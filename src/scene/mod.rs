@@ -247,6 +247,27 @@ impl Scene {
     /// Validates a scene description (see [`Error`] for what is checked).
     pub fn from_file(file: file::SceneFile, path: &Path) -> Result<Scene, Error> {
         let v = Validator { path };
+        // Every number is finite before anything computes with it (a NaN silently turns comparisons off).
+        let t = &file.table;
+        v.finite("table.top_height", &[t.top_height])?;
+        v.finite("table.centre", &t.centre)?;
+        for w in &file.walls {
+            v.finite(&format!("wall.{}.centre", w.name), &w.centre)?;
+        }
+        let r = &file.robot;
+        v.finite("robot.base", &r.base)?;
+        v.finite("robot.yaw", &[r.yaw])?;
+        v.finite("robot.home", &r.home)?;
+        v.finite("robot.reach", &[r.reach])?;
+        v.finite("robot.min_reach", &[r.min_reach])?;
+        for region in &file.regions {
+            v.finite(&format!("region.{}.centre", region.name), &region.centre)?;
+        }
+        v.finite("planner.transit", &file.planner.transit)?;
+        v.finite("controller.damping", &[file.controller.damping])?;
+        if file.robot.home.is_empty() {
+            return Err(v.bad("robot.home", "needs one joint position per arm joint (rad)"));
+        }
         v.positive("table.size", &file.table.size)?;
         v.positive("table.thickness", &[file.table.thickness])?;
         for w in &file.walls {
@@ -373,6 +394,19 @@ impl Scene {
         v.positive("planner.transit", &[p.transit[2]])?;
         let s = &file.simulation;
         v.positive("simulation", &[s.physics_step, s.control_period])?;
+        if !(1e-4..=0.05).contains(&s.physics_step) {
+            return Err(v.bad("simulation.physics_step", "must lie between 0.0001 and 0.05 s"));
+        }
+        let ratio = s.control_period / s.physics_step;
+        if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 || ratio.round() > 1000.0 {
+            return Err(
+                v.bad("simulation.control_period", "must be a whole multiple (1 to 1000) of simulation.physics_step")
+            );
+        }
+        let p = &file.planner;
+        if p.grasp_cost > 1e6 || p.place_cost > 1e6 || p.transit[2] > 10.0 {
+            return Err(v.bad("planner", "costs must stay below 1e6 m and the transit height below 10 m"));
+        }
         let c = &file.controller;
         v.positive(
             "controller",
@@ -530,6 +564,14 @@ struct Validator<'a> {
 impl Validator<'_> {
     fn bad(&self, key: &str, message: &str) -> Error {
         Error::BadValue { path: self.path.into(), key: key.into(), message: message.into() }
+    }
+
+    fn finite(&self, key: &str, values: &[f64]) -> Result<(), Error> {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.bad(key, "every value must be a finite number (no NaN or infinity)"))
+        }
     }
 
     fn positive(&self, key: &str, values: &[f64]) -> Result<(), Error> {

@@ -27,7 +27,7 @@ use crate::ltl::{Dfa, Letter, StateId};
 use crate::scene::{Scene, TaskBindings};
 
 /// The search algorithm of [`plan`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Search {
     /// Uniform-cost search, as in the paper (default).

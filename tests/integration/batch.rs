@@ -51,6 +51,7 @@ impl Problem {
             shard,
             randomize,
             max_replans: Some(8),
+            search: Search::Dijkstra,
         }
     }
 
@@ -100,8 +101,9 @@ fn the_same_seed_gives_the_same_episodes_with_one_or_two_threads_and_across_merg
     assert_eq!(timeless(&one), timeless(&merged), "unsharded and merged shards");
     let unsharded = batch::summarize(&whole, &one, None, None);
     assert_eq!(batch::Summary { wall_time_s: None, episodes_per_minute: None, ..summary }, unsharded);
-    // The draws differ from episode to episode.
+    // The draws differ from episode to episode, and a person did interfere somewhere.
     assert_ne!(one[0].randomization, one[1].randomization);
+    assert!(one.iter().map(|l| l.interferences).sum::<usize>() > 0, "{one:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -221,6 +223,32 @@ fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
     let incomplete = ltl_twin(&["batch", "merge", a.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
     assert_eq!(incomplete.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&incomplete.stderr).contains("incomplete"));
+    let into_input =
+        ltl_twin(&["batch", "merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out", a.to_str().unwrap()]);
+    assert_eq!(into_input.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&into_input.stderr).contains("one of the shards"));
+    // A shard with no episodes (more shards than episodes) merges too.
+    let (d, e) = (dir.join("d"), dir.join("e"));
+    for (out, k) in [(&d, "0/2"), (&e, "1/2")] {
+        let run =
+            ltl_twin(&["batch", "specs/task1.toml", "--episodes", "1", "--shard", k, "--out", out.to_str().unwrap()]);
+        assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    }
+    let empty =
+        ltl_twin(&["batch", "merge", d.to_str().unwrap(), e.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(empty.status.code(), Some(0), "{}", String::from_utf8_lossy(&empty.stderr));
+    // A line that does not belong to its shard is refused.
+    let lines = a.join("episodes.jsonl");
+    let text = std::fs::read_to_string(&lines).unwrap().replace("\"index\":0", "\"index\":1");
+    std::fs::write(&lines, text).unwrap();
+    let foreign =
+        ltl_twin(&["batch", "merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(foreign.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&foreign.stderr).contains("does not belong"),
+        "{}",
+        String::from_utf8_lossy(&foreign.stderr)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

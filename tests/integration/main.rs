@@ -4,6 +4,7 @@ mod batch;
 mod cli;
 mod control;
 mod episode;
+mod hostile;
 mod ltl;
 mod planner;
 mod robot;
