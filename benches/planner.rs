@@ -11,7 +11,7 @@ use ltl_twin::task::{self, PlanOptions, Search};
 
 fn plan_once(scene: &Scene, task: &TaskSpec, bindings: &TaskBindings, search: Search) -> task::Plan {
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-    task::plan(scene, bindings, &dfa, &PlanOptions { search }).unwrap()
+    task::plan(scene, bindings, &dfa, &PlanOptions::with(search)).unwrap()
 }
 
 fn paper_tasks(c: &mut Criterion) {

@@ -77,7 +77,7 @@ fn main() {
         let (model, arm) = episode::load_robot(&scene).unwrap();
         let bindings = scene.bind(&task).unwrap();
         let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-        let plan = task::plan(&scene, &bindings, &dfa, &PlanOptions { search: Search::Dijkstra }).unwrap();
+        let plan = task::plan(&scene, &bindings, &dfa, &PlanOptions::with(Search::Dijkstra)).unwrap();
         let setup = episode::Setup { scene: &scene, model: &model, arm: &arm, bindings: &bindings, dfa: &dfa };
         let mut outcomes = Vec::new();
         for replanning in [Replanning::On { limit: 8 }, Replanning::Off] {

@@ -28,7 +28,7 @@ fn main() {
             let bindings = scene.bind(&task).expect("synthetic bindings");
             let started = Instant::now();
             let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).expect("small formula");
-            let result = task::plan(&scene, &bindings, &dfa, &PlanOptions { search });
+            let result = task::plan(&scene, &bindings, &dfa, &PlanOptions::with(search));
             let ms = started.elapsed().as_secs_f64() * 1e3;
             match result {
                 Ok(plan) => println!(

@@ -77,8 +77,10 @@ struct BatchArgs {
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// The search algorithm of the first plan (replans use A*).
-    #[arg(long, value_enum, default_value_t = SearchArg::Dijkstra)]
+    #[arg(long, value_enum, default_value_t = SearchArg::Astar)]
     search: SearchArg,
+    #[command(flatten)]
+    budgets: Budgets,
     /// Run every episode open loop: no replanning.
     #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
@@ -141,8 +143,10 @@ struct RunArgs {
     #[arg(long, conflicts_with = "no_record")]
     view: bool,
     /// The search algorithm for planning.
-    #[arg(long, value_enum, default_value_t = SearchArg::Dijkstra)]
+    #[arg(long, value_enum, default_value_t = SearchArg::Astar)]
     search: SearchArg,
+    #[command(flatten)]
+    budgets: Budgets,
     /// Print the episode report as one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -182,14 +186,43 @@ struct PlanArgs {
     #[arg(long)]
     scene: Option<PathBuf>,
     /// The search algorithm.
-    #[arg(long, value_enum, default_value_t = SearchArg::Dijkstra)]
+    #[arg(long, value_enum, default_value_t = SearchArg::Astar)]
     search: SearchArg,
+    #[command(flatten)]
+    budgets: Budgets,
     /// Also count every node of the reachable abstraction (a full breadth-first search).
     #[arg(long)]
     full_abstraction: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// How much work translation and search may do before they stop with a clear error.
+#[derive(clap::Args, Clone, Copy, Debug)]
+struct Budgets {
+    /// Stop translating the formula past this many DFA states (exit 2).
+    #[arg(long, default_value_t = 1_000_000, value_name = "N")]
+    max_states: usize,
+    /// Stop the product search past this many product nodes (exit 2); 50 million take about 3 GB.
+    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
+    max_nodes: usize,
+}
+
+impl Default for Budgets {
+    fn default() -> Self {
+        Budgets { max_states: 1_000_000, max_nodes: 50_000_000 }
+    }
+}
+
+impl Budgets {
+    fn translate(&self) -> TranslateOptions {
+        TranslateOptions { max_states: self.max_states, ..TranslateOptions::default() }
+    }
+
+    fn plan(&self, search: SearchArg) -> PlanOptions {
+        PlanOptions { search: search.into(), max_nodes: self.max_nodes }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -221,6 +254,9 @@ struct DfaArgs {
     /// Print one JSON object: the statistics, plus the DOT or HOA text when --format asks for it.
     #[arg(long)]
     json: bool,
+    /// Stop translating past this many DFA states (exit 2).
+    #[arg(long, default_value_t = 1_000_000, value_name = "N")]
+    max_states: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -249,7 +285,8 @@ pub fn run(cli: &Cli) -> Result<ExitCode> {
             out: None,
             no_record: false,
             view: false,
-            search: SearchArg::Dijkstra,
+            search: SearchArg::Astar,
+            budgets: Budgets::default(),
             json: false,
             nudge: Vec::new(),
             moves: Vec::new(),
@@ -281,7 +318,8 @@ fn dfa(args: &DfaArgs) -> Result<ExitCode> {
         (None, None) => unreachable!("clap requires a task or --formula"),
     };
     let started = Instant::now();
-    let dfa = Dfa::translate(&formula, &TranslateOptions::default()).context("translating the formula")?;
+    let options = TranslateOptions { max_states: args.max_states, ..TranslateOptions::default() };
+    let dfa = Dfa::translate(&formula, &options).context("translating the formula")?;
     let translate_us = started.elapsed().as_secs_f64() * 1e6;
     let stats = dfa.stats();
     let rendered = match args.format {
@@ -367,9 +405,9 @@ fn final_locations(scene: &Scene, plan: &Plan) -> serde_json::Map<String, serde_
 fn plan(args: &PlanArgs) -> Result<ExitCode> {
     let (task, scene, bindings) = load_problem(&args.task, args.scene.as_deref())?;
     let started = Instant::now();
-    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
+    let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
     let dfa_us = started.elapsed().as_secs_f64() * 1e6;
-    let options = PlanOptions { search: args.search.into() };
+    let options = args.budgets.plan(args.search);
     let searched = Instant::now();
     let result = task::plan(&scene, &bindings, &dfa, &options);
     let search_us = searched.elapsed().as_secs_f64() * 1e6;
@@ -592,8 +630,8 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     }
     let (model, arm) = episode::load_robot(&scene)?;
     let planning = Instant::now();
-    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
-    let plan = match task::plan(&scene, &bindings, &dfa, &PlanOptions { search: args.search.into() }) {
+    let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
+    let plan = match task::plan(&scene, &bindings, &dfa, &args.budgets.plan(args.search)) {
         Ok(plan) => plan,
         Err(error @ task::Error::NoPlan { .. }) => {
             eprintln!("error: {}: {error}", task.path.display());
@@ -836,8 +874,8 @@ fn batch(args: &BatchArgs) -> Result<ExitCode> {
     }
 
     let (model, arm) = episode::load_robot(&scene)?;
-    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default())?;
-    let plan = match task::plan(&scene, &bindings, &dfa, &PlanOptions { search: args.search.into() }) {
+    let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
+    let plan = match task::plan(&scene, &bindings, &dfa, &args.budgets.plan(args.search)) {
         Ok(plan) => plan,
         Err(error @ task::Error::NoPlan { .. }) => {
             eprintln!("error: {}: {error}", task.path.display());

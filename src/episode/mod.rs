@@ -753,7 +753,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             setup.bindings,
             setup.dfa,
             start,
-            &PlanOptions { search: self.options.search },
+            &PlanOptions::with(self.options.search),
         );
         let planning_ms = started.zip(self.options.clock).map(|(t, now)| (now() - t).as_secs_f64() * 1e3);
         let plan = result.map_err(|e| match e {

@@ -76,10 +76,21 @@ pub enum Minimisation {
 }
 
 /// Options of [`Dfa::translate`].
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct TranslateOptions {
     /// Default: [`Minimisation::Minimal`].
     pub minimisation: Minimisation,
+    /// The translation stops with [`Error::TooLarge`] past this many states of the progression automaton, or past
+    /// this many entries of its transition table (states × 2^propositions). Defaults 1 000 000 states and
+    /// 20 000 000 entries (about 160 MB; `F q0 & … & F q11`, 4 096 states × 4 096 letters, fits).
+    pub max_states: usize,
+    pub max_table: usize,
+}
+
+impl Default for TranslateOptions {
+    fn default() -> Self {
+        TranslateOptions { minimisation: Minimisation::Minimal, max_states: 1_000_000, max_table: 20_000_000 }
+    }
 }
 
 /// Sizes counted as Spot counts them (`%s`, `%e`): the rejecting sink left out, one edge per (source, destination).
@@ -122,7 +133,7 @@ impl Dfa {
         let mut closure = Closure::new(&propositions);
         let root = closure.intern_formula(formula.nnf());
         let root = closure.boolean(root);
-        let raw = build_progression_automaton(&mut closure, root, 1 << propositions.len());
+        let raw = build_progression_automaton(&mut closure, root, 1 << propositions.len(), options)?;
         let raw = match options.minimisation {
             Minimisation::Minimal => minimise(&raw),
             Minimisation::Raw => raw,
@@ -542,12 +553,25 @@ struct RawDfa {
     next: Vec<usize>,
 }
 
-fn build_progression_automaton(closure: &mut Closure, root: BddId, letter_count: usize) -> RawDfa {
+fn build_progression_automaton(
+    closure: &mut Closure,
+    root: BddId,
+    letter_count: usize,
+    options: &TranslateOptions,
+) -> Result<RawDfa, Error> {
     let mut states = vec![RawState::Residual(root)];
     let mut index: HashMap<RawState, usize> = HashMap::from([(RawState::Residual(root), 0)]);
     let mut next = Vec::new();
     let mut current = 0;
     while current < states.len() {
+        if states.len() > options.max_states || (current + 1) * letter_count > options.max_table {
+            return Err(Error::TooLarge {
+                states: states.len(),
+                letters: letter_count,
+                max_states: options.max_states,
+                max_table: options.max_table,
+            });
+        }
         for l in 0..letter_count as u32 {
             let letter = Letter(l);
             let target = match states[current] {
@@ -563,7 +587,7 @@ fn build_progression_automaton(closure: &mut Closure, root: BddId, letter_count:
         }
         current += 1;
     }
-    RawDfa { states, letter_count, next }
+    Ok(RawDfa { states, letter_count, next })
 }
 
 /// Moore's partition refinement: split classes by the classes of their successors until nothing splits.

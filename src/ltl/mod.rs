@@ -109,6 +109,10 @@ pub enum Error {
     NotCoSafe { subformula: String, reason: &'static str, span: Option<Span> },
     #[error("the formula uses {count} propositions; at most {max} are supported")]
     TooManyPropositions { count: usize, max: usize },
+    #[error(
+        "the DFA grows past its budget ({states} states found × {letters} letters; at most {max_states} states and {max_table} table entries): write the task with fewer propositions (each one doubles the letters), or raise --max-states if the states are the limit"
+    )]
+    TooLarge { states: usize, letters: usize, max_states: usize, max_table: usize },
 }
 
 impl Error {
@@ -117,7 +121,7 @@ impl Error {
         match self {
             Error::Parse(e) => Some(e.span),
             Error::NotCoSafe { span, .. } => *span,
-            Error::TooManyPropositions { .. } => None,
+            Error::TooManyPropositions { .. } | Error::TooLarge { .. } => None,
         }
     }
 }

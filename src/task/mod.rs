@@ -28,6 +28,10 @@ pub enum Error {
     UnboundProposition { name: String },
     #[error("cannot plan from this start: {reason}")]
     InvalidStart { reason: String },
+    #[error(
+        "the search explored {explored} product nodes, its budget (--max-nodes {max}), without finding a plan: try --search astar, a scene with fewer objects or regions, or a larger --max-nodes"
+    )]
+    Budget { explored: usize, max: usize },
     #[error("the task's DFA has {states} states; the product search packs at most {max}")]
     DfaTooLarge { states: usize, max: usize },
 }

@@ -30,18 +30,34 @@ use crate::scene::{Scene, TaskBindings};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Search {
-    /// Uniform-cost search, as in the paper (default).
-    #[default]
+    /// Uniform-cost search, as in the paper.
     Dijkstra,
-    /// A* with the DFA-distance heuristic of the module docs.
+    /// A* with the heuristic of the module docs (default): the same cost, a fraction of the nodes.
+    #[default]
     AStar,
 }
 
 /// Options of [`plan`].
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct PlanOptions {
-    /// Default: [`Search::Dijkstra`].
+    /// Default: [`Search::AStar`].
     pub search: Search,
+    /// The search stops with [`Error::Budget`] once it has generated this many product nodes. Default
+    /// 50 000 000 (about 3 GB of tables).
+    pub max_nodes: usize,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions { search: Search::AStar, max_nodes: 50_000_000 }
+    }
+}
+
+impl PlanOptions {
+    /// The defaults with `search`.
+    pub fn with(search: Search) -> PlanOptions {
+        PlanOptions { search, ..PlanOptions::default() }
+    }
 }
 
 /// What the search did.
@@ -239,6 +255,9 @@ fn search(
             }
             let next_key = product_key(abstraction.encode(next), z_next);
             let next_cost = cost + edge_cost;
+            if records.len() >= options.max_nodes {
+                return Err(Error::Budget { explored: records.len(), max: options.max_nodes });
+            }
             let id = *index.entry(next_key).or_insert_with(|| {
                 records.push(Record { key: next_key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });
                 (records.len() - 1) as u32

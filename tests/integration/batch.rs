@@ -27,7 +27,7 @@ fn problem(file: &str) -> Problem {
     let task = TaskSpec::load(&root().join(file)).unwrap();
     let bindings = rig.scene.bind(&task).unwrap();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-    let plan = task::plan(&rig.scene, &bindings, &dfa, &PlanOptions { search: Search::Dijkstra }).unwrap();
+    let plan = task::plan(&rig.scene, &bindings, &dfa, &PlanOptions::with(Search::Dijkstra)).unwrap();
     Problem { rig, bindings, dfa, plan }
 }
 

@@ -19,7 +19,7 @@ pub fn run_task(file: &str, options: impl FnOnce(&Scene, &mut EpisodeOptions)) -
     let scene: &Scene = &rig.scene;
     let bindings = scene.bind(&task).unwrap();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-    let plan = task::plan(scene, &bindings, &dfa, &PlanOptions { search: Search::AStar }).unwrap();
+    let plan = task::plan(scene, &bindings, &dfa, &PlanOptions::with(Search::AStar)).unwrap();
     let mut opts = EpisodeOptions::for_scene(scene);
     options(scene, &mut opts);
     let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
@@ -74,7 +74,7 @@ fn planned_regions(file: &str) -> Vec<(String, String)> {
     let task = TaskSpec::load(&root().join(file)).unwrap();
     let bindings = rig.scene.bind(&task).unwrap();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-    let plan = task::plan(&rig.scene, &bindings, &dfa, &PlanOptions { search: Search::AStar }).unwrap();
+    let plan = task::plan(&rig.scene, &bindings, &dfa, &PlanOptions::with(Search::AStar)).unwrap();
     rig.scene
         .object_ids()
         .map(|o| {

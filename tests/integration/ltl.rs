@@ -16,7 +16,8 @@ fn root() -> PathBuf {
 }
 
 fn translate(formula: &CoSafe, minimisation: Minimisation) -> Dfa {
-    Dfa::translate(formula, &TranslateOptions { minimisation }).expect("few propositions")
+    Dfa::translate(formula, &TranslateOptions { minimisation, ..TranslateOptions::default() })
+        .expect("few propositions")
 }
 
 fn letters(dfa: &Dfa, trace: &[BTreeSet<String>]) -> Vec<Letter> {

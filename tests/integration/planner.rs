@@ -25,7 +25,7 @@ fn paper(task: &str) -> (TaskSpec, Scene, TaskBindings, Dfa) {
 }
 
 fn plan_with(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, search: Search) -> Result<task::Plan, task::Error> {
-    task::plan(scene, bindings, dfa, &PlanOptions { search })
+    task::plan(scene, bindings, dfa, &PlanOptions::with(search))
 }
 
 #[test]
@@ -266,7 +266,7 @@ fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally
                 continue;
             }
             let from = task::Start { node: start.node, dfa_state: start.z };
-            let plan = |search| task::plan_from(&start.abstraction, &bindings, &dfa, from, &PlanOptions { search });
+            let plan = |search| task::plan_from(&start.abstraction, &bindings, &dfa, from, &PlanOptions::with(search));
             match (plan(Search::Dijkstra), plan(Search::AStar)) {
                 (Ok(d), Ok(a)) => {
                     assert!((d.cost - a.cost).abs() < 1e-9, "{file}: {} vs {}", d.cost, a.cost);
@@ -320,7 +320,7 @@ proptest! {
         let expected = brute_force_cost_from(&start.abstraction, &bindings, &dfa, start.node, start.z);
         for search in [Search::Dijkstra, Search::AStar] {
             let from = task::Start { node: start.node, dfa_state: start.z };
-            match (task::plan_from(&start.abstraction, &bindings, &dfa, from, &PlanOptions { search }), expected) {
+            match (task::plan_from(&start.abstraction, &bindings, &dfa, from, &PlanOptions::with(search)), expected) {
                 (Ok(plan), Some(cost)) => {
                     prop_assert!((plan.cost - cost).abs() < 1e-9, "{search:?}: {} vs brute force {cost}", plan.cost);
                     let verdict = task::verify_from(&start.abstraction, &bindings, &task.formula, &start.node, &start.history, &plan);
