@@ -19,6 +19,13 @@ pub const EXIT_EPISODE_FAILED: u8 = 1;
 /// The paper's Task 2, which a bare `ltl-twin` runs.
 const DEFAULT_TASK: &str = "specs/task2.toml";
 
+/// The default task, its scene and the JACO, built into the binary: a bare `ltl-twin` runs from any folder.
+/// Files on disk are used whenever they are there or named.
+const BUILTIN_TASK: &str = include_str!("../specs/task2.toml");
+const BUILTIN_SCENE: &str = include_str!("../scenes/assistive_table.toml");
+const BUILTIN_SCENE_PATH: &str = "scenes/assistive_table.toml";
+const BUILTIN_URDF: &str = include_str!("../assets/jaco/jaco.urdf");
+
 /// Exit code for input that cannot be used (bad files, bad formulas, unsatisfiable tasks).
 pub const EXIT_BAD_INPUT: u8 = 2;
 
@@ -274,32 +281,69 @@ struct FormulaArgError {
     source: ltl::Error,
 }
 
-pub fn run(cli: &Cli) -> Result<ExitCode> {
+/// SIGINT and SIGTERM as flags: the first stops a run at its next control tick (its recording closed whole, exit
+/// 130 or 143); a second one of the same ends the process at once.
+pub struct Signals {
+    /// Set by either signal.
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    /// Set by SIGTERM (to tell the exit codes apart).
+    term: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Signals {
+    pub fn install() -> Signals {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let term = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        // Registration fails only for signals that may not be handled; these two may. If it failed, the default
+        // actions would simply stay.
+        for (signal, code) in [(SIGINT, 130), (SIGTERM, 143)] {
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, std::sync::Arc::clone(&stop));
+            let _ = signal_hook::flag::register(signal, std::sync::Arc::clone(&stop));
+        }
+        let _ = signal_hook::flag::register(SIGTERM, std::sync::Arc::clone(&term));
+        Signals { stop, term }
+    }
+
+    fn stopped(&self) -> bool {
+        self.stop.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// 143 after SIGTERM, 130 after SIGINT.
+    fn exit_code(&self) -> ExitCode {
+        ExitCode::from(if self.term.load(std::sync::atomic::Ordering::Relaxed) { 143 } else { 130 })
+    }
+}
+
+pub fn run(cli: &Cli, signals: &Signals) -> Result<ExitCode> {
     match &cli.command {
         Some(Command::Dfa(args)) => dfa(args),
         Some(Command::Plan(args)) => plan(args),
-        Some(Command::Run(args)) => run_episode(args),
-        None => run_episode(&RunArgs {
-            task: None,
-            scene: None,
-            out: None,
-            no_record: false,
-            view: false,
-            search: SearchArg::Astar,
-            budgets: Budgets::default(),
-            json: false,
-            nudge: Vec::new(),
-            moves: Vec::new(),
-            drops: Vec::new(),
-            no_replan: false,
-            max_replans: 8,
-            write_golden: None,
-            expect: None,
-            tolerance: 0.005,
-        }),
+        Some(Command::Run(args)) => run_episode(args, signals),
+        None => run_episode(
+            &RunArgs {
+                task: None,
+                scene: None,
+                out: None,
+                no_record: false,
+                view: false,
+                search: SearchArg::Astar,
+                budgets: Budgets::default(),
+                json: false,
+                nudge: Vec::new(),
+                moves: Vec::new(),
+                drops: Vec::new(),
+                no_replan: false,
+                max_replans: 8,
+                write_golden: None,
+                expect: None,
+                tolerance: 0.005,
+            },
+            signals,
+        ),
         Some(Command::Batch(args)) => match &args.merge {
             Some(BatchCommand::Merge(m)) => batch_merge(m),
-            None => batch(args),
+            None => batch(args, signals),
         },
     }
 }
@@ -611,9 +655,27 @@ fn parse_disturbances(args: &RunArgs, scene: &Scene, plan: &Plan) -> Result<Vec<
     Ok(disturbances)
 }
 
-fn run_episode(args: &RunArgs) -> Result<ExitCode> {
+/// The default problem when its files are not on disk here: the built-in task, the named or built-in scene, and
+/// whether the scene is the built-in one (whose URDF is built in too).
+fn builtin_problem(scene_path: Option<&std::path::Path>) -> Result<(TaskSpec, Scene, TaskBindings, bool)> {
+    let task = TaskSpec::parse(BUILTIN_TASK, std::path::Path::new(DEFAULT_TASK))?;
+    let (scene, builtin) = match scene_path {
+        Some(path) => (Scene::load(path)?, false),
+        None => (Scene::parse(BUILTIN_SCENE, std::path::Path::new(BUILTIN_SCENE_PATH))?, true),
+    };
+    let bindings = scene.bind(&task)?;
+    Ok((task, scene, bindings, builtin))
+}
+
+fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     let task_path = args.task.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_TASK));
-    let (task, scene, bindings) = load_problem(&task_path, args.scene.as_deref())?;
+    let builtin = args.task.is_none() && !task_path.exists();
+    let (task, scene, bindings, builtin_scene) = if builtin {
+        builtin_problem(args.scene.as_deref())?
+    } else {
+        let (task, scene, bindings) = load_problem(&task_path, args.scene.as_deref())?;
+        (task, scene, bindings, false)
+    };
     let out = (!args.no_record).then(|| {
         args.out.clone().unwrap_or_else(|| PathBuf::from(format!("recordings/{}.rrd", file_name(&task.name))))
     });
@@ -628,7 +690,11 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
         anyhow::bail!("--tolerance {}: expected a distance in metres ≥ 0", args.tolerance);
     }
-    let (model, arm) = episode::load_robot(&scene)?;
+    let (model, arm) = if builtin_scene {
+        episode::robot_for(&scene, ltl_twin::robot::RobotModel::from_urdf_str(BUILTIN_URDF, &scene.robot.urdf)?)?
+    } else {
+        episode::load_robot(&scene)?
+    };
     let planning = Instant::now();
     let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
     let plan = match task::plan(&scene, &bindings, &dfa, &args.budgets.plan(args.search)) {
@@ -645,6 +711,7 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     options.disturbances = parse_disturbances(args, &scene, &plan)?;
     options.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
     options.clock = Some(Instant::now);
+    options.stop = Some(std::sync::Arc::clone(&signals.stop));
 
     let info = run_info(&task, &scene, &dfa, None);
     let recorder = match &out {
@@ -687,6 +754,7 @@ fn run_episode(args: &RunArgs) -> Result<ExitCode> {
     let checks = golden.as_ref().map(|g| g.compare(&report, args.tolerance));
     let golden_ok = checks.as_ref().is_none_or(|c| c.iter().all(|row| row.ok));
     let code = match (report.success, golden_ok) {
+        _ if signals.stopped() => signals.exit_code(),
         (false, _) => ExitCode::from(EXIT_EPISODE_FAILED),
         (true, false) => ExitCode::from(EXIT_GOLDEN_MISMATCH),
         (true, true) => ExitCode::SUCCESS,
@@ -834,7 +902,7 @@ fn parse_shard(text: &str) -> Result<ltl_twin::batch::Shard> {
     ltl_twin::batch::Shard::new(k, m).map_err(|_| bad())
 }
 
-fn batch(args: &BatchArgs) -> Result<ExitCode> {
+fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     use ltl_twin::batch::{self, BatchConfig, Shard};
     let task_path = args.task.clone().expect("clap requires the task");
     let episodes = args.episodes.expect("clap requires --episodes");
@@ -886,6 +954,7 @@ fn batch(args: &BatchArgs) -> Result<ExitCode> {
     let mut base = EpisodeOptions::for_scene(&scene);
     base.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
     base.clock = Some(Instant::now);
+    base.stop = Some(std::sync::Arc::clone(&signals.stop));
     let config = BatchConfig {
         task: task.name.clone(),
         scene: scene.name.clone(),
@@ -923,6 +992,11 @@ fn batch(args: &BatchArgs) -> Result<ExitCode> {
     let wall = started.elapsed().as_secs_f64();
     if let Some(bar) = &progress {
         bar.finish_and_clear();
+    }
+    if signals.stopped() {
+        // Interrupted episodes are no results: nothing is written that would pass for a batch.
+        eprintln!("interrupted: {} episodes ran; nothing written to {}", lines.len(), out.display());
+        return Ok(signals.exit_code());
     }
     let summary = batch::summarize(&config, &lines, Some(wall), Some(threads));
     batch::write(&out, &lines, &summary)?;

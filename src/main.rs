@@ -1,5 +1,6 @@
 //! The `ltl-twin` command line: parses the arguments, runs the command, prints, and maps outcomes to exit codes
-//! (0 success, 1 a run that failed, 2 bad input).
+//! (0 success, 1 a run that failed, 2 bad input, 3 placements off their golden, 130/143 interrupted by
+//! SIGINT/SIGTERM).
 
 mod cli;
 
@@ -9,7 +10,8 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
-    match cli::run(&args) {
+    let signals = cli::Signals::install();
+    match cli::run(&args, &signals) {
         Ok(code) => code,
         Err(error) => {
             eprintln!("{}", cli::describe_error(&error));

@@ -68,7 +68,11 @@ pub enum Error {
 /// Refuses a tool frame with no moving joint above it, and a home configuration that is not one value per arm
 /// joint within that joint's limits.
 pub fn load_robot(scene: &Scene) -> Result<(RobotModel, Arm), Error> {
-    let model = RobotModel::from_urdf(&scene.robot.urdf)?;
+    robot_for(scene, RobotModel::from_urdf(&scene.robot.urdf)?)
+}
+
+/// [`load_robot`] with the model already read (e.g. from a URDF built into the binary).
+pub fn robot_for(scene: &Scene, model: RobotModel) -> Result<(RobotModel, Arm), Error> {
     let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
     let arm = Arm::new(&model, &scene.robot.tool_frame, &tips)?;
     let bad = |key: &str, message: String| {
@@ -138,6 +142,9 @@ pub struct EpisodeOptions {
     /// A monotonic clock for measuring replanning time; the library reads no clock of its own. Default none
     /// (`planning_ms` is then absent).
     pub clock: Option<fn() -> Instant>,
+    /// A flag that, once set (by the binary's SIGINT/SIGTERM handler), ends the episode at its next control tick
+    /// with [`Failure::Interrupted`]. Default none.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl EpisodeOptions {
@@ -156,6 +163,7 @@ impl EpisodeOptions {
             replanning: Replanning::On { limit: 8 },
             search: Search::AStar,
             clock: None,
+            stop: None,
         }
     }
 }
@@ -244,6 +252,8 @@ pub enum ActionOutcome {
     ObjectLost {
         object: ObjectId,
     },
+    /// The stop flag was set ([`EpisodeOptions::stop`]).
+    Interrupted,
 }
 
 /// What one control tick aims at.
@@ -265,6 +275,7 @@ enum PhaseEnd {
     Done,
     TimedOut,
     Lost(ObjectId),
+    Interrupted,
 }
 
 #[derive(Default)]
@@ -484,7 +495,15 @@ impl<'a, O: Observer> Episode<'a, O> {
             if self.sim.time() > deadline {
                 return PhaseEnd::TimedOut;
             }
+            if self.stopped() {
+                return PhaseEnd::Interrupted;
+            }
         }
+    }
+
+    /// Has the stop flag been set?
+    pub fn stopped(&self) -> bool {
+        self.options.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
     }
 
     fn phase_needed(&mut self, phase: Phase, action: &Action) -> bool {
@@ -504,7 +523,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                 .scene
                 .object_ids()
                 .any(|o| obs.attached != Some(o) && obs.object_speeds[o.index()] >= self.options.rest.speed);
-            if !moving || self.sim.time() >= until {
+            if !moving || self.sim.time() >= until || self.stopped() {
                 return;
             }
             self.tick(Goal::HoldStill, number);
@@ -670,7 +689,9 @@ impl<'a, O: Observer> Episode<'a, O> {
         let text = action.describe(self.setup.scene);
         self.end_effector = match outcome {
             ActionOutcome::Finished | ActionOutcome::GraspMissed { .. } => destination(action),
-            ActionOutcome::ObjectLost { .. } | ActionOutcome::TimedOut { .. } => Location::Transit,
+            ActionOutcome::ObjectLost { .. } | ActionOutcome::TimedOut { .. } | ActionOutcome::Interrupted => {
+                Location::Transit
+            }
         };
         if outcome == ActionOutcome::Finished {
             let duration_s = self.actions[number].duration_s;
@@ -696,6 +717,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                     self.event(&Event::TimedOut { index: number, text, phase });
                     return ActionOutcome::TimedOut { phase };
                 }
+                PhaseEnd::Interrupted => return ActionOutcome::Interrupted,
                 PhaseEnd::Lost(object) => {
                     // Open, ready for a fresh grasp.
                     self.held = None;
@@ -845,6 +867,7 @@ fn outcome_kind(outcome: &ActionOutcome) -> Outcome {
         ActionOutcome::TimedOut { .. } => Outcome::TimedOut,
         ActionOutcome::GraspMissed { .. } => Outcome::GraspMissed,
         ActionOutcome::ObjectLost { .. } => Outcome::ObjectLost,
+        ActionOutcome::Interrupted => Outcome::Interrupted,
     }
 }
 
@@ -860,6 +883,7 @@ fn failure_of(scene: &Scene, number: usize, action: &Action, outcome: ActionOutc
             Some(Failure::GraspMissed { action, text, object: name(object), offset })
         }
         ActionOutcome::ObjectLost { object } => Some(Failure::ObjectLost { action, text, object: name(object) }),
+        ActionOutcome::Interrupted => Some(Failure::Interrupted { action }),
     }
 }
 
@@ -888,6 +912,9 @@ pub fn run<O: Observer>(
     let failure = loop {
         if episode.monitor.accepting() {
             break None;
+        }
+        if episode.stopped() {
+            break Some(Failure::Interrupted { action: episode.actions.len() + 1 });
         }
         if episode.monitor.rejected() {
             let reason = "the observed label trace drove the task's DFA into its rejecting sink".to_string();
@@ -930,7 +957,7 @@ pub fn run<O: Observer>(
             outcome = episode.retry_grasp(&planned.action);
         }
         let stop = match outcome {
-            ActionOutcome::TimedOut { .. } => true,
+            ActionOutcome::TimedOut { .. } | ActionOutcome::Interrupted => true,
             ActionOutcome::Finished => false,
             _ => options.replanning == Replanning::Off,
         };

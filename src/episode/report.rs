@@ -23,6 +23,8 @@ pub enum Failure {
     ReplanLimit { limit: usize },
     #[error("every action finished but the monitor does not accept the observed label trace")]
     NotAccepted,
+    #[error("interrupted (SIGINT or SIGTERM) during action {action}")]
+    Interrupted { action: usize },
 }
 
 impl Failure {
@@ -36,6 +38,7 @@ impl Failure {
             Failure::NoPlan { .. } => "no_plan",
             Failure::ReplanLimit { .. } => "replan_limit",
             Failure::NotAccepted => "not_accepted",
+            Failure::Interrupted { .. } => "interrupted",
         }
     }
 }
@@ -121,6 +124,7 @@ pub enum Outcome {
     TimedOut,
     GraspMissed,
     ObjectLost,
+    Interrupted,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]

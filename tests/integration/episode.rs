@@ -477,3 +477,38 @@ fn an_unwritable_recording_path_is_refused_before_the_run() {
     assert!(String::from_utf8_lossy(&run.stderr).contains("cannot write the recording"));
     assert!(run.stdout.is_empty(), "nothing ran");
 }
+
+#[test]
+fn sigterm_stops_a_run_with_exit_143_and_a_whole_recording_that_says_so() {
+    let dir = temp_dir("sigterm");
+    let out = dir.join("stopped.rrd");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
+        .args(["run", "specs/task2.toml", "--out", out.to_str().unwrap()])
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let killed = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let status = child.wait_with_output().unwrap().status;
+    assert_eq!(status.code(), Some(143));
+    assert!(out.exists() && !dir.join("stopped.rrd.partial").exists());
+    rerun_verifies(&out);
+    let recording = read_back(&out);
+    assert_eq!(recording["properties"]["run:outcome"], "interrupted");
+    assert_eq!(log_entries(&recording, "FAILED (interrupted)").len(), 1, "{:?}", recording["log"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_bare_ltl_twin_runs_the_papers_task_2_from_any_folder_and_writes_recordings_task2_rrd() {
+    let dir = temp_dir("bare");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin")).current_dir(&dir).output().unwrap();
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    let text = String::from_utf8_lossy(&run.stdout);
+    assert!(text.contains("task:      task2") && text.contains("success:"), "{text}");
+    rerun_verifies(&dir.join("recordings/task2.rrd"));
+    std::fs::remove_dir_all(&dir).ok();
+}
