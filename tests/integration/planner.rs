@@ -76,10 +76,73 @@ fn actions_read_as_the_paper_describes_them() {
 }
 
 #[test]
-fn the_paper_abstraction_has_about_forty_thousand_nodes() {
+fn the_paper_abstraction_has_the_40_656_nodes_the_readme_states() {
     let (_, scene, ..) = paper("specs/task1.toml");
-    let n = Abstraction::new(&scene).reachable_node_count();
-    assert!((35_000..45_000).contains(&n), "{n}");
+    assert_eq!(Abstraction::new(&scene).reachable_node_count(), 40_656);
+}
+
+#[test]
+fn task_one_costs_what_its_legs_add_up_to_by_hand() {
+    // From scenes/assistive_table.toml, written out here so that a wrong travel function cannot pass: the transit
+    // point (0.30, 0.0) at 0.20 m above the table, and the region centres on the table top.
+    let leg = |x: f64, y: f64| ((x - 0.30f64).powi(2) + y.powi(2) + 0.20f64.powi(2)).sqrt();
+    let (wait, pers, prep, heat) = (leg(0.35, 0.40), leg(0.58, 0.12), leg(0.35, -0.40), leg(0.05, -0.50));
+    // transit→wait, wait→pers_left, pers_left→pers_right, pers_right→wait, wait→prep, prep→heat, heat→pers_right
+    // (each via transit: two legs), four grasps and four places at 0.05.
+    let by_hand = wait
+        + (wait + pers)
+        + (pers + pers)
+        + (pers + wait)
+        + (wait + prep)
+        + (prep + heat)
+        + (heat + pers)
+        + 8.0 * 0.05;
+    let (_, scene, bindings, dfa) = paper("specs/task1.toml");
+    for search in [Search::Dijkstra, Search::AStar] {
+        let plan = plan_with(&scene, &bindings, &dfa, search).unwrap();
+        assert!((plan.cost - by_hand).abs() < 1e-9, "{search:?}: {} vs {by_hand}", plan.cost);
+    }
+    assert!((by_hand - 6.110).abs() < 5e-4, "the README's figure: {by_hand}");
+}
+
+#[test]
+fn the_verifier_rejects_every_kind_of_corrupted_plan() {
+    use task::VerifyError;
+    let (task, scene, bindings, dfa) = paper("specs/task1.toml");
+    let plan = plan_with(&scene, &bindings, &dfa, Search::AStar).unwrap();
+    let verify = |p: &task::Plan| task::verify(&scene, &bindings, &task.formula, p);
+    assert_eq!(verify(&plan), Ok(()));
+    let corrupt = |f: &dyn Fn(&mut task::Plan)| {
+        let mut p = plan.clone();
+        f(&mut p);
+        verify(&p)
+    };
+    assert_eq!(corrupt(&|p| p.nodes.clear()), Err(VerifyError::Empty));
+    assert_eq!(corrupt(&|p| drop(p.nodes.remove(0))), Err(VerifyError::WrongStart));
+    assert!(matches!(corrupt(&|p| drop(p.nodes.remove(3))), Err(VerifyError::BadStep { .. })));
+    assert!(matches!(
+        corrupt(&|p| p.nodes[5].label.push("p_mp".into())),
+        Err(VerifyError::WrongLabel { index: 5, .. })
+    ));
+    assert!(matches!(corrupt(&|p| p.cost += 0.01), Err(VerifyError::CostMismatch { .. })));
+    // Cut short: every step legal and the cost right, but the trace does not satisfy the formula.
+    let cut = corrupt(&|p| {
+        p.nodes.truncate(10);
+        p.cost = p.costs[9];
+    });
+    assert_eq!(cut, Err(VerifyError::NotSatisfied));
+    // Two objects in one region: the node itself is invalid.
+    let (salad, book) = (scene.find_object("salad").unwrap(), scene.find_object("book").unwrap());
+    let shared = corrupt(&|p| {
+        let n = &p.nodes[1].node;
+        let mut locations = n.object_locations().to_vec();
+        locations[salad.index()] = locations[book.index()];
+        p.nodes[1].node = Abstraction::new(&scene).node(n.action, n.end_effector, n.held, &locations);
+    });
+    assert!(
+        matches!(&shared, Err(VerifyError::BadNode { index: 1, reason }) if reason.contains("share")),
+        "{shared:?}"
+    );
 }
 
 #[test]
