@@ -416,6 +416,18 @@ fn load_problem(
     Ok((task, scene, bindings))
 }
 
+/// The task's plan on the scene; a task no plan satisfies (or that exceeds the budget) is bad input, named by its
+/// file (exit 2).
+fn plan_task(
+    task: &TaskSpec,
+    scene: &Scene,
+    bindings: &TaskBindings,
+    dfa: &Dfa,
+    options: &PlanOptions,
+) -> Result<Plan> {
+    task::plan(scene, bindings, dfa, options).with_context(|| task.path.display().to_string())
+}
+
 fn location_name(scene: &Scene, location: Location) -> String {
     match location {
         Location::Transit => "gripper".to_string(),
@@ -453,16 +465,8 @@ fn plan(args: &PlanArgs) -> Result<ExitCode> {
     let dfa_us = started.elapsed().as_secs_f64() * 1e6;
     let options = args.budgets.plan(args.search);
     let searched = Instant::now();
-    let result = task::plan(&scene, &bindings, &dfa, &options);
+    let plan = plan_task(&task, &scene, &bindings, &dfa, &options)?;
     let search_us = searched.elapsed().as_secs_f64() * 1e6;
-    let plan = match result {
-        Ok(plan) => plan,
-        Err(error @ task::Error::NoPlan { .. }) => {
-            eprintln!("error: {}: {error}", task.path.display());
-            return Ok(ExitCode::from(EXIT_BAD_INPUT));
-        }
-        Err(error) => return Err(error.into()),
-    };
     task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
     let abstraction_nodes = args.full_abstraction.then(|| task::Abstraction::new(&scene).reachable_node_count());
     let dfa_stats = dfa.stats();
@@ -697,14 +701,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     };
     let planning = Instant::now();
     let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
-    let plan = match task::plan(&scene, &bindings, &dfa, &args.budgets.plan(args.search)) {
-        Ok(plan) => plan,
-        Err(error @ task::Error::NoPlan { .. }) => {
-            eprintln!("error: {}: {error}", task.path.display());
-            return Ok(ExitCode::from(EXIT_BAD_INPUT));
-        }
-        Err(error) => return Err(error.into()),
-    };
+    let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
     let planning_s = planning.elapsed().as_secs_f64();
     task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
     let mut options = EpisodeOptions::for_scene(&scene);
@@ -943,14 +940,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
 
     let (model, arm) = episode::load_robot(&scene)?;
     let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
-    let plan = match task::plan(&scene, &bindings, &dfa, &args.budgets.plan(args.search)) {
-        Ok(plan) => plan,
-        Err(error @ task::Error::NoPlan { .. }) => {
-            eprintln!("error: {}: {error}", task.path.display());
-            return Ok(ExitCode::from(EXIT_BAD_INPUT));
-        }
-        Err(error) => return Err(error.into()),
-    };
+    let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
     let mut base = EpisodeOptions::for_scene(&scene);
     base.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
     base.clock = Some(Instant::now);
@@ -986,7 +976,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
             bar.set_message(format!("{k}/{n} succeeded ({:.1} %)", 100.0 * k as f64 / n as f64));
         }
     };
-    let threads = args.threads.unwrap_or_else(rayon_threads);
+    let threads = args.threads.unwrap_or_else(default_threads);
     let started = Instant::now();
     let lines = batch::run(&setup, &plan, &base, &config, Some(threads), &on_episode)?;
     let wall = started.elapsed().as_secs_f64();
@@ -1004,19 +994,14 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     let mut recordings = Vec::new();
     for line in lines.iter().filter(|l| !l.success) {
         let path = out.join("failed").join(format!("episode-{}.rrd", line.index));
-        let draw = batch::draw(&scene, &plan, &config.randomize, line.seed);
-        let options = batch::episode_options(&scene, &base, &draw);
         let info = run_info(&task, &scene, &dfa, Some(line.seed));
         let mut recorder = ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, &info, Default::default())?;
         recorder.set_plan(&scene, &plan);
-        let again = episode::run(&setup, &plan, &options, &mut recorder)?;
+        let again =
+            batch::run_episode(&setup, &plan, &base, &config.randomize, line.index, config.seed, &mut recorder)?;
         recordings.push(recorder.finish()?);
-        let same = again.success == line.success
-            && again
-                .final_objects
-                .iter()
-                .all(|o| line.final_objects.get(&o.name).is_some_and(|f| f.position == o.position));
-        if !same {
+        let timeless = |l: &batch::EpisodeLine| batch::EpisodeLine { wall_time_s: None, ..l.clone() };
+        if timeless(&again) != timeless(line) {
             eprintln!(
                 "warning: episode {} ran differently with the recorder; its recording may not show the failure",
                 line.index
@@ -1032,8 +1017,8 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     Ok(if summary.successes == summary.episodes { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) })
 }
 
-/// Rayon's default: one worker per core.
-fn rayon_threads() -> usize {
+/// One worker per core, as rayon would.
+fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 

@@ -6,6 +6,7 @@ pub mod batch;
 pub mod control;
 mod convert;
 pub mod episode;
+mod files;
 pub mod ltl;
 pub mod record;
 pub mod robot;

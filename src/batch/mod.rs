@@ -28,7 +28,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::episode::{
-    self, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference, NoObserver, ObjectVariation, Setup,
+    self, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference, NoObserver, ObjectVariation, Observer,
+    Setup,
 };
 use crate::scene::{RandomizeParams, Scene};
 use crate::task::Plan;
@@ -256,7 +257,7 @@ pub fn draw(scene: &Scene, plan: &Plan, randomize: &RandomizeParams, seed: u64) 
 }
 
 /// The episode options of a drawn episode: `base` with the draw's variation and interference added.
-pub fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> EpisodeOptions {
+fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> EpisodeOptions {
     let mut options = base.clone();
     options.variation = scene
         .objects()
@@ -291,20 +292,22 @@ fn placement_errors(scene: &Scene, report: &EpisodeReport) -> BTreeMap<String, f
         .collect()
 }
 
-/// One episode of a batch: drawn, run, reduced to its line.
-pub fn run_episode(
+/// One episode of a batch: drawn, run, reduced to its line (the same line for the same index and seed).
+/// `observer` watches it: none in a batch, the recorder when the binary runs a failed episode again.
+pub fn run_episode<O: Observer>(
     setup: &Setup,
     plan: &Plan,
     base: &EpisodeOptions,
     randomize: &RandomizeParams,
     index: usize,
     seed: u64,
+    observer: &mut O,
 ) -> Result<EpisodeLine, episode::Error> {
     let seed = episode_seed(seed, index);
     let draw = draw(setup.scene, plan, randomize, seed);
     let options = episode_options(setup.scene, base, &draw);
     let started = base.clock.map(|now| now());
-    let report = episode::run(setup, plan, &options, &mut NoObserver)?;
+    let report = episode::run(setup, plan, &options, observer)?;
     let wall_time_s = started.zip(base.clock).map(|(t, now)| (now() - t).as_secs_f64());
     Ok(EpisodeLine {
         index,
@@ -350,7 +353,7 @@ pub fn run(
         indices
             .par_iter()
             .map(|&i| {
-                let line = run_episode(setup, plan, base, &config.randomize, i, config.seed)?;
+                let line = run_episode(setup, plan, base, &config.randomize, i, config.seed, &mut NoObserver)?;
                 progress(&line);
                 Ok(line)
             })
@@ -397,14 +400,10 @@ pub fn summarize(
 const EPISODES_FILE: &str = "episodes.jsonl";
 const SUMMARY_FILE: &str = "summary.json";
 
-/// Writes `file` in `dir` whole or not at all (a temporary file renamed into place).
+/// Writes `file` in `dir` whole or not at all.
 fn write_whole(dir: &Path, file: &str, text: &str) -> Result<(), Error> {
     let path = dir.join(file);
-    let partial = dir.join(format!("{file}.partial"));
-    std::fs::write(&partial, text).and_then(|()| std::fs::rename(&partial, &path)).map_err(|source| {
-        let _ = std::fs::remove_file(&partial);
-        Error::Write { path, source }
-    })
+    crate::files::write_whole(&path, text).map_err(|source| Error::Write { path, source })
 }
 
 /// Writes `episodes.jsonl` (one line per episode, in episode order) and `summary.json` into `dir` (created).

@@ -71,12 +71,7 @@ impl Golden {
     /// Writes the golden as pretty JSON, whole or not at all (a temporary file renamed into place).
     pub fn save(&self, path: &Path) -> Result<(), Error> {
         let text = serde_json::to_string_pretty(self).expect("a golden serialises") + "\n";
-        let partial = path.with_extension("json.partial");
-        let write = |p: &Path| std::fs::write(p, &text);
-        write(&partial).and_then(|()| std::fs::rename(&partial, path)).map_err(|source| {
-            let _ = std::fs::remove_file(&partial);
-            Error::Write { path: path.to_owned(), source }
-        })
+        crate::files::write_whole(path, &text).map_err(|source| Error::Write { path: path.to_owned(), source })
     }
 
     /// Every golden object compared with the run, then every object of the run the golden lacks (never `ok`);

@@ -34,6 +34,7 @@ mod blueprint;
 pub use blueprint::{Eye, eye};
 
 use crate::episode::{Event, Frame, Observer};
+use crate::files::partial_path;
 use crate::robot::{Arm, KinematicsData, RobotModel, Shape};
 use crate::scene::{Colour, Scene};
 use crate::sim::Observation;
@@ -204,12 +205,6 @@ pub fn check_writable(out: &Path) -> Result<(), Error> {
     let probe = partial_path(out);
     std::fs::File::create(&probe).map_err(unwritable)?;
     std::fs::remove_file(&probe).map_err(unwritable)
-}
-
-fn partial_path(out: &Path) -> PathBuf {
-    let mut name = out.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(".partial");
-    out.with_file_name(name)
 }
 
 impl Recorder {

@@ -175,11 +175,6 @@ impl<'a> Abstraction<'a> {
         self.spots[o.index()].map(|(s, _)| s)
     }
 
-    /// Every object's spot, by object id.
-    pub fn spots(&self) -> Vec<Option<Spot>> {
-        self.spots.iter().map(|s| s.map(|(s, _)| s)).collect()
-    }
-
     /// `MOVE` at `Transit` with an empty gripper, every object in its start region.
     pub fn start(&self) -> AbstractNode {
         let starts: Vec<Location> = self.scene.objects().iter().map(|o| Location::Region(o.start)).collect();
@@ -323,11 +318,7 @@ impl<'a> Abstraction<'a> {
 
     /// Size of the whole reachable abstraction (a breadth-first search from the start node).
     pub fn reachable_node_count(&self) -> usize {
-        self.reachable_from(self.start())
-    }
-
-    /// Number of nodes reachable from `start` (a breadth-first search).
-    pub fn reachable_from(&self, start: AbstractNode) -> usize {
+        let start = self.start();
         let mut seen = std::collections::HashSet::from([self.encode(&start)]);
         let mut queue = vec![start];
         let mut successors = Vec::new();
