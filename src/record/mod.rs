@@ -294,6 +294,12 @@ impl Recorder {
             0 => md.push_str(&format!("### Plan (cost {total:.3})\n\n")),
             n => md.push_str(&format!("### Plan after replan {n} (cost {total:.3})\n\n")),
         }
+        // The current action above the table too: a long plan's table scrolls, this line does not.
+        if let Some((text, _)) =
+            current.and_then(|c| c.checked_sub(self.plan_first_action)).and_then(|i| self.plan.get(i))
+        {
+            md.push_str(&format!("**Now: ▶ action {}, {text}**\n\n", current.unwrap_or(0) + 1));
+        }
         md.push_str("| # | action | cost |\n|---|---|---|\n");
         for (i, (text, cost)) in self.plan.iter().enumerate() {
             let number = self.plan_first_action + i + 1;
