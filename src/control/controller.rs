@@ -133,11 +133,6 @@ fn link_jacobian(
     (point, buffer.fixed_rows::<3>(0).into_owned(), buffer.fixed_rows::<3>(3).into_owned())
 }
 
-/// Radius of the arm's links around the points at their joint origins (m).
-const LINK_RADIUS: f64 = 0.045;
-/// Radius of a fingertip (m).
-const FINGERTIP_RADIUS: f64 = 0.008;
-
 impl<'a> Controller<'a> {
     pub fn new(model: &'a RobotModel, arm: &'a Arm, scene: &Scene) -> Result<Controller<'a>, Error> {
         if arm.joints.len() < 3 {
@@ -165,14 +160,14 @@ impl<'a> Controller<'a> {
             })
             .collect();
         let mut points = vec![ControlPoint { link: arm.tool, radius: 0.0, near_objects: true }];
-        points.extend(arm.fingertips.iter().map(|&link| ControlPoint {
+        points.extend(arm.fingertips().map(|link| ControlPoint {
             link,
-            radius: FINGERTIP_RADIUS,
+            radius: scene.robot.fingertip_radius,
             near_objects: true,
         }));
         points.extend(arm.joints[2..].iter().map(|&j| ControlPoint {
             link: model.joint(j).child,
-            radius: LINK_RADIUS,
+            radius: scene.robot.link_radius,
             near_objects: false,
         }));
         Ok(Controller {
@@ -228,8 +223,8 @@ impl<'a> Controller<'a> {
         let (tool, tool_jt, tool_jr) =
             link_jacobian(self.model, &self.arm.joints, data, self.arm.tool, &mut self.jacobian);
         let rotation = data.world_from_link(self.arm.tool).rotation;
-        let approach = rotation * Vector3::z();
-        let closing = rotation * Vector3::x();
+        let approach = rotation * self.arm.gripper.approach.into_inner();
+        let closing = rotation * self.arm.gripper.closing.into_inner();
         let mut task_j: Vec<(f64, RowDVector<f64>, f64)> = Vec::with_capacity(5);
         task_j.push((1.0, tool_jt.row(2).into_owned(), tool.z - target.height));
         let tilt_jacobian = -approach.cross_matrix() * &tool_jr;

@@ -34,8 +34,8 @@
 //! `slack_weight`, 100) so that a blocked approach (an obstacle in the way, the speed limits) never makes the QP
 //! infeasible; the safety rows stay hard.
 //!
-//! **Constraint rows.** Points: the tool point, the three fingertips (8 mm radius), and the origins of the links
-//! after joints 3–6 (45 mm radius). Each keeps `table_clearance` above the table and `safe_distance` from the walls'
+//! **Constraint rows.** Points: the tool point, the fingertips (the scene's `robot.fingertip_radius`, 8 mm for the
+//! JACO), and the origins of the links after joints 3–6 (`robot.link_radius`, 45 mm). Each keeps `table_clearance` above the table and `safe_distance` from the walls'
 //! facing planes ([`primitives::Plane`]); the tool and fingertips also stay `safe_distance` outside each obstacle's
 //! vertical cylinder ([`primitives::Line`], squared distance) while below its cutting plane, the row being absent
 //! above it. A held cuboid widens the tool's cylinders by its half diagonal. Rows that no velocity within the speed

@@ -18,10 +18,13 @@
 //! [`Episode`] owns the world, the controller, the held object, the monitor and the statistics; it executes one
 //! action at a time ([`Episode::execute`]) and says where the world stands ([`Episode::observed_state`]). [`run`]
 //! is the loop above. The observed abstract state comes from [`observe`]; the monitor is [`monitor`].
-//! Grasp phases close the gripper and then attach the cuboid if it lies between the fingers; place phases release
-//! it and open. Outcomes are values in the [`EpisodeReport`] (typed [`Failure`]s); errors are reserved for bad
+//! Grasp phases close the gripper and then attach the cuboid if fingers on both sides touch it (the simulator's
+//! rule); place phases release it and open. What the hand touched is watched every tick ([`contacts`]): a cuboid
+//! no action moved that is knocked more than [`EpisodeOptions::knock_limit`] ends the episode
+//! ([`Failure::Knocked`]). Outcomes are values in the [`EpisodeReport`] (typed [`Failure`]s); errors are reserved for bad
 //! input. With [`Replanning::Off`] the episode runs its first plan open loop, as the paper does.
 
+pub mod contacts;
 pub mod golden;
 mod interference;
 pub mod monitor;
@@ -30,6 +33,7 @@ mod report;
 
 use std::time::Instant;
 
+pub use contacts::ContactReport;
 pub use golden::{Golden, GoldenObject, PlacementCheck};
 pub use interference::{Disturbance, Foresight, Interference, check_all};
 pub use monitor::Monitor;
@@ -41,10 +45,11 @@ pub use report::{
 use crate::control::skills::{self, Held, Phase, SkillOptions, WorldView};
 use crate::control::{Controller, QpStatus, Target, Tick};
 use crate::ltl::{Dfa, StateId};
-use crate::robot::{self, Arm, KinematicsData, RobotModel};
+use crate::robot::{self, Arm, FingerNames, GripperNames, KinematicsData, RobotModel, Sides};
 use crate::scene::{ObjectId, ObjectPose, Scene, TaskBindings};
 use crate::sim::{GraspOutcome, GripperCommand, Observation, SimOptions, SimWorld};
 use crate::task::{self, Action, Labeller, Location, Plan, PlanOptions, Search, Start};
+use contacts::ContactWatch;
 
 /// Errors of setting an episode up (bad input); what happens during the run is in the report.
 #[derive(Debug, thiserror::Error)]
@@ -63,24 +68,33 @@ pub enum Error {
     Robot(#[from] crate::robot::Error),
 }
 
-/// The scene's robot: its model from the URDF the scene names, and the arm with the scene's tool and fingertip
-/// frames. Done once per process; every episode shares both.
-/// Refuses a tool frame with no moving joint above it, and a home configuration that is not one value per arm
-/// joint within that joint's limits.
+/// The scene's robot: its model from the URDF the scene names, and the arm with the scene's tool frame and
+/// gripper. Done once per process; every episode shares both.
+/// Refuses a tool frame with no moving joint above it, a home configuration that is not one value per arm joint
+/// within that joint's limits, and a gripper that does not fit the model ([`Arm::new`]), naming the scene key.
 pub fn load_robot(scene: &Scene) -> Result<(RobotModel, Arm), Error> {
     robot_for(scene, RobotModel::from_urdf(&scene.robot.urdf)?)
 }
 
 /// [`load_robot`] with the model already read (e.g. from a URDF built into the binary).
 pub fn robot_for(scene: &Scene, model: RobotModel) -> Result<(RobotModel, Arm), Error> {
-    let tips: Vec<&str> = scene.robot.fingertip_frames.iter().map(String::as_str).collect();
-    let arm = Arm::new(&model, &scene.robot.tool_frame, &tips)?;
+    let g = &scene.robot.gripper;
+    let names = GripperNames {
+        fingers: g.fingers.iter().map(|f| FingerNames { joints: &f.joints, tip: &f.tip }).collect(),
+        open: &g.open,
+        closed: &g.closed,
+        speed: g.speed,
+        approach_axis: g.approach_axis,
+        closing_axis: g.closing_axis,
+    };
     let bad = |key: &str, message: String| {
         Error::Robot(crate::robot::Error::Invalid { path: scene.path.clone(), message: format!("`{key}`: {message}") })
     };
-    if arm.joints.is_empty() {
-        return Err(bad("robot.tool_frame", format!("`{}` has no moving joint above it", scene.robot.tool_frame)));
-    }
+    let arm = match Arm::new(&model, &scene.robot.tool_frame, &names) {
+        Ok(arm) => arm,
+        Err(crate::robot::Error::Arm(e)) => return Err(bad(e.key, e.message)),
+        Err(e) => return Err(e.into()),
+    };
     let home = &scene.robot.home;
     if home.len() != arm.joints.len() {
         let message = format!(
@@ -137,6 +151,9 @@ pub struct EpisodeOptions {
     pub hand_clearance: f64,
     /// Default `On { limit: 8 }`.
     pub replanning: Replanning,
+    /// A cuboid no action moved that moves farther than this fails the episode ([`Failure::Knocked`]) (m).
+    /// Default 0.01.
+    pub knock_limit: f64,
     /// The search of replans. Default A* (the same cost as Dijkstra, a fraction of the nodes).
     pub search: Search,
     /// A monotonic clock for measuring replanning time; the library reads no clock of its own. Default none
@@ -161,6 +178,7 @@ impl EpisodeOptions {
             variation: Vec::new(),
             hand_clearance: 0.1,
             replanning: Replanning::On { limit: 8 },
+            knock_limit: 0.01,
             search: Search::AStar,
             clock: None,
             stop: None,
@@ -193,20 +211,66 @@ pub struct Setup<'a> {
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum Event {
-    ActionStarted { index: usize, text: String },
-    ActionFinished { index: usize, text: String, duration_s: f64 },
-    PhaseStarted { index: usize, phase: Phase },
-    Grasped { object: String },
-    GraspFailed { object: String, offset: [f64; 3] },
-    GraspRetried { object: String },
-    Released { object: String },
-    ObjectLost { object: String },
-    Interfered { index: usize, text: String },
-    InterferenceSkipped { index: usize, text: String, reason: String },
-    Monitor { dfa_state: StateId, accepting: bool, labels: Vec<String> },
+    ActionStarted {
+        index: usize,
+        text: String,
+    },
+    ActionFinished {
+        index: usize,
+        text: String,
+        duration_s: f64,
+    },
+    PhaseStarted {
+        index: usize,
+        phase: Phase,
+    },
+    Grasped {
+        object: String,
+    },
+    GraspFailed {
+        object: String,
+        untouched: Sides,
+        offset: [f64; 3],
+    },
+    /// The hand or the held cuboid began touching a cuboid the action is not about.
+    Touched {
+        index: usize,
+        part: String,
+        object: String,
+    },
+    GraspRetried {
+        object: String,
+    },
+    Released {
+        object: String,
+    },
+    ObjectLost {
+        object: String,
+    },
+    Interfered {
+        index: usize,
+        text: String,
+    },
+    InterferenceSkipped {
+        index: usize,
+        text: String,
+        reason: String,
+    },
+    Monitor {
+        dfa_state: StateId,
+        accepting: bool,
+        labels: Vec<String>,
+    },
     Replanned(Replan),
-    TimedOut { index: usize, text: String, phase: Phase },
-    Failed { kind: &'static str, text: String },
+    TimedOut {
+        index: usize,
+        text: String,
+        phase: Phase,
+    },
+    Failed {
+        kind: &'static str,
+        text: String,
+    },
 }
 
 /// One control tick, as observers see it.
@@ -218,6 +282,8 @@ pub struct Frame<'a> {
     pub tick: &'a Tick,
     pub action: usize,
     pub phase: Phase,
+    /// The largest displacement of a cuboid no action moved, now (m).
+    pub knock: f64,
 }
 
 /// Watches an episode: the recorder, or a test collector.
@@ -243,10 +309,16 @@ pub enum ActionOutcome {
     TimedOut {
         phase: Phase,
     },
-    /// The cuboid was not between the fingers; `offset` is its centre in the tool frame (m).
+    /// No finger on the `untouched` sides touched the cuboid; `offset` is its centre in the tool frame (m).
     GraspMissed {
         object: ObjectId,
+        untouched: Sides,
         offset: [f64; 3],
+    },
+    /// A cuboid no action moved was knocked farther than the limit (m).
+    Knocked {
+        object: ObjectId,
+        displacement: f64,
     },
     /// The held cuboid left the gripper.
     ObjectLost {
@@ -273,6 +345,7 @@ enum Slip {
 
 enum PhaseEnd {
     Done,
+    Knocked(ObjectId, f64),
     TimedOut,
     Lost(ObjectId),
     Interrupted,
@@ -305,6 +378,24 @@ pub struct Episode<'a, O: Observer> {
     interferences: Vec<InterferenceRecord>,
     /// Per disturbance of the options: applied or skipped already.
     disturbances_settled: Vec<bool>,
+    watch: ContactWatch,
+}
+
+/// The cuboids `action` may move ([`contacts`]): the one it grasps, carries or places, or the one lying where a
+/// move goes (observed in `now`).
+fn about(scene: &Scene, action: &Action, now: &Observation) -> Vec<ObjectId> {
+    match *action {
+        Action::Grasp { object, .. } | Action::Place { object, .. } | Action::Carry { object, .. } => vec![object],
+        Action::Move { to: Location::Spot(o) } => vec![o],
+        Action::Move { to: Location::Region(r) } => scene
+            .object_ids()
+            .filter(|o| {
+                let p = now.objects[o.index()].position;
+                scene.region(r).contains_xy([p[0], p[1]])
+            })
+            .collect(),
+        Action::Move { to: Location::Transit } => Vec::new(),
+    }
 }
 
 /// The location an action leaves the hand at.
@@ -338,6 +429,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         }
         let mut kinematics = KinematicsData::new(setup.model);
         kinematics.world_from_root = robot::mount_pose(setup.scene.robot.base, setup.scene.robot.yaw);
+        let watch = ContactWatch::new(&sim.observe(), options.knock_limit);
         Ok(Episode {
             setup,
             options,
@@ -354,6 +446,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             actions: Vec::new(),
             interferences: Vec::new(),
             disturbances_settled: vec![false; options.disturbances.len()],
+            watch,
         })
     }
 
@@ -406,9 +499,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         // The hand reaches deepest either as it is or with the fingers closed: descend no lower than both allow,
         // so that closing the fingers (which the QP does not steer) keeps the fingertips off the table.
         let mut closed = obs.q.clone();
-        for (i, j) in arm.gripper_joints.iter().enumerate() {
-            closed[model.joint(*j).coordinate.expect("gripper joints move")] = self.options.sim.finger_closed[i % 2];
-        }
+        arm.set_fingers(model, &mut closed, &arm.gripper.closed);
         robot::forward_kinematics(model, &mut self.kinematics, &closed);
         let closed_depth = self.controller.hand_depth(&self.kinematics);
         robot::forward_kinematics(model, &mut self.kinematics, &obs.q);
@@ -429,6 +520,13 @@ impl<'a, O: Observer> Episode<'a, O> {
         for _ in 0..self.substeps {
             self.sim.step();
         }
+        let after = self.sim.observe();
+        let scene = self.setup.scene;
+        let name = |o: ObjectId| scene.object(o).name.clone();
+        for touch in self.watch.observe(&after, name) {
+            let part = contacts::part_name(touch.part, name);
+            self.event(&Event::Touched { index: number, part, object: name(touch.object) });
+        }
         let s = &mut self.stats;
         s.min_clearance = s.min_clearance.min(tick.min_clearance);
         s.qp.ticks += 1;
@@ -448,6 +546,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             tick: &tick,
             action: number,
             phase,
+            knock: self.watch.current_knock(),
         };
         self.observer.on_tick(&frame);
         (target, tick, obs)
@@ -488,6 +587,9 @@ impl<'a, O: Observer> Episode<'a, O> {
                     self.settle_disturbance(i, None);
                     self.sim.release();
                 }
+            }
+            if let Some((object, displacement)) = self.watch.knocked() {
+                return PhaseEnd::Knocked(object, displacement);
             }
             if skills::phase_done(phase, &tick, self.setup.scene, &self.options.skills, obs.gripper_settled) {
                 return PhaseEnd::Done;
@@ -595,6 +697,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             let skipped = match d.interference {
                 Interference::Nudge { object, delta } => {
                     self.sim.nudge(object, delta);
+                    self.watch.rebase(object, &self.sim.observe());
                     None
                 }
                 Interference::Move { object, region } => {
@@ -606,6 +709,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                             let c = scene.region(region).centre;
                             let pose = ObjectPose { position: [c[0], c[1], scene.resting_height(object)], yaw: 0.0 };
                             self.sim.set_object_pose(object, pose);
+                            self.watch.rebase(object, &self.sim.observe());
                             None
                         }
                         Err(reason) => Some(reason),
@@ -633,6 +737,8 @@ impl<'a, O: Observer> Episode<'a, O> {
         self.interfere();
         let text = action.describe(self.setup.scene);
         self.event(&Event::ActionStarted { index: number, text: text.clone() });
+        let now = self.sim.observe();
+        self.watch.start_action(about(self.setup.scene, action, &now), &now);
         let started = self.sim.time();
         let drop = (0..self.options.disturbances.len()).find(|&i| {
             let d = self.options.disturbances[i];
@@ -689,9 +795,10 @@ impl<'a, O: Observer> Episode<'a, O> {
         let text = action.describe(self.setup.scene);
         self.end_effector = match outcome {
             ActionOutcome::Finished | ActionOutcome::GraspMissed { .. } => destination(action),
-            ActionOutcome::ObjectLost { .. } | ActionOutcome::TimedOut { .. } | ActionOutcome::Interrupted => {
-                Location::Transit
-            }
+            ActionOutcome::ObjectLost { .. }
+            | ActionOutcome::TimedOut { .. }
+            | ActionOutcome::Interrupted
+            | ActionOutcome::Knocked { .. } => Location::Transit,
         };
         if outcome == ActionOutcome::Finished {
             let duration_s = self.actions[number].duration_s;
@@ -718,6 +825,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                     return ActionOutcome::TimedOut { phase };
                 }
                 PhaseEnd::Interrupted => return ActionOutcome::Interrupted,
+                PhaseEnd::Knocked(object, displacement) => return ActionOutcome::Knocked { object, displacement },
                 PhaseEnd::Lost(object) => {
                     // Open, ready for a fresh grasp.
                     self.held = None;
@@ -733,10 +841,10 @@ impl<'a, O: Observer> Episode<'a, O> {
                         self.held = Some(Held { object, tool_above_bottom });
                         self.event(&Event::Grasped { object: scene.object(object).name.clone() });
                     }
-                    GraspOutcome::NotBetweenFingers { offset } => {
+                    GraspOutcome::NoContact { sides, offset } => {
                         let name = scene.object(object).name.clone();
-                        self.event(&Event::GraspFailed { object: name, offset });
-                        return ActionOutcome::GraspMissed { object, offset };
+                        self.event(&Event::GraspFailed { object: name, untouched: sides, offset });
+                        return ActionOutcome::GraspMissed { object, untouched: sides, offset };
                     }
                 },
                 (Phase::OpenGripper, Action::Place { object, .. }) => {
@@ -855,6 +963,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             dfa_states: self.monitor.states().iter().map(|z| z.0).collect(),
             final_objects,
             min_constraint_distance_m: self.stats.min_clearance,
+            contacts: self.watch.report().clone(),
             qp,
             sim_time_s: self.sim.time(),
         }
@@ -868,6 +977,7 @@ fn outcome_kind(outcome: &ActionOutcome) -> Outcome {
         ActionOutcome::GraspMissed { .. } => Outcome::GraspMissed,
         ActionOutcome::ObjectLost { .. } => Outcome::ObjectLost,
         ActionOutcome::Interrupted => Outcome::Interrupted,
+        ActionOutcome::Knocked { .. } => Outcome::Knocked,
     }
 }
 
@@ -879,8 +989,11 @@ fn failure_of(scene: &Scene, number: usize, action: &Action, outcome: ActionOutc
     match outcome {
         ActionOutcome::Finished => None,
         ActionOutcome::TimedOut { phase } => Some(Failure::TimedOut { action, text, phase }),
-        ActionOutcome::GraspMissed { object, offset } => {
-            Some(Failure::GraspMissed { action, text, object: name(object), offset })
+        ActionOutcome::GraspMissed { object, untouched, offset } => {
+            Some(Failure::GraspMissed { action, text, object: name(object), untouched, offset })
+        }
+        ActionOutcome::Knocked { object, displacement } => {
+            Some(Failure::Knocked { action, text, object: name(object), displacement_m: displacement })
         }
         ActionOutcome::ObjectLost { object } => Some(Failure::ObjectLost { action, text, object: name(object) }),
         ActionOutcome::Interrupted => Some(Failure::Interrupted { action }),
@@ -957,7 +1070,7 @@ pub fn run<O: Observer>(
             outcome = episode.retry_grasp(&planned.action);
         }
         let stop = match outcome {
-            ActionOutcome::TimedOut { .. } | ActionOutcome::Interrupted => true,
+            ActionOutcome::TimedOut { .. } | ActionOutcome::Interrupted | ActionOutcome::Knocked { .. } => true,
             ActionOutcome::Finished => false,
             _ => options.replanning == Replanning::Off,
         };
@@ -965,6 +1078,9 @@ pub fn run<O: Observer>(
             break failure_of(scene, number, &planned.action, outcome);
         }
         episode.settle(number);
+        if let Some((object, displacement)) = episode.watch.knocked() {
+            break failure_of(scene, number, &planned.action, ActionOutcome::Knocked { object, displacement });
+        }
         let covered = if outcome == ActionOutcome::Finished { planned.to - planned.from } else { 1 };
         episode.read(covered);
         let (observed, z) = episode.observed_state();

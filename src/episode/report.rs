@@ -1,6 +1,8 @@
 //! What an episode did: the report, its typed failures and its replans.
 
+use super::contacts::ContactReport;
 use crate::control::skills::Phase;
+use crate::robot::Sides;
 
 /// Why an episode failed. Serialised with a machine-readable `kind` beside the sentence (`text`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, thiserror::Error)]
@@ -9,10 +11,15 @@ pub enum Failure {
     #[error("action {action} ({text}) timed out in its {phase:?} phase")]
     TimedOut { action: usize, text: String, phase: Phase },
     #[error(
-        "action {action} ({text}): the grasp missed, {object} is not between the fingers (offset {:.3}, {:.3}, {:.3} m in the tool frame)",
-        offset[0], offset[1], offset[2]
+        "action {action} ({text}): the grasp missed, no finger on {} touched the {object} (its centre at {:.3}, {:.3}, {:.3} m in the tool frame)",
+        untouched.describe(), offset[0], offset[1], offset[2]
     )]
-    GraspMissed { action: usize, text: String, object: String, offset: [f64; 3] },
+    GraspMissed { action: usize, text: String, object: String, untouched: Sides, offset: [f64; 3] },
+    #[error(
+        "action {action} ({text}): the {object} was knocked {:.1} mm though no action moved it",
+        displacement_m * 1000.0
+    )]
+    Knocked { action: usize, text: String, object: String, displacement_m: f64 },
     #[error("action {action} ({text}): {object} slipped from the gripper")]
     ObjectLost { action: usize, text: String, object: String },
     #[error("the task can no longer be met: {reason}")]
@@ -34,6 +41,7 @@ impl Failure {
             Failure::TimedOut { .. } => "timed_out",
             Failure::GraspMissed { .. } => "grasp_missed",
             Failure::ObjectLost { .. } => "object_lost",
+            Failure::Knocked { .. } => "knocked",
             Failure::TaskUnsatisfiable { .. } => "task_unsatisfiable",
             Failure::NoPlan { .. } => "no_plan",
             Failure::ReplanLimit { .. } => "replan_limit",
@@ -125,6 +133,7 @@ pub enum Outcome {
     GraspMissed,
     ObjectLost,
     Interrupted,
+    Knocked,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -179,6 +188,8 @@ pub struct EpisodeReport {
     pub final_objects: Vec<FinalObject>,
     /// Smallest safety clearance over the run (m).
     pub min_constraint_distance_m: f64,
+    /// What the hand touched ([`super::contacts`]).
+    pub contacts: ContactReport,
     pub qp: QpStats,
     pub sim_time_s: f64,
 }

@@ -125,6 +125,8 @@ pub fn send(recording: &RecordingStream, application_id: &str, scene: &Scene) ->
     for (i, (name, origin)) in plots.into_iter().enumerate() {
         tabs.push(log_view(&stream, 3 + i as u8, &View { class: "TimeSeries", name, origin })?);
     }
+    let contacts = View { class: "TimeSeries", name: "contacts (mm)", origin: paths::CONTACTS };
+    tabs.insert(1, log_view(&stream, 11, &contacts)?);
     tabs.insert(0, log_view(&stream, 7, &View { class: "TextLog", name: "log", origin: paths::LOG })?);
     let (tabs, _) = log_container(&stream, 8, ContainerKind::Tabs, &tabs, None)?;
     let right = [plan, progress, tabs];

@@ -12,6 +12,7 @@
 //! | `world/tool` | the tool point per frame; `world/tool_path/<action>` the path of each finished action |
 //! | `world/constraints/region`, `world/constraints/cylinders` | the active region planes and obstacle cylinders |
 //! | `plots/height_error`, `plots/min_clearance`, `plots/qp_solver_us`, `plots/joint_velocity/<j>` | scalars |
+//! | `plots/contacts/penetration_mm`, `plots/contacts/knock_mm`, `plots/contacts/grasp_slip_mm` | scalars (mm): deepest hand contact, largest knock of a cuboid no action moved, held cuboid's slip |
 //! | `log` | plan steps and events (grasp, release, monitor state, interference, replans, failures), also on the `event` sequence timeline |
 //!
 //! The recording carries a blueprint: the viewer opens on the 3D view beside the plots and the log.
@@ -53,6 +54,14 @@ pub mod paths {
     pub const HEIGHT_ERROR: &str = "plots/height_error";
     pub const MIN_CLEARANCE: &str = "plots/min_clearance";
     pub const QP_SOLVER_US: &str = "plots/qp_solver_us";
+    /// The contact plots: penetration, knock and grasp slip, all in mm.
+    pub const CONTACTS: &str = "plots/contacts";
+    /// Deepest interpenetration of the hand or the held cuboid with another body, this frame (mm).
+    pub const PENETRATION: &str = "plots/contacts/penetration_mm";
+    /// Largest displacement of a cuboid no action moved, this frame (mm).
+    pub const KNOCK: &str = "plots/contacts/knock_mm";
+    /// How far the held cuboid has moved in the hand since its grasp (mm).
+    pub const GRASP_SLIP: &str = "plots/contacts/grasp_slip_mm";
     pub const JOINT_VELOCITY: &str = "plots/joint_velocity";
     pub const LOG: &str = "log";
     /// The task, the DFA and the plan (markdown), re-logged as each action starts and after each replan.
@@ -441,6 +450,10 @@ impl Recorder {
         s.log(paths::HEIGHT_ERROR, &Scalars::new([frame.tick.height_error]))?;
         s.log(paths::MIN_CLEARANCE, &Scalars::new([frame.tick.min_clearance]))?;
         s.log(paths::QP_SOLVER_US, &Scalars::new([frame.tick.solver_time_s * 1e6]))?;
+        let depth = frame.observation.touches.iter().map(|t| t.depth).fold(0.0, f64::max);
+        s.log(paths::PENETRATION, &Scalars::new([depth * 1000.0]))?;
+        s.log(paths::KNOCK, &Scalars::new([frame.knock * 1000.0]))?;
+        s.log(paths::GRASP_SLIP, &Scalars::new([frame.observation.held_slip * 1000.0]))?;
         for (name, v) in self.joint_names.iter().zip(&frame.tick.velocities) {
             s.log(format!("{}/{name}", paths::JOINT_VELOCITY), &Scalars::new([*v]))?;
         }
@@ -492,8 +505,15 @@ impl Observer for Recorder {
             }
             Event::PhaseStarted { index, phase } => format!("action {}: {phase:?}", index + 1),
             Event::Grasped { object } => format!("grasped {object}"),
-            Event::GraspFailed { object, offset } => {
-                format!("grasp failed: {object} is not between the fingers (offset {offset:?} m in the tool frame)")
+            Event::GraspFailed { object, untouched, offset } => format!(
+                "grasp failed: no finger on {} touched the {object} (its centre at [{:.3}, {:.3}, {:.3}] m in the tool frame)",
+                untouched.describe(),
+                offset[0],
+                offset[1],
+                offset[2]
+            ),
+            Event::Touched { index, part, object } => {
+                format!("action {}: the {part} touched the {object}, which the action is not about", index + 1)
             }
             Event::GraspRetried { object } => format!("retrying the grasp of {object} from a fresh approach"),
             Event::Released { object } => format!("released {object}"),
@@ -534,7 +554,8 @@ impl Observer for Recorder {
             Event::Replanned(_)
             | Event::Interfered { .. }
             | Event::InterferenceSkipped { .. }
-            | Event::GraspRetried { .. } => "WARN",
+            | Event::GraspRetried { .. }
+            | Event::Touched { .. } => "WARN",
             Event::PhaseStarted { .. } => "DEBUG",
             _ => "INFO",
         };

@@ -29,31 +29,279 @@ pub enum Error {
     Invalid { path: PathBuf, message: String },
     #[error("the robot has no link `{name}` (needed as {role})")]
     UnknownFrame { name: String, role: &'static str },
+    #[error(transparent)]
+    Arm(ArmError),
 }
 
-/// The part of the model the controller uses: the joints from the root to the tool (the arm), the tool frame, the
-/// fingertip frames, and the remaining movable joints (the gripper's).
+/// The part of the model the controller uses: the joints from the root to the tool (the arm), the tool frame, and
+/// the gripper (its fingers, their positions, the tool frame's axes).
 #[derive(Clone, Debug)]
 pub struct Arm {
     /// The arm's joints, root first; the controller's variables.
     pub joints: Vec<JointId>,
     pub tool: LinkId,
-    pub fingertips: Vec<LinkId>,
-    /// Every movable joint not on the arm.
-    pub gripper_joints: Vec<JointId>,
+    pub gripper: Gripper,
+}
+
+/// The side of the closing axis a finger's base lies on (in the tool frame, gripper open).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Positive,
+    Negative,
+}
+
+impl Side {
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Positive => "+closing-axis",
+            Side::Negative => "-closing-axis",
+        }
+    }
+}
+
+/// A set of sides of the closing axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Sides {
+    pub positive: bool,
+    pub negative: bool,
+}
+
+impl Sides {
+    pub fn contains(self, side: Side) -> bool {
+        match side {
+            Side::Positive => self.positive,
+            Side::Negative => self.negative,
+        }
+    }
+
+    pub fn insert(&mut self, side: Side) {
+        match side {
+            Side::Positive => self.positive = true,
+            Side::Negative => self.negative = true,
+        }
+    }
+
+    pub fn is_empty(self) -> bool {
+        !self.positive && !self.negative
+    }
+
+    /// The sides in the set, positive first.
+    pub fn iter(self) -> impl Iterator<Item = Side> {
+        [Side::Positive, Side::Negative].into_iter().filter(move |&s| self.contains(s))
+    }
+
+    /// "the +closing-axis side", "the -closing-axis side" or "either side".
+    pub fn describe(self) -> String {
+        match (self.positive, self.negative) {
+            (true, true) => "either side".into(),
+            (false, false) => "no side".into(),
+            _ => format!("the {} side", self.iter().next().expect("one side").name()),
+        }
+    }
+}
+
+impl serde::Serialize for Sides {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.iter())
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Finger {
+    /// From the palm outward.
+    pub joints: Vec<JointId>,
+    /// The links those joints move (each joint's child).
+    pub links: Vec<LinkId>,
+    pub tip: LinkId,
+    pub side: Side,
+}
+
+/// The hand as data (the scene's `[robot.gripper]`), checked against the model by [`Arm::new`].
+#[derive(Clone, Debug)]
+pub struct Gripper {
+    pub fingers: Vec<Finger>,
+    /// Open and closed position of each finger joint, from the palm outward (rad).
+    pub open: Vec<f64>,
+    pub closed: Vec<f64>,
+    /// Closing speed of the finger joints (rad/s).
+    pub speed: f64,
+    /// The tool frame's approach and closing axes (unit).
+    pub approach: nalgebra::Unit<nalgebra::Vector3<f64>>,
+    pub closing: nalgebra::Unit<nalgebra::Vector3<f64>>,
+}
+
+/// A finger by URDF names (as a scene gives it).
+#[derive(Clone, Copy, Debug)]
+pub struct FingerNames<'a> {
+    pub joints: &'a [String],
+    pub tip: &'a str,
+}
+
+/// A gripper by URDF names and numbers (as a scene gives it); [`Arm::new`] resolves and checks it.
+#[derive(Clone, Debug)]
+pub struct GripperNames<'a> {
+    pub fingers: Vec<FingerNames<'a>>,
+    pub open: &'a [f64],
+    pub closed: &'a [f64],
+    pub speed: f64,
+    pub approach_axis: [f64; 3],
+    pub closing_axis: [f64; 3],
+}
+
+/// Why a tool frame or gripper description does not fit the model: the scene key at fault and what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[error("`{key}`: {message}")]
+pub struct ArmError {
+    pub key: &'static str,
+    pub message: String,
 }
 
 impl Arm {
-    pub fn new(model: &RobotModel, tool: &str, fingertips: &[&str]) -> Result<Arm, Error> {
+    /// Resolves the tool frame and the gripper. Refuses (naming the scene key) a tool frame with no moving joint
+    /// above it, an unknown joint or link, a finger
+    /// joint that does not move or lies on the arm, a finger whose joints are not a chain ending above its tip, a
+    /// movable joint that belongs to no finger (a finger count that does not match the model), open or closed
+    /// positions outside a joint's limits, and a gripper without a finger on each side of the closing axis.
+    pub fn new(model: &RobotModel, tool: &str, gripper: &GripperNames) -> Result<Arm, Error> {
         let find = |name: &str, role| model.link_id(name).ok_or(Error::UnknownFrame { name: name.into(), role });
-        let tool = find(tool, "the tool frame")?;
-        let fingertips = fingertips.iter().map(|f| find(f, "a fingertip frame")).collect::<Result<Vec<_>, _>>()?;
-        let joints = model.chain(tool);
-        let gripper_joints = (0..model.joints().len() as u16)
-            .map(JointId)
-            .filter(|j| model.joint(*j).coordinate.is_some() && !joints.contains(j))
+        let tool_link = find(tool, "the tool frame")?;
+        let joints = model.chain(tool_link);
+        let bad = |key, message: String| Error::Arm(ArmError { key, message });
+        if joints.is_empty() {
+            return Err(bad("robot.tool_frame", format!("`{tool}` has no moving joint above it")));
+        }
+        let key = "robot.gripper.finger";
+        let mut fingers = Vec::new();
+        let mut claimed: Vec<JointId> = Vec::new();
+        for (i, names) in gripper.fingers.iter().enumerate() {
+            let tip = find(names.tip, "a fingertip frame")?;
+            let mut finger_joints = Vec::new();
+            for name in names.joints {
+                let j = model
+                    .joint_id(name)
+                    .ok_or_else(|| bad(key, format!("finger {}: the model has no joint `{name}`", i + 1)))?;
+                if model.joint(j).coordinate.is_none() {
+                    return Err(bad(key, format!("finger {}: joint `{name}` does not move", i + 1)));
+                }
+                if joints.contains(&j) {
+                    return Err(bad(key, format!("finger {}: joint `{name}` is on the arm up to `{tool}`", i + 1)));
+                }
+                if claimed.contains(&j) {
+                    return Err(bad(key, format!("finger {}: joint `{name}` belongs to two fingers", i + 1)));
+                }
+                if let Some(&previous) = finger_joints.last()
+                    && model.joint(j).parent != model.joint(previous).child
+                {
+                    return Err(bad(
+                        key,
+                        format!("finger {}: joint `{name}` does not follow the one before it", i + 1),
+                    ));
+                }
+                claimed.push(j);
+                finger_joints.push(j);
+            }
+            let Some(&last) = finger_joints.last() else {
+                return Err(bad(key, format!("finger {} lists no joints", i + 1)));
+            };
+            if !model.chain(tip).contains(&last) {
+                return Err(bad(key, format!("finger {}: `{}` is not moved by its joints", i + 1, names.tip)));
+            }
+            let links = finger_joints.iter().map(|&j| model.joint(j).child).collect();
+            fingers.push(Finger { joints: finger_joints, links, tip, side: Side::Positive });
+        }
+        let unclaimed: Vec<&str> = model
+            .joints()
+            .iter()
+            .enumerate()
+            .filter(|(j, joint)| {
+                let j = JointId(*j as u16);
+                joint.coordinate.is_some() && !joints.contains(&j) && !claimed.contains(&j)
+            })
+            .map(|(_, joint)| joint.name.as_str())
             .collect();
-        Ok(Arm { joints, tool, fingertips, gripper_joints })
+        if !unclaimed.is_empty() {
+            let message = format!(
+                "{} fingers are listed, but the model's joint(s) {} move and belong to no finger",
+                gripper.fingers.len(),
+                unclaimed.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+            );
+            return Err(bad(key, message));
+        }
+        for (positions, key) in [(gripper.open, "robot.gripper.open"), (gripper.closed, "robot.gripper.closed")] {
+            for finger in &fingers {
+                for (&j, &q) in finger.joints.iter().zip(positions) {
+                    let joint = model.joint(j);
+                    if let Some((lower, upper)) = joint.limits()
+                        && !(lower..=upper).contains(&q)
+                    {
+                        let message = format!("{q} lies outside joint `{}`'s limits {lower}..{upper}", joint.name);
+                        return Err(bad(key, message));
+                    }
+                }
+            }
+        }
+        let unit = |v: [f64; 3]| nalgebra::Unit::new_normalize(nalgebra::Vector3::from(v));
+        let (approach, closing) = (unit(gripper.approach_axis), unit(gripper.closing_axis));
+        // Sides: where each finger's base lies along the closing axis, gripper open.
+        let mut data = KinematicsData::new(model);
+        let mut q = vec![0.0; model.coordinate_count()];
+        for finger in &fingers {
+            for (&j, &p) in finger.joints.iter().zip(gripper.open) {
+                q[model.joint(j).coordinate.expect("checked to move")] = p;
+            }
+        }
+        forward_kinematics(model, &mut data, &q);
+        let tool_from_world = data.world_from_link(tool_link).inverse();
+        for (i, finger) in fingers.iter_mut().enumerate() {
+            let base = nalgebra::Point3::from(data.world_from_link(finger.links[0]).translation.vector);
+            let along = tool_from_world.transform_point(&base).coords.dot(&closing);
+            if along.abs() < 1e-3 {
+                let message = format!("finger {}'s base lies on the closing axis's normal plane: no side", i + 1);
+                return Err(bad("robot.gripper.closing_axis", message));
+            }
+            finger.side = if along > 0.0 { Side::Positive } else { Side::Negative };
+        }
+        for side in [Side::Positive, Side::Negative] {
+            if !fingers.iter().any(|f| f.side == side) {
+                let message = format!("no finger on the {} side: a grasp needs fingers facing each other", side.name());
+                return Err(bad(key, message));
+            }
+        }
+        Ok(Arm {
+            joints,
+            tool: tool_link,
+            gripper: Gripper {
+                fingers,
+                open: gripper.open.to_vec(),
+                closed: gripper.closed.to_vec(),
+                speed: gripper.speed,
+                approach,
+                closing,
+            },
+        })
+    }
+
+    /// The fingertip frames, one per finger.
+    pub fn fingertips(&self) -> impl Iterator<Item = LinkId> + '_ {
+        self.gripper.fingers.iter().map(|f| f.tip)
+    }
+
+    /// A full configuration: `arm` for the arm joints (in [`Arm::joints`] order), the fingers at `fingers`
+    /// (one position per finger joint, palm outward: [`Gripper::open`] or [`Gripper::closed`]).
+    pub fn configuration_with(&self, model: &RobotModel, arm: &[f64], fingers: &[f64]) -> Vec<f64> {
+        let mut q = self.configuration(model, arm);
+        self.set_fingers(model, &mut q, fingers);
+        q
+    }
+
+    /// Sets every finger's joints in the full configuration `q` to `positions` (palm outward).
+    pub fn set_fingers(&self, model: &RobotModel, q: &mut [f64], positions: &[f64]) {
+        for finger in &self.gripper.fingers {
+            for (&j, &p) in finger.joints.iter().zip(positions) {
+                q[model.joint(j).coordinate.expect("finger joints move")] = p;
+            }
+        }
     }
 
     /// A full configuration: `arm` for the arm joints (in [`Arm::joints`] order), zero for the others.

@@ -85,20 +85,51 @@ pub struct RobotFile {
     /// Horizontal distance from the base inside which the arm cannot work (its own body) (m). Default 0.15.
     #[serde(default = "default_min_reach")]
     pub min_reach: f64,
-    /// The URDF link that is the tool centre point. Default `j2n6s300_end_effector`.
-    #[serde(default = "default_tool_frame")]
+    /// The URDF link that is the tool centre point.
     pub tool_frame: String,
-    /// The URDF links at the fingertips. Default the JACO's three `j2n6s300_fingertip_N`.
-    #[serde(default = "default_fingertip_frames")]
-    pub fingertip_frames: Vec<String>,
+    /// Radius of the spheres the controller keeps around the origins of the wrist and forearm links (m).
+    pub link_radius: f64,
+    /// Radius of the sphere the controller keeps around each fingertip (m).
+    pub fingertip_radius: f64,
+    /// The hand: its fingers, their open and closed positions, the tool frame's axes.
+    pub gripper: GripperFile,
 }
 
-fn default_tool_frame() -> String {
-    "j2n6s300_end_effector".into()
+/// The gripper, as data: what the simulator and the controller need to know of the hand (`[robot.gripper]`).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperFile {
+    /// The tool frame's axis that points from the palm past the fingertips (the approach), `[x, y, z]`.
+    #[serde(deserialize_with = "exactly")]
+    pub approach_axis: [f64; 3],
+    /// The tool frame's axis along which the fingers close, `[x, y, z]`, perpendicular to the approach. Fingers
+    /// whose base lies on its positive side face those on its negative side.
+    #[serde(deserialize_with = "exactly")]
+    pub closing_axis: [f64; 3],
+    /// Open position of each finger joint, from the palm outward (rad).
+    pub open: Vec<f64>,
+    /// Closed position of each finger joint, from the palm outward (rad): where closing stops when nothing is
+    /// touched.
+    pub closed: Vec<f64>,
+    /// Closing speed of every finger joint (rad/s). Default 2.
+    #[serde(default = "default_finger_speed")]
+    pub speed: f64,
+    #[serde(rename = "finger")]
+    pub fingers: Vec<FingerFile>,
 }
 
-fn default_fingertip_frames() -> Vec<String> {
-    (1..=3).map(|i| format!("j2n6s300_fingertip_{i}")).collect()
+/// One finger (`[[robot.gripper.finger]]`).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FingerFile {
+    /// The finger's URDF joints, from the palm outward; every one moves.
+    pub joints: Vec<String>,
+    /// The URDF link at the fingertip.
+    pub tip: String,
+}
+
+fn default_finger_speed() -> f64 {
+    2.0
 }
 
 fn default_min_reach() -> f64 {

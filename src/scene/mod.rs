@@ -15,7 +15,7 @@ pub mod task;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-pub use file::{ControllerParams, PlannerParams, RandomizeParams, SimulationParams};
+pub use file::{ControllerParams, FingerFile, GripperFile, PlannerParams, RandomizeParams, SimulationParams};
 pub use task::{Binding, TaskSpec};
 
 use crate::ltl;
@@ -153,7 +153,12 @@ pub struct RobotMount {
     pub reach: f64,
     pub min_reach: f64,
     pub tool_frame: String,
-    pub fingertip_frames: Vec<String>,
+    /// Radius of the controller's spheres around the wrist and forearm link origins (m).
+    pub link_radius: f64,
+    /// Radius of the controller's sphere around each fingertip (m).
+    pub fingertip_radius: f64,
+    /// The gripper as the scene describes it (checked against the URDF by `episode::robot_for`).
+    pub gripper: file::GripperFile,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -260,6 +265,34 @@ impl Scene {
         v.finite("robot.home", &r.home)?;
         v.finite("robot.reach", &[r.reach])?;
         v.finite("robot.min_reach", &[r.min_reach])?;
+        v.positive("robot.link_radius", &[r.link_radius])?;
+        v.positive("robot.fingertip_radius", &[r.fingertip_radius])?;
+        let g = &r.gripper;
+        v.finite("robot.gripper.open", &g.open)?;
+        v.finite("robot.gripper.closed", &g.closed)?;
+        v.positive("robot.gripper.speed", &[g.speed])?;
+        v.positive("robot.gripper.approach_axis", &[norm(&g.approach_axis)])?;
+        v.positive("robot.gripper.closing_axis", &[norm(&g.closing_axis)])?;
+        let cosine = dot(&g.approach_axis, &g.closing_axis) / (norm(&g.approach_axis) * norm(&g.closing_axis));
+        if cosine.abs() > 1e-6 {
+            return Err(v.bad("robot.gripper.closing_axis", "must be perpendicular to robot.gripper.approach_axis"));
+        }
+        if g.fingers.is_empty() {
+            return Err(v.bad("robot.gripper.finger", "needs at least one finger on each side of the closing axis"));
+        }
+        for (i, f) in g.fingers.iter().enumerate() {
+            if f.joints.len() != g.open.len() || f.joints.len() != g.closed.len() {
+                let message = format!(
+                    "finger {} has {} joints, but robot.gripper.open has {} values and closed {}; each finger needs \
+                     one open and one closed position per joint",
+                    i + 1,
+                    f.joints.len(),
+                    g.open.len(),
+                    g.closed.len()
+                );
+                return Err(v.bad("robot.gripper.finger", &message));
+            }
+        }
         for region in &file.regions {
             v.finite(&format!("region.{}.centre", region.name), &region.centre)?;
         }
@@ -455,7 +488,9 @@ impl Scene {
                 reach: file.robot.reach,
                 min_reach: file.robot.min_reach,
                 tool_frame: file.robot.tool_frame,
-                fingertip_frames: file.robot.fingertip_frames,
+                link_radius: file.robot.link_radius,
+                fingertip_radius: file.robot.fingertip_radius,
+                gripper: file.robot.gripper,
             },
             planner: file.planner,
             controller: file.controller,
@@ -555,6 +590,14 @@ impl Scene {
         }
         Ok(TaskBindings { propositions })
     }
+}
+
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn norm(a: &[f64; 3]) -> f64 {
+    dot(a, a).sqrt()
 }
 
 struct Validator<'a> {

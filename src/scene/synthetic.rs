@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::file::{ObjectFile, RegionFile, RobotFile, SceneFile, TableFile};
+use super::file::{FingerFile, GripperFile, ObjectFile, RegionFile, RobotFile, SceneFile, TableFile};
 use super::{Binding, Error, Scene, TaskSpec};
 use crate::ltl;
 
@@ -64,7 +64,19 @@ pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Erro
             reach: 0.6,
             min_reach: 0.15,
             tool_frame: "tool".into(),
-            fingertip_frames: vec![],
+            link_radius: 0.045,
+            fingertip_radius: 0.008,
+            // Planning only: the gripper is never simulated, so one finger per side stands for any hand.
+            gripper: GripperFile {
+                approach_axis: [0.0, 0.0, 1.0],
+                closing_axis: [1.0, 0.0, 0.0],
+                open: vec![0.0],
+                closed: vec![1.0],
+                speed: 2.0,
+                fingers: ["left", "right"]
+                    .map(|side| FingerFile { joints: vec![format!("{side}_finger")], tip: format!("{side}_tip") })
+                    .to_vec(),
+            },
         },
         regions,
         objects,

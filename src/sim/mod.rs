@@ -4,14 +4,24 @@
 //!   links, as the real arm's controller does) and never sleeping. Each joint has an acceleration-based motor with
 //!   a velocity target (the command) and a position target integrated from the commands (stiffness
 //!   [`SimOptions::motor_stiffness`], damping [`SimOptions::motor_damping`]), which holds the arm on its commanded
-//!   path instead of letting it drift.
+//!   path instead of letting it drift. Every motor's torque is bounded by its joint's URDF effort limit, so the arm
+//!   and the fingers yield to contacts instead of driving through them.
 //! * The table and walls are fixed cuboids; each object is a dynamic cuboid with the scene's size, mass and
 //!   friction. World Z up, gravity (0, 0, −9.81).
-//! * The gripper's finger joints are driven to open or closed positions. Contacts between the hand (link 6 and the
-//!   fingers) and the cuboids are not simulated: a grasp attaches the cuboid with a fixed impulse joint, and only if
-//!   it lies between the closed fingers ([`SimWorld::try_grasp`]); a release removes the joint and the cuboid
-//!   settles under physics.
-//! * [`Observation`]s (joint positions and velocities, object poses) are read from the world every control tick.
+//! * **The hand is solid.** The hand link and the fingers collide with the table, the walls and every cuboid (the
+//!   arm's other links with the table and the cuboids). While a cuboid is held, the contact pairs between it and the
+//!   fingers that hold it are left out (a contact-pair filter, [`PhysicsHooks`]), so that the grasp joint and the
+//!   finger contacts do not fight; every other pair stays.
+//! * **Closing stops on contact.** The fingers' position targets move toward the gripper's closed positions at its
+//!   speed; a finger any of whose links touches a body stops there and presses with at most its effort limit.
+//! * **The grasp rule** ([`SimWorld::try_grasp`]): once the fingers have stopped or closed, the cuboid is attached
+//!   to the hand (a fixed impulse joint at the relative pose of that moment) if and only if at least one finger on
+//!   each side of the closing axis touches it. "Touches" is Rapier's contact manifold between a finger link's
+//!   collider and the cuboid's holding a point closer than [`SimOptions::touch_distance`]; nothing else (no
+//!   distance of the cuboid's centre from the fingers) decides. Otherwise the grasp misses and says which sides
+//!   had no contact. A release removes the joint; the cuboid settles under physics.
+//! * [`Observation`]s (joint positions and velocities, object poses, what the hand touches, how far the held cuboid
+//!   has slipped) are read from the world every control tick.
 //!
 //! Rapier's math is glam (f32); every conversion goes through [`crate::convert`].
 
@@ -22,7 +32,7 @@ use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use crate::convert;
-use crate::robot::{self, Arm, KinematicsData, RobotModel};
+use crate::robot::{self, Arm, KinematicsData, RobotModel, Side, Sides};
 use crate::scene::{ObjectId, ObjectPose, Scene};
 
 /// Errors of building the world.
@@ -41,13 +51,8 @@ pub struct SimOptions {
     pub motor_stiffness: f64,
     /// Motor damping toward the commanded velocity. Default 1e3.
     pub motor_damping: f64,
-    /// Closed positions of the proximal and distal finger joints (rad). Default 1.0 and 0.6.
-    pub finger_closed: [f64; 2],
-    /// Speed of the finger joints (rad/s). Default 2.
-    pub finger_speed: f64,
-    /// A cuboid is between the fingers when its centre is within this distance of the tool's approach axis and its
-    /// height overlaps the span from the tool point to the fingertips, both up to this tolerance (m). Default 0.015.
-    pub grasp_tolerance: f64,
+    /// Two bodies touch when a contact point between them is closer than this (m). Default 0.001.
+    pub touch_distance: f64,
 }
 
 impl SimOptions {
@@ -56,9 +61,7 @@ impl SimOptions {
             physics_step: scene.simulation.physics_step,
             motor_stiffness: 1e5,
             motor_damping: 1e3,
-            finger_closed: [1.0, 0.6],
-            finger_speed: 2.0,
-            grasp_tolerance: 0.015,
+            touch_distance: 0.001,
         }
     }
 }
@@ -69,6 +72,38 @@ impl SimOptions {
 pub enum GripperCommand {
     Open,
     Close,
+}
+
+/// A part of the hand, as contacts report it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HandPart {
+    /// The hand link.
+    Palm,
+    /// A finger, by its index in the gripper description.
+    Finger(usize),
+    /// The held cuboid.
+    Held(ObjectId),
+}
+
+/// What a hand part touches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Body {
+    Object(ObjectId),
+    Table,
+    Wall,
+    /// One of the arm's links above the hand.
+    Arm,
+}
+
+/// A contact between the hand (or the cuboid it holds) and another body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Touch {
+    pub part: HandPart,
+    pub other: Body,
+    /// How deep the two interpenetrate at the deepest contact point (m); 0 when they only touch.
+    pub depth: f64,
 }
 
 /// The state of the world as the controller may see it.
@@ -88,7 +123,12 @@ pub struct Observation {
     pub object_tilts: Vec<f64>,
     /// The object attached to the hand, if any.
     pub attached: Option<ObjectId>,
-    /// The fingers have reached their open or closed positions.
+    /// How far the held cuboid's centre has moved relative to the hand since it was attached (m); 0 when nothing is
+    /// held.
+    pub held_slip: f64,
+    /// Every contact of the hand and the held cuboid with another body (the pairs the grasp exempts excluded).
+    pub touches: Vec<Touch>,
+    /// Every finger has reached its open or closed position, or (closing) stopped on contact.
     pub gripper_settled: bool,
 }
 
@@ -97,14 +137,49 @@ pub struct Observation {
 pub enum GraspOutcome {
     /// Attached; the tool point is this high above the cuboid's bottom face.
     Attached { tool_above_bottom: f64 },
-    /// The cuboid is not between the fingers: its centre is this far from the tool point, in the tool's frame.
-    NotBetweenFingers { offset: [f64; 3] },
+    /// No finger on these sides of the closing axis touches the cuboid; its centre is at `offset` in the tool
+    /// frame (for diagnosis only: contact alone decides).
+    NoContact { sides: Sides, offset: [f64; 3] },
 }
 
 const STATIC_GROUP: Group = Group::GROUP_1;
 const ARM_GROUP: Group = Group::GROUP_2;
 const HAND_GROUP: Group = Group::GROUP_3;
 const OBJECT_GROUP: Group = Group::GROUP_4;
+
+/// A finger as the simulator drives it.
+struct FingerState {
+    /// Its joints' coordinates, palm outward.
+    coordinates: Vec<usize>,
+    colliders: Vec<ColliderHandle>,
+    side: Side,
+    /// Closing stopped on contact (until the next open).
+    stopped: bool,
+}
+
+/// The contact pairs the grasp exempts: the held cuboid with the fingers that hold it.
+#[derive(Default)]
+struct GraspFilter {
+    held: Option<ColliderHandle>,
+    fingers: Vec<ColliderHandle>,
+}
+
+impl PhysicsHooks for GraspFilter {
+    fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
+        let (a, b) = (context.collider1, context.collider2);
+        let exempt =
+            self.held.is_some_and(|h| (a == h && self.fingers.contains(&b)) || (b == h && self.fingers.contains(&a)));
+        (!exempt).then_some(SolverFlags::COMPUTE_RIGID_IMPULSES)
+    }
+}
+
+/// What a collider is, for contact reports.
+#[derive(Clone, Copy, PartialEq)]
+enum Role {
+    Hand(HandPart),
+    Object(ObjectId),
+    Other(Body),
+}
 
 /// The simulated world. Owned by the episode loop.
 pub struct SimWorld {
@@ -115,8 +190,11 @@ pub struct SimWorld {
     multibody: MultibodyJointHandle,
     /// The multibody link of each model coordinate.
     coordinate_links: Vec<usize>,
-    /// The gripper joints' coordinates, in [`Arm::gripper_joints`] order.
-    finger_coordinates: Vec<usize>,
+    fingers: Vec<FingerState>,
+    /// The hand link's colliders.
+    palm: Vec<ColliderHandle>,
+    /// Every collider's role, for contact reports.
+    roles: std::collections::HashMap<ColliderHandle, Role>,
     /// The hand's rigid body (the parent of grasp joints).
     hand: RigidBodyHandle,
     objects: Vec<RigidBodyHandle>,
@@ -126,7 +204,9 @@ pub struct SimWorld {
     q_target: Vec<f64>,
     v_command: Vec<f64>,
     gripper: GripperCommand,
-    attachment: Option<(ObjectId, ImpulseJointHandle)>,
+    /// The held object, its grasp joint and the hand-from-object pose when attached.
+    attachment: Option<(ObjectId, ImpulseJointHandle, Isometry3<f64>)>,
+    filter: GraspFilter,
     kinematics: KinematicsData,
     time: f64,
 }
@@ -143,8 +223,9 @@ impl SimWorld {
         world.integration_parameters.dt = options.physics_step as Real;
         let static_groups = groups(STATIC_GROUP, ARM_GROUP | HAND_GROUP | OBJECT_GROUP);
 
+        let mut roles = std::collections::HashMap::new();
         let t = &scene.table;
-        world.insert(
+        let (_, table) = world.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(
                 t.centre[0] as Real,
                 t.centre[1] as Real,
@@ -154,8 +235,9 @@ impl SimWorld {
                 .friction(0.8)
                 .collision_groups(static_groups),
         );
+        roles.insert(table, Role::Other(Body::Table));
         for w in &scene.walls {
-            world.insert(
+            let (_, wall) = world.insert(
                 RigidBodyBuilder::fixed().translation(Vector::new(
                     w.centre[0] as Real,
                     w.centre[1] as Real,
@@ -168,6 +250,7 @@ impl SimWorld {
                 )
                 .collision_groups(static_groups),
             );
+            roles.insert(wall, Role::Other(Body::Wall));
         }
         let mut objects = Vec::new();
         let mut object_colliders = Vec::new();
@@ -188,8 +271,10 @@ impl SimWorld {
                 )
                 .mass(o.mass as Real)
                 .friction(o.friction as Real)
-                .collision_groups(groups(OBJECT_GROUP, STATIC_GROUP | ARM_GROUP | OBJECT_GROUP)),
+                .collision_groups(groups(OBJECT_GROUP, STATIC_GROUP | ARM_GROUP | HAND_GROUP | OBJECT_GROUP))
+                .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS),
             );
+            roles.insert(collider, Role::Object(id));
             objects.push(body);
             object_colliders.push(collider);
         }
@@ -220,17 +305,36 @@ impl SimWorld {
             &mut world.multibody_joints,
             UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
         );
-        // The hand and the fingers never touch the cuboids (see the module docs).
+        // The hand and the fingers touch everything but the arm (see the module docs).
         let hand_link = model.joint(*arm.joints.last().expect("an arm has joints")).child;
+        let finger_of = |link| arm.gripper.fingers.iter().position(|f| f.links.contains(&link));
         let mut hand = None;
+        let mut palm = Vec::new();
+        let mut finger_colliders = vec![Vec::new(); arm.gripper.fingers.len()];
         for (link, name) in handles.links.iter().zip(&link_names) {
-            let on_hand = model.link_id(name).is_some_and(|l| l == hand_link || is_descendant(model, l, hand_link));
-            if model.link_id(name) == Some(hand_link) {
+            let id = model.link_id(name);
+            let on_hand = id.is_some_and(|l| l == hand_link || is_descendant(model, l, hand_link));
+            if id == Some(hand_link) {
                 hand = Some(link.body);
             }
-            if on_hand {
-                for c in &link.colliders {
-                    world.colliders[c.handle].set_collision_groups(groups(HAND_GROUP, STATIC_GROUP));
+            for c in &link.colliders {
+                let role = match id {
+                    Some(l) if l == hand_link => {
+                        palm.push(c.handle);
+                        Role::Hand(HandPart::Palm)
+                    }
+                    Some(l) => match finger_of(l) {
+                        Some(f) => {
+                            finger_colliders[f].push(c.handle);
+                            Role::Hand(HandPart::Finger(f))
+                        }
+                        None => Role::Other(Body::Arm),
+                    },
+                    None => Role::Other(Body::Arm),
+                };
+                roles.insert(c.handle, role);
+                if on_hand {
+                    world.colliders[c.handle].set_collision_groups(groups(HAND_GROUP, STATIC_GROUP | OBJECT_GROUP));
                 }
             }
             let body = &mut world.bodies[link.body];
@@ -257,9 +361,21 @@ impl SimWorld {
                 link.ok_or_else(|| Error::MissingJoint { path: path.clone(), name: model.joints()[j].name.clone() })?;
         }
 
-        let q = arm.configuration(model, &scene.robot.home);
+        let q = arm.configuration_with(model, &scene.robot.home, &arm.gripper.open);
         let mut kinematics = KinematicsData::new(model);
         kinematics.world_from_root = world_from_root;
+        let fingers = arm
+            .gripper
+            .fingers
+            .iter()
+            .zip(finger_colliders)
+            .map(|(f, colliders)| FingerState {
+                coordinates: f.joints.iter().map(|j| model.joint(*j).coordinate.expect("finger joints move")).collect(),
+                colliders,
+                side: f.side,
+                stopped: false,
+            })
+            .collect();
         let mut sim = SimWorld {
             world,
             model: model.clone(),
@@ -267,11 +383,9 @@ impl SimWorld {
             options,
             multibody,
             coordinate_links,
-            finger_coordinates: arm
-                .gripper_joints
-                .iter()
-                .map(|j| model.joint(*j).coordinate.expect("gripper joints move"))
-                .collect(),
+            fingers,
+            palm,
+            roles,
             hand,
             objects,
             object_colliders,
@@ -280,6 +394,7 @@ impl SimWorld {
             v_command: vec![0.0; model.coordinate_count()],
             gripper: GripperCommand::Open,
             attachment: None,
+            filter: GraspFilter::default(),
             kinematics,
             time: 0.0,
         };
@@ -302,10 +417,14 @@ impl SimWorld {
 
     fn apply_motors(&mut self) {
         let (k, d) = (self.options.motor_stiffness as Real, self.options.motor_damping as Real);
+        let model = &self.model;
         let (mb, _) = self.world.multibody_joints.get_mut(self.multibody).expect("the arm");
-        for (c, &link) in self.coordinate_links.iter().enumerate() {
-            let joint = &mut mb.link_mut(link).expect("mapped link").joint;
-            joint.data.set_motor(JointAxis::AngX, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
+        for joint in model.joints() {
+            let Some(c) = joint.coordinate else { continue };
+            let link = &mut mb.link_mut(self.coordinate_links[c]).expect("mapped link").joint;
+            link.data.set_motor(JointAxis::AngX, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
+            // The URDF's effort limit bounds the motor's torque: the arm and the fingers yield to contacts.
+            link.data.set_motor_max_force(JointAxis::AngX, joint.max_effort as Real);
         }
     }
 
@@ -317,31 +436,58 @@ impl SimWorld {
     }
 
     pub fn set_gripper(&mut self, command: GripperCommand) {
+        if command == GripperCommand::Open {
+            for f in &mut self.fingers {
+                f.stopped = false;
+            }
+        }
         self.gripper = command;
     }
 
-    /// Finger joint positions for the gripper command, per gripper joint (proximal then distal per finger).
-    fn finger_goal(&self, joint: usize) -> f64 {
+    /// The gripper command's goal position for joint `k` of a finger (palm outward).
+    fn finger_goal(&self, k: usize) -> f64 {
+        let g = &self.arm.gripper;
         match self.gripper {
-            GripperCommand::Open => 0.0,
-            GripperCommand::Close => self.options.finger_closed[joint % 2],
+            GripperCommand::Open => g.open[k],
+            GripperCommand::Close => g.closed[k],
         }
+    }
+
+    /// Does any of `colliders` touch any other body (module docs)?
+    fn touching(&self, colliders: &[ColliderHandle], other: Option<ColliderHandle>) -> bool {
+        colliders.iter().any(|&c| {
+            self.world.narrow_phase.contact_pairs_with(c).any(|pair| {
+                let partner = if pair.collider1 == c { pair.collider2 } else { pair.collider1 };
+                other.is_none_or(|o| o == partner) && closest_point(pair) < self.options.touch_distance
+            })
+        })
     }
 
     /// Advances the world by one physics step.
     pub fn step(&mut self) {
         let dt = self.options.physics_step;
-        // Fingers move toward the gripper's goal at their speed; then every position target follows its velocity.
-        let max_step = self.options.finger_speed * dt;
-        for (i, &c) in self.finger_coordinates.iter().enumerate() {
-            let goal = self.finger_goal(i);
-            self.v_command[c] = (goal - self.q_target[c]).clamp(-max_step, max_step) / dt;
+        // Fingers move toward the gripper's goal at its speed, closing ones stopping where they touch; then every
+        // position target follows its velocity.
+        let max_step = self.arm.gripper.speed * dt;
+        for i in 0..self.fingers.len() {
+            if self.gripper == GripperCommand::Close && !self.fingers[i].stopped {
+                let touching = self.touching(&self.fingers[i].colliders, None);
+                self.fingers[i].stopped = touching;
+            }
+            for k in 0..self.fingers[i].coordinates.len() {
+                let c = self.fingers[i].coordinates[k];
+                self.v_command[c] = if self.fingers[i].stopped {
+                    0.0
+                } else {
+                    (self.finger_goal(k) - self.q_target[c]).clamp(-max_step, max_step) / dt
+                };
+            }
         }
         for (target, v) in self.q_target.iter_mut().zip(&self.v_command) {
             *target += v * dt;
         }
         self.apply_motors();
-        self.world.step();
+        self.world.step_with_events(&self.filter, &());
         self.time += dt;
     }
 
@@ -367,8 +513,14 @@ impl SimWorld {
             .collect();
         let object_tilts = poses.iter().map(|pose| (pose.rotation * Vector3::z()).z.clamp(-1.0, 1.0).acos()).collect();
         let object_speeds = self.objects.iter().map(|&h| self.world.bodies[h].linvel().length() as f64).collect();
-        let settled =
-            self.finger_coordinates.iter().enumerate().all(|(i, &c)| (q[c] - self.finger_goal(i)).abs() < 0.05);
+        let settled = self.fingers.iter().all(|f| {
+            (self.gripper == GripperCommand::Close && f.stopped)
+                || f.coordinates.iter().enumerate().all(|(k, &c)| (q[c] - self.finger_goal(k)).abs() < 0.05)
+        });
+        let held_slip = self.attachment.map_or(0.0, |(o, _, at_grasp)| {
+            let now = self.hand_from_object(o);
+            (now.translation.vector - at_grasp.translation.vector).norm()
+        });
         Observation {
             time: self.time,
             q,
@@ -376,9 +528,50 @@ impl SimWorld {
             objects,
             object_speeds,
             object_tilts,
-            attached: self.attachment.map(|(o, _)| o),
+            attached: self.attachment.map(|(o, _, _)| o),
+            held_slip,
+            touches: self.touches(),
             gripper_settled: settled,
         }
+    }
+
+    /// Every contact of a hand part or the held cuboid with another body, deepest point per pair.
+    fn touches(&self) -> Vec<Touch> {
+        let held = self.attachment.map(|(o, _, _)| o);
+        let mut parts: Vec<ColliderHandle> = self.palm.clone();
+        parts.extend(self.fingers.iter().flat_map(|f| f.colliders.iter().copied()));
+        if let Some(o) = held {
+            parts.push(self.object_colliders[o.index()]);
+        }
+        let mut touches = Vec::new();
+        for &c in &parts {
+            let part = match self.roles[&c] {
+                Role::Hand(part) => part,
+                Role::Object(o) => HandPart::Held(o),
+                Role::Other(_) => unreachable!("parts are hand colliders or the held cuboid"),
+            };
+            for pair in self.world.narrow_phase.contact_pairs_with(c) {
+                let partner = if pair.collider1 == c { pair.collider2 } else { pair.collider1 };
+                let other = match self.roles.get(&partner) {
+                    Some(Role::Object(o)) if Some(*o) == held => continue,
+                    Some(Role::Object(o)) => Body::Object(*o),
+                    Some(Role::Other(body)) => *body,
+                    // The held cuboid against the hand is the grasp itself; hand parts never touch each other.
+                    Some(Role::Hand(_)) | None => continue,
+                };
+                let closest = closest_point(pair);
+                if closest < self.options.touch_distance {
+                    touches.push(Touch { part, other, depth: (-closest).max(0.0) });
+                }
+            }
+        }
+        touches
+    }
+
+    fn hand_from_object(&self, object: ObjectId) -> Isometry3<f64> {
+        let hand = convert::isometry_from_rapier(self.world.bodies[self.hand].position());
+        let body = convert::isometry_from_rapier(self.world.bodies[self.objects[object.index()]].position());
+        hand.inverse() * body
     }
 
     /// Where the tool point is, from the observed joint positions.
@@ -387,49 +580,45 @@ impl SimWorld {
         *self.kinematics.world_from_link(self.arm.tool)
     }
 
-    /// Attaches `object` to the hand if it lies between the fingers (module docs); otherwise leaves it.
+    /// Attaches `object` to the hand if fingers on both sides of the closing axis touch it (module docs);
+    /// otherwise leaves it and says which sides had no contact.
     pub fn try_grasp(&mut self, object: ObjectId) -> GraspOutcome {
+        let collider = self.object_colliders[object.index()];
+        let holding: Vec<usize> =
+            (0..self.fingers.len()).filter(|&f| self.touching(&self.fingers[f].colliders, Some(collider))).collect();
         let q = self.observe().q;
         let tool = self.tool_pose(&q);
         let body = self.objects[object.index()];
         let object_pose = convert::isometry_from_rapier(self.world.bodies[body].position());
-        let offset = tool.inverse_transform_point(&Point3::from(object_pose.translation.vector));
-        let size = self.object_sizes[object.index()];
-        let tolerance = self.options.grasp_tolerance;
-        // The tool's z is its approach axis (pointing from the palm past the fingertips). Between the fingers: the
-        // cuboid's centre near that axis, and its height overlapping the span from the tool point to the
-        // fingertips.
-        let approach = tool.rotation * Vector3::z();
-        let reach = self
-            .arm
-            .fingertips
-            .iter()
-            .map(|&f| (self.kinematics.world_from_link(f).translation.vector - tool.translation.vector).dot(&approach))
-            .fold(0.0, f64::max);
-        let half = size[2] / 2.0;
-        let between = offset.x.hypot(offset.y) <= tolerance
-            && offset.z + half >= -tolerance
-            && offset.z - half <= reach + tolerance;
-        if !between {
-            return GraspOutcome::NotBetweenFingers { offset: [offset.x, offset.y, offset.z] };
+        let mut touched = Sides::default();
+        for &f in &holding {
+            touched.insert(self.fingers[f].side);
         }
-        let hand_pose = convert::isometry_from_rapier(self.world.bodies[self.hand].position());
-        let hand_from_object = hand_pose.inverse() * object_pose;
+        let missing = Sides { positive: !touched.positive, negative: !touched.negative };
+        if !missing.is_empty() {
+            let offset = tool.inverse_transform_point(&Point3::from(object_pose.translation.vector));
+            return GraspOutcome::NoContact { sides: missing, offset: [offset.x, offset.y, offset.z] };
+        }
+        let hand_from_object = self.hand_from_object(object);
         let joint = FixedJointBuilder::new()
             .local_frame1(convert::rapier_from_isometry(&hand_from_object))
-            .local_frame2(rapier3d::math::Pose::IDENTITY)
-            .contacts_enabled(false);
+            .local_frame2(rapier3d::math::Pose::IDENTITY);
         let handle = self.world.impulse_joints.insert(self.hand, body, joint, true);
-        self.attachment = Some((object, handle));
-        let bottom = object_pose.translation.vector.z - size[2] / 2.0;
+        self.attachment = Some((object, handle, hand_from_object));
+        self.filter = GraspFilter {
+            held: Some(collider),
+            fingers: holding.iter().flat_map(|&f| self.fingers[f].colliders.clone()).collect(),
+        };
+        let bottom = object_pose.translation.vector.z - self.object_sizes[object.index()][2] / 2.0;
         GraspOutcome::Attached { tool_above_bottom: tool.translation.vector.z - bottom }
     }
 
     /// Removes the grasp joint, if any; the cuboid then falls and settles.
     pub fn release(&mut self) {
-        if let Some((_, handle)) = self.attachment.take() {
+        if let Some((_, handle, _)) = self.attachment.take() {
             self.world.impulse_joints.remove(handle, true);
         }
+        self.filter = GraspFilter::default();
     }
 
     /// Moves an object (a disturbance, for tests and demonstrations) by `delta` (m), at rest.
@@ -461,6 +650,12 @@ impl SimWorld {
     pub fn time(&self) -> f64 {
         self.time
     }
+}
+
+/// The smallest distance between the two colliders of `pair` over its contact points (negative: penetration);
+/// infinite without contact points.
+fn closest_point(pair: &ContactPair) -> f64 {
+    pair.manifolds().iter().flat_map(|m| m.points.iter()).map(|p| p.dist as f64).fold(f64::INFINITY, f64::min)
 }
 
 /// Is `link` below `ancestor` in the model's tree?

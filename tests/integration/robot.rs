@@ -3,16 +3,15 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use ltl_twin::robot::{self, Arm, JointKind, KinematicsData, RobotModel};
+use ltl_twin::robot::{self, Arm, GripperNames, JointKind, KinematicsData, RobotModel, Side};
+use ltl_twin::scene::Scene;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 
+/// The JACO as the paper scene describes its gripper.
 fn jaco() -> (RobotModel, Arm) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/jaco/jaco.urdf");
-    let model = RobotModel::from_urdf(&path).unwrap();
-    let tips = ["j2n6s300_fingertip_1", "j2n6s300_fingertip_2", "j2n6s300_fingertip_3"];
-    let arm = Arm::new(&model, "j2n6s300_end_effector", &tips).unwrap();
-    (model, arm)
+    let scene = Scene::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/assistive_table.toml")).unwrap();
+    ltl_twin::episode::load_robot(&scene).unwrap()
 }
 
 /// A full configuration from the arm's six values and the fingers' six.
@@ -21,7 +20,7 @@ fn configuration(model: &RobotModel, arm: &Arm, q_arm: &[f64], q_fingers: &[f64]
     for (c, v) in arm.coordinates(model).zip(q_arm) {
         q[c] = *v;
     }
-    for (j, v) in arm.gripper_joints.iter().zip(q_fingers) {
+    for (j, v) in arm.gripper.fingers.iter().flat_map(|f| &f.joints).zip(q_fingers) {
         q[model.joint(*j).coordinate.unwrap()] = *v;
     }
     q
@@ -57,7 +56,16 @@ fn the_urdf_has_six_arm_joints_with_kinovas_limits_speeds_and_masses() {
     let (model, arm) = jaco();
     let names: Vec<&str> = arm.joints.iter().map(|j| model.joint(*j).name.as_str()).collect();
     assert_eq!(names, (1..=6).map(|i| format!("j2n6s300_joint_{i}")).collect::<Vec<_>>());
-    assert_eq!(arm.gripper_joints.len(), 6, "three fingers, two joints each");
+    let fingers: Vec<Vec<&str>> =
+        arm.gripper.fingers.iter().map(|f| f.joints.iter().map(|j| model.joint(*j).name.as_str()).collect()).collect();
+    assert_eq!(fingers.len(), 3, "three fingers");
+    for (i, joints) in fingers.iter().enumerate() {
+        let n = i + 1;
+        assert_eq!(joints, &[format!("j2n6s300_joint_finger_{n}"), format!("j2n6s300_joint_finger_tip_{n}")]);
+    }
+    // One finger faces the other two across the closing axis.
+    let sides: Vec<Side> = arm.gripper.fingers.iter().map(|f| f.side).collect();
+    assert_eq!(sides, [Side::Positive, Side::Negative, Side::Negative]);
     for (i, j) in arm.joints.iter().enumerate() {
         let joint = model.joint(*j);
         let published = match i {
@@ -140,7 +148,7 @@ proptest! {
         let (model, arm) = jaco();
         let mut data = KinematicsData::new(&model);
         data.world_from_root = Isometry3::from_parts(Translation3::new(0.1, -0.2, 0.75), UnitQuaternion::from_euler_angles(0.0, 0.0, 0.4));
-        for frame in [arm.tool, arm.fingertips[1]] {
+        for frame in [arm.tool, arm.gripper.fingers[1].tip] {
             robot::forward_kinematics(&model, &mut data, &configuration(&model, &arm, &q, &fingers));
             let pose = *data.world_from_link(frame);
             let point = Point3::from(pose.translation.vector);
@@ -173,7 +181,16 @@ fn malformed_urdfs_are_refused_with_the_file_named() {
     let err = RobotModel::from_urdf_str(two_roots, path).unwrap_err();
     assert!(err.to_string().contains("exactly one root"), "{err}");
     let (model, _) = jaco();
-    assert!(Arm::new(&model, "no_such_tool", &[]).is_err());
+    let gripper = GripperNames {
+        fingers: Vec::new(),
+        open: &[],
+        closed: &[],
+        speed: 1.0,
+        approach_axis: [0.0, 0.0, 1.0],
+        closing_axis: [1.0, 0.0, 0.0],
+    };
+    let err = Arm::new(&model, "no_such_tool", &gripper).unwrap_err();
+    assert!(err.to_string().contains("no_such_tool"), "{err}");
 }
 
 #[test]
