@@ -162,7 +162,8 @@ impl Arm {
     /// above it, an unknown joint or link, a finger
     /// joint that does not move or lies on the arm, a finger whose joints are not a chain ending above its tip, a
     /// movable joint that belongs to no finger (a finger count that does not match the model), open or closed
-    /// positions outside a joint's limits, and a gripper without a finger on each side of the closing axis.
+    /// positions outside a joint's limits, a closing speed above a finger joint's velocity limit, and a gripper
+    /// without a finger on each side of the closing axis.
     pub fn new(model: &RobotModel, tool: &str, gripper: &GripperNames) -> Result<Arm, Error> {
         let find = |name: &str, role| model.link_id(name).ok_or(Error::UnknownFrame { name: name.into(), role });
         let tool_link = find(tool, "the tool frame")?;
@@ -238,6 +239,18 @@ impl Arm {
                         let message = format!("{q} lies outside joint `{}`'s limits {lower}..{upper}", joint.name);
                         return Err(bad(key, message));
                     }
+                }
+            }
+        }
+        for finger in &fingers {
+            for &j in &finger.joints {
+                let joint = model.joint(j);
+                if gripper.speed > joint.max_velocity {
+                    let message = format!(
+                        "{} rad/s exceeds joint `{}`'s velocity limit {}",
+                        gripper.speed, joint.name, joint.max_velocity
+                    );
+                    return Err(bad("robot.gripper.speed", message));
                 }
             }
         }

@@ -111,8 +111,7 @@ pub struct GripperFile {
     /// Closed position of each finger joint, from the palm outward (rad): where closing stops when nothing is
     /// touched.
     pub closed: Vec<f64>,
-    /// Closing speed of every finger joint (rad/s). Default 2.
-    #[serde(default = "default_finger_speed")]
+    /// Closing and opening speed of every finger joint (rad/s), at most each joint's URDF velocity limit.
     pub speed: f64,
     #[serde(rename = "finger")]
     pub fingers: Vec<FingerFile>,
@@ -126,10 +125,6 @@ pub struct FingerFile {
     pub joints: Vec<String>,
     /// The URDF link at the fingertip.
     pub tip: String,
-}
-
-fn default_finger_speed() -> f64 {
-    2.0
 }
 
 fn default_min_reach() -> f64 {

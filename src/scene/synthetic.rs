@@ -72,7 +72,7 @@ pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Erro
                 closing_axis: [1.0, 0.0, 0.0],
                 open: vec![0.0],
                 closed: vec![1.0],
-                speed: 2.0,
+                speed: 1.0,
                 fingers: ["left", "right"]
                     .map(|side| FingerFile { joints: vec![format!("{side}_finger")], tip: format!("{side}_tip") })
                     .to_vec(),

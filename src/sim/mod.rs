@@ -11,7 +11,9 @@
 //! * **The hand is solid.** The hand link and the fingers collide with the table, the walls and every cuboid (the
 //!   arm's other links with the table and the cuboids). While a cuboid is held, the contact pairs between it and the
 //!   fingers that hold it are left out (a contact-pair filter, [`PhysicsHooks`]), so that the grasp joint and the
-//!   finger contacts do not fight; every other pair stays.
+//!   finger contacts do not fight; every other pair stays. After a release (a place, or a cuboid slipping from
+//!   the closed hand) those pairs stay left out until the two part (their bounding boxes no longer overlap): the
+//!   cuboid slides out from between the fingers instead of being kicked by the interpenetration of the grasp.
 //! * **Closing stops on contact.** The fingers' position targets move toward the gripper's closed positions at its
 //!   speed; a finger any of whose links touches a body stops there and presses with at most its effort limit.
 //! * **The grasp rule** ([`SimWorld::try_grasp`]): once the fingers have stopped or closed, the cuboid is attached
@@ -28,6 +30,7 @@
 use std::path::PathBuf;
 
 use ::nalgebra::{Isometry3, Point3, Vector3};
+use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
@@ -53,6 +56,14 @@ pub struct SimOptions {
     pub motor_damping: f64,
     /// Two bodies touch when a contact point between them is closer than this (m). Default 0.001.
     pub touch_distance: f64,
+    /// Rapier's solver iterations per step. Default 8 (Rapier's own default is 4). With 4, and Rapier's default
+    /// contact frequency, the hand pressed onto the salad with the arm's full effort sank 20 mm into it and then
+    /// pushed it 18 cm aside; with 8 and 100 Hz it stops on it (6 mm deepest) and the salad stays put. Costs about
+    /// 1.5× the wall time of a run.
+    pub solver_iterations: usize,
+    /// Natural frequency of contact position correction (Hz; twice this against fixed bodies). Default 100
+    /// (Rapier's default 30).
+    pub contact_frequency: f64,
 }
 
 impl SimOptions {
@@ -62,6 +73,8 @@ impl SimOptions {
             motor_stiffness: 1e5,
             motor_damping: 1e3,
             touch_distance: 0.001,
+            solver_iterations: 8,
+            contact_frequency: 100.0,
         }
     }
 }
@@ -157,18 +170,17 @@ struct FingerState {
     stopped: bool,
 }
 
-/// The contact pairs the grasp exempts: the held cuboid with the fingers that hold it.
+/// The contact pairs the grasp exempts: the held cuboid's collider with each collider of the fingers that hold it
+/// (and, after a release, those of them that have not parted yet).
 #[derive(Default)]
 struct GraspFilter {
-    held: Option<ColliderHandle>,
-    fingers: Vec<ColliderHandle>,
+    exempt: Vec<(ColliderHandle, ColliderHandle)>,
 }
 
 impl PhysicsHooks for GraspFilter {
     fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
         let (a, b) = (context.collider1, context.collider2);
-        let exempt =
-            self.held.is_some_and(|h| (a == h && self.fingers.contains(&b)) || (b == h && self.fingers.contains(&a)));
+        let exempt = self.exempt.iter().any(|&(c, f)| (a == c && b == f) || (a == f && b == c));
         (!exempt).then_some(SolverFlags::COMPUTE_RIGID_IMPULSES)
     }
 }
@@ -221,6 +233,12 @@ impl SimWorld {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = options.physics_step as Real;
+        // Contacts stiff enough that the arm (whose joints may push with their full effort) cannot drive the hand
+        // into a light cuboid: see `SimOptions::solver_iterations`.
+        let p = &mut world.integration_parameters;
+        p.num_solver_iterations = options.solver_iterations;
+        p.contact_softness.natural_frequency = options.contact_frequency as Real;
+        p.static_contact_softness.natural_frequency = 2.0 * options.contact_frequency as Real;
         let static_groups = groups(STATIC_GROUP, ARM_GROUP | HAND_GROUP | OBJECT_GROUP);
 
         let mut roles = std::collections::HashMap::new();
@@ -487,6 +505,11 @@ impl SimWorld {
             *target += v * dt;
         }
         self.apply_motors();
+        if self.attachment.is_none() {
+            // A released cuboid's pairs with the fingers stay exempt until the two part (module docs).
+            let colliders = &self.world.colliders;
+            self.filter.exempt.retain(|&(c, f)| colliders[c].compute_aabb().intersects(&colliders[f].compute_aabb()));
+        }
         self.world.step_with_events(&self.filter, &());
         self.time += dt;
     }
@@ -605,10 +628,8 @@ impl SimWorld {
             .local_frame2(rapier3d::math::Pose::IDENTITY);
         let handle = self.world.impulse_joints.insert(self.hand, body, joint, true);
         self.attachment = Some((object, handle, hand_from_object));
-        self.filter = GraspFilter {
-            held: Some(collider),
-            fingers: holding.iter().flat_map(|&f| self.fingers[f].colliders.clone()).collect(),
-        };
+        self.filter.exempt =
+            holding.iter().flat_map(|&f| self.fingers[f].colliders.iter().map(move |&c| (collider, c))).collect();
         let bottom = object_pose.translation.vector.z - self.object_sizes[object.index()][2] / 2.0;
         GraspOutcome::Attached { tool_above_bottom: tool.translation.vector.z - bottom }
     }
@@ -618,7 +639,6 @@ impl SimWorld {
         if let Some((_, handle, _)) = self.attachment.take() {
             self.world.impulse_joints.remove(handle, true);
         }
-        self.filter = GraspFilter::default();
     }
 
     /// Moves an object (a disturbance, for tests and demonstrations) by `delta` (m), at rest.

@@ -97,8 +97,68 @@ fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
         assert!(report.min_constraint_distance_m >= -0.001, "{name}: {}", report.min_constraint_distance_m);
         assert_eq!(report.qp.infeasible + report.qp.failed, 0);
         assert!(report.replans.is_empty(), "{name}: an undisturbed run follows its plan: {:?}", report.replans);
+        // What the solid hand touched: nothing it was not sent for, nothing knocked beyond settling noise, the
+        // held cuboids fixed in the hand.
+        let c = &report.contacts;
+        println!("{name}: {c:?}");
+        assert_eq!(c.unplanned_touches, 0, "{name}: {c:?}");
+        assert!(c.max_penetration_m <= 0.002, "{name}: {c:?}");
+        assert!(c.max_knock_m <= 0.0005, "{name}: {c:?}");
+        assert!(c.max_grasp_slip_m <= 0.001, "{name}: {c:?}");
         check_golden(name, &report);
     }
+}
+
+#[test]
+fn a_grasp_needs_a_finger_touching_each_side_so_a_pen_3_cm_off_to_either_side_is_missed_by_the_other() {
+    let mut sides = Vec::new();
+    for dy in [0.03, -0.03] {
+        // The pen lies along x; the fingers close across it, along y. The person shifts it as the grasp starts,
+        // with the open hand already around it.
+        let report = run_task("tests/data/tasks/pen_to_person.toml", |scene, o| {
+            o.replanning = Replanning::Off;
+            o.disturbances = vec![nudged(scene, "pen", 2, [0.0, dy, 0.0])];
+        });
+        let Some(Failure::GraspMissed { action, object, untouched, offset, .. }) = report.failure.clone() else {
+            panic!("{dy}: {:?}", report.failure)
+        };
+        assert_eq!((action, object.as_str()), (2, "pen"));
+        assert_eq!(untouched.iter().count(), 1, "{dy}: one side touched, the other not: {untouched:?}");
+        // The offset is along the closing axis (the tool's x): the 3 cm the pen was moved, less the few mm the
+        // near finger pushed it back before stopping on it.
+        assert!((0.02..0.04).contains(&offset[0].abs()) && offset[1].abs() < 0.005, "{dy}: {offset:?}");
+        assert_eq!(report.actions[1].outcome, Outcome::GraspMissed);
+        let text = report.failure.as_ref().unwrap().to_string();
+        assert!(text.contains("no finger on the") && text.contains("closing-axis side touched the pen"), "{text}");
+        let pen = report.final_objects.iter().find(|o| o.name == "pen").unwrap();
+        assert_eq!(pen.region.as_deref(), Some("pen"), "the missed pen stays in its region");
+        sides.push((untouched, offset[0].signum()));
+    }
+    assert_ne!(sides[0], sides[1], "moving the pen the other way leaves the other side untouched: {sides:?}");
+    // Undisturbed, the same grasp holds.
+    let report = run_task("tests/data/tasks/pen_to_person.toml", |_, o| o.replanning = Replanning::Off);
+    assert!(report.success, "{:?}", report.failure);
+}
+
+#[test]
+fn a_cuboid_shoved_against_the_open_hand_is_reported_knocked_and_fails_the_run_with_its_own_kind() {
+    // The person pushes the salad into the open fingers around the book as the book's grasp starts: the solid
+    // fingers push it back. With a 1 mm limit, that ends the run.
+    let report = run_task("specs/task2.toml", |scene, o| {
+        o.replanning = Replanning::Off;
+        o.knock_limit = 0.001;
+        o.disturbances = vec![nudged(scene, "salad", 2, [0.23, -0.44, 0.0])];
+    });
+    let Some(Failure::Knocked { object, displacement_m, action, .. }) = report.failure.clone() else {
+        panic!("{:?}", report.failure)
+    };
+    assert_eq!((object.as_str(), action), ("salad", 2));
+    assert!(displacement_m > 0.001, "{displacement_m}");
+    let c = &report.contacts;
+    assert!(c.unplanned_touches >= 1 && c.max_knock_m > 0.001, "{c:?}");
+    assert_eq!(c.knocked_object.as_deref(), Some("salad"));
+    assert!(c.max_penetration_m > 0.002, "the shove drove the salad into a finger: {c:?}");
+    assert_eq!(report.failure.as_ref().unwrap().kind(), "knocked");
 }
 
 #[test]
