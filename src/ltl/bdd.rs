@@ -3,6 +3,35 @@
 //! variable order, so equal functions are one state).
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A multiply-rotate hasher for the small integer keys of the tables below (the FxHash scheme): SipHash, the
+/// standard library's default, took a fifth of the translation time.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct IdHasher(u64);
+
+impl Hasher for IdHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u32(&mut self, value: u32) {
+        self.write_u64(u64::from(value));
+    }
+
+    fn write_u64(&mut self, value: u64) {
+        self.0 = (self.0.rotate_left(5) ^ value).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// A hash map keyed by node ids.
+pub(crate) type IdMap<K, V> = HashMap<K, V, BuildHasherDefault<IdHasher>>;
 
 /// A BDD node; [`FALSE`] and [`TRUE`] are the terminals.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -21,17 +50,22 @@ struct Node {
     high: BddId,
 }
 
-#[derive(Default)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Bdd {
     nodes: Vec<Node>,
-    unique: HashMap<Node, BddId>,
-    ite_memo: HashMap<(BddId, BddId, BddId), BddId>,
+    unique: IdMap<Node, BddId>,
+    ite_memo: IdMap<(BddId, BddId, BddId), BddId>,
 }
 
 impl Bdd {
     pub(crate) fn new() -> Bdd {
         let terminal = |value| Node { var: TERMINAL, low: BddId(value), high: BddId(value) };
         Bdd { nodes: vec![terminal(0), terminal(1)], ..Bdd::default() }
+    }
+
+    /// The nodes only: no further operations are memoised (for keeping the diagrams once they are built).
+    pub(crate) fn into_nodes(self) -> Bdd {
+        Bdd { nodes: self.nodes, ..Bdd::default() }
     }
 
     fn node(&self, id: BddId) -> Node {
@@ -118,6 +152,7 @@ impl Bdd {
     }
 
     /// Follows the path that `value(var)` picks at each node to a terminal.
+    #[cfg(test)]
     pub(crate) fn eval(&self, mut id: BddId, mut value: impl FnMut(u32) -> bool) -> bool {
         loop {
             match id {

@@ -1,8 +1,8 @@
 //! Co-safe LTL → minimal DFA, by formula progression over canonicalised formulas, then Moore minimisation.
 //!
 //! **Letters.** The alphabet is `2^AP` with `AP` the formula's own propositions, in order of first appearance; a
-//! [`Letter`] is a bit set (bit `i` set ⇔ proposition `i` holds). Guards are sets of letters, so at most
-//! [`MAX_PROPOSITIONS`] propositions are accepted.
+//! [`Letter`] is a bit set (bit `i` set ⇔ proposition `i` holds). The finished DFA's transition table and its
+//! guards are explicit over the letters, so at most [`MAX_PROPOSITIONS`] propositions are accepted.
 //!
 //! **States** are residual formulas: what the rest of the trace must still satisfy, *starting at its next letter*,
 //! plus one absorbing accepting state `⊤` ("already satisfied"). Reading letter `σ` in residual `ψ`:
@@ -31,14 +31,19 @@
 //! the finitely many functions over a finite set of subformulas bound the state count and the construction
 //! terminates. (Flattening and sorting `&`/`|` is not enough: `F d M !b M !b U F a` then progresses forever.)
 //! Progressing a residual replaces each variable by its progression (`ite(prog v, prog high, prog low)`).
-//! Moore's partition refinement then merges the states with equal futures, giving the minimal complete DFA,
-//! whose rejecting sink (if any) is kept as a state but left out of
-//! [`Dfa::stats`], as Spot counts.
+//!
+//! **Symbolic letters.** The letter being read is itself a set of BDD variables, ordered before the residuals'
+//! (see `Closure`), so one progression per state — not one per letter of `2^AP` — gives a BDD whose sub-diagrams
+//! below the letter's variables are the state's distinct successors; together with "holds now" it becomes the
+//! state's successor diagram (leaves: states). Moore's partition refinement then merges the states with equal
+//! futures on those diagrams (a state's signature: its class and its diagram with leaves replaced by classes),
+//! giving the minimal complete DFA, whose rejecting sink (if any) is kept as a state but left out of
+//! [`Dfa::stats`], as Spot counts. Only the minimal DFA gets an explicit transition table.
 
 use std::collections::{HashMap, VecDeque};
 
 use super::Error;
-use super::bdd::{Bdd, BddId, TRUE};
+use super::bdd::{Bdd, BddId, IdMap, TRUE};
 use super::formula::{BinaryOp, CoSafe, Formula, UnaryOp};
 use super::semantics::Valuation;
 
@@ -80,8 +85,8 @@ pub enum Minimisation {
 pub struct TranslateOptions {
     /// Default: [`Minimisation::Minimal`].
     pub minimisation: Minimisation,
-    /// The translation stops with [`Error::TooLarge`] past this many states of the progression automaton, or past
-    /// this many entries of its transition table (states × 2^propositions). Defaults 1 000 000 states and
+    /// The translation stops with [`Error::TooLarge`] past this many states of the progression automaton, or once
+    /// its states × 2^propositions exceed this many transition-table entries. Defaults 1 000 000 states and
     /// 20 000 000 entries (about 160 MB; `F q0 & … & F q11`, 4 096 states × 4 096 letters, fits).
     pub max_states: usize,
     pub max_table: usize,
@@ -120,7 +125,7 @@ pub struct Dfa {
     accepting: Vec<bool>,
     sink: Option<StateId>,
     distance: Vec<Option<u32>>,
-    residuals: Vec<Formula>,
+    residuals: Residuals,
 }
 
 impl Dfa {
@@ -133,15 +138,15 @@ impl Dfa {
         let mut closure = Closure::new(&propositions);
         let root = closure.intern_formula(formula.nnf());
         let root = closure.boolean(root);
-        let raw = build_progression_automaton(&mut closure, root, 1 << propositions.len(), options)?;
+        let raw = build_progression_automaton(&mut closure, root, options)?;
         let raw = match options.minimisation {
             Minimisation::Minimal => minimise(&raw),
             Minimisation::Raw => raw,
         };
-        Ok(Dfa::from_raw(raw, &closure))
+        Ok(Dfa::from_raw(raw.explicit(closure.proposition_count(), options)?, &mut closure))
     }
 
-    fn from_raw(raw: RawDfa, closure: &Closure) -> Dfa {
+    fn from_raw(raw: RawDfa, closure: &mut Closure) -> Dfa {
         let propositions = closure.propositions.to_vec();
         let order = breadth_first_order(&raw);
         let mut new_id = vec![StateId(0); raw.states.len()];
@@ -154,13 +159,14 @@ impl Dfa {
             next.extend(raw.next[old * n..(old + 1) * n].iter().map(|&t| new_id[t]));
         }
         let accepting: Vec<bool> = order.iter().map(|&old| raw.states[old] == RawState::Accept).collect();
-        let residuals = order
+        let roots = order
             .iter()
             .map(|&old| match raw.states[old] {
-                RawState::Accept => Formula::Bool(true),
-                RawState::Residual(node) => closure.to_formula(node),
+                RawState::Accept => None,
+                RawState::Residual(node) => Some(node),
             })
             .collect();
+        let residuals = closure.residuals(roots);
         let sink = (0..order.len())
             .find(|&s| !accepting[s] && next[s * n..(s + 1) * n].iter().all(|t| t.index() == s))
             .map(|s| StateId(s as u32));
@@ -246,8 +252,12 @@ impl Dfa {
     }
 
     /// What a state still asks of the rest of the trace, from its next letter on (`true` for the accepting state).
-    pub fn residual(&self, state: StateId) -> &Formula {
-        &self.residuals[state.index()]
+    /// Written out on demand from the state's BDD, whose formula can be far larger than the diagram.
+    pub fn residual(&self, state: StateId) -> Formula {
+        match self.residuals.roots[state.index()] {
+            None => Formula::Bool(true),
+            Some(root) => self.residuals.formula(root),
+        }
     }
 
     /// The states counted by [`Dfa::stats`]: all but the rejecting sink, unless the sink is the start.
@@ -258,6 +268,8 @@ impl Dfa {
     /// The edges between counted states, one per (source, destination), in state then destination order.
     pub fn edges(&self) -> Vec<Edge> {
         let mut edges = Vec::new();
+        // `slot[t]`: where this state's edge to `t` is in `by_target`, valid when `stamp[t]` is this state.
+        let (mut slot, mut stamp) = (vec![0; self.state_count()], vec![usize::MAX; self.state_count()]);
         for from in self.counted_states() {
             let mut by_target: Vec<(StateId, Vec<Letter>)> = Vec::new();
             for l in 0..self.letter_count as u32 {
@@ -265,10 +277,12 @@ impl Dfa {
                 if Some(to) == self.sink {
                     continue;
                 }
-                match by_target.iter_mut().find(|(t, _)| *t == to) {
-                    Some((_, letters)) => letters.push(Letter(l)),
-                    None => by_target.push((to, vec![Letter(l)])),
+                if stamp[to.index()] != from.index() {
+                    stamp[to.index()] = from.index();
+                    slot[to.index()] = by_target.len();
+                    by_target.push((to, Vec::new()));
                 }
+                by_target[slot[to.index()]].1.push(Letter(l));
             }
             by_target.sort_by_key(|(t, _)| *t);
             edges.extend(by_target.into_iter().map(|(to, letters)| Edge { from, to, letters }));
@@ -276,10 +290,26 @@ impl Dfa {
         edges
     }
 
+    /// How many edges [`Dfa::edges`] has, without listing their letters.
+    fn edge_count(&self) -> usize {
+        let mut stamp = vec![usize::MAX; self.state_count()];
+        let mut count = 0;
+        for from in self.counted_states() {
+            let row = &self.next[from.index() * self.letter_count..(from.index() + 1) * self.letter_count];
+            for &to in row {
+                if Some(to) != self.sink && stamp[to.index()] != from.index() {
+                    stamp[to.index()] = from.index();
+                    count += 1;
+                }
+            }
+        }
+        count
+    }
+
     pub fn stats(&self) -> DfaStats {
         DfaStats {
             states: self.counted_states().count(),
-            edges: self.edges().len(),
+            edges: self.edge_count(),
             propositions: self.propositions.len(),
             accepting_states: self.accepting.iter().filter(|&&a| a).count(),
         }
@@ -302,11 +332,14 @@ enum Sub {
     StrongRelease(SubId, SubId),
 }
 
-/// The formula's subformulas, the BDD variables they stand for, and memoised progression.
+/// The formula's subformulas, the BDD variables they stand for, and memoised symbolic progression.
 ///
-/// BDD variables `0..P` are the propositions (`!a` is the negation of variable `a`); variable `P + i` is the `i`-th
-/// temporal subformula (`X`, `F`, `U`, `M`) met while interning. A residual is a BDD over these variables, i.e. a
-/// Boolean combination of literals and temporal subformulas to be read from the next letter on.
+/// BDD variables, in this order: `0..P` are the propositions *of the letter being read* (the symbolic letter);
+/// `P..2P` the propositions as a residual mentions them (`!a` is the negation of variable `P + a`); `2P + i` is the
+/// `i`-th temporal subformula (`X`, `F`, `U`, `M`) met while interning. A residual is a BDD over the variables from
+/// `P` on, i.e. a Boolean combination of literals and temporal subformulas to be read from the next letter on. Its
+/// progression and its "holds now" are BDDs over the letter's variables too; with those first in the order, the
+/// distinct successors of a state are the distinct sub-diagrams where the letter's variables end.
 struct Closure<'a> {
     propositions: &'a [String],
     subs: Vec<Sub>,
@@ -316,9 +349,20 @@ struct Closure<'a> {
     /// `temporal[i]` is variable `P + i`.
     temporal: Vec<SubId>,
     bdd: Bdd,
-    progressed_var: HashMap<(u32, Letter), BddId>,
-    progressed_sub: HashMap<(SubId, Letter), BddId>,
-    progressed: HashMap<(BddId, Letter), BddId>,
+    progressed_sub: IdMap<SubId, BddId>,
+    now_sub: IdMap<SubId, BddId>,
+    progressed: IdMap<BddId, BddId>,
+    now: IdMap<BddId, BddId>,
+}
+
+/// What a BDD variable of the [`Closure`] stands for.
+enum Var {
+    /// A proposition of the letter being read.
+    Letter,
+    /// A proposition as a residual mentions it.
+    Proposition(u32),
+    /// A temporal subformula, by its index in `Closure::temporal`.
+    Temporal(u32),
 }
 
 impl<'a> Closure<'a> {
@@ -330,9 +374,21 @@ impl<'a> Closure<'a> {
             boolean: Vec::new(),
             temporal: Vec::new(),
             bdd: Bdd::new(),
-            progressed_var: HashMap::new(),
-            progressed_sub: HashMap::new(),
-            progressed: HashMap::new(),
+            progressed_sub: IdMap::default(),
+            now_sub: IdMap::default(),
+            progressed: IdMap::default(),
+            now: IdMap::default(),
+        }
+    }
+
+    fn classify(&self, var: u32) -> Var {
+        let p = self.proposition_count();
+        if var < p {
+            Var::Letter
+        } else if var < 2 * p {
+            Var::Proposition(var - p)
+        } else {
+            Var::Temporal(var - 2 * p)
         }
     }
 
@@ -348,13 +404,13 @@ impl<'a> Closure<'a> {
         let boolean = match sub {
             Sub::Bool(b) => Bdd::constant(b),
             Sub::Literal { proposition, positive } => {
-                let v = self.bdd.variable(proposition);
+                let v = self.bdd.variable(self.proposition_count() + proposition);
                 if positive { v } else { self.bdd.not(v) }
             }
             Sub::And(l, r) => self.bdd.and(self.boolean(l), self.boolean(r)),
             Sub::Or(l, r) => self.bdd.or(self.boolean(l), self.boolean(r)),
             Sub::Next(_) | Sub::Finally(_) | Sub::Until(..) | Sub::StrongRelease(..) => {
-                let var = self.proposition_count() + self.temporal.len() as u32;
+                let var = 2 * self.proposition_count() + self.temporal.len() as u32;
                 self.temporal.push(id);
                 self.bdd.variable(var)
             }
@@ -403,94 +459,98 @@ impl<'a> Closure<'a> {
         self.propositions.iter().position(|p| p == name).expect("atoms were collected from this formula") as u32
     }
 
-    /// Does subformula `id` hold on the one-letter trace `letter`?
-    fn sub_holds_now(&self, id: SubId, letter: Letter) -> bool {
-        match self.sub(id) {
-            Sub::Bool(b) => b,
-            Sub::Literal { proposition, positive } => letter.contains(proposition as usize) == positive,
-            Sub::And(l, r) => self.sub_holds_now(l, letter) && self.sub_holds_now(r, letter),
-            Sub::Or(l, r) => self.sub_holds_now(l, letter) || self.sub_holds_now(r, letter),
-            Sub::Next(_) => false,
-            Sub::Finally(g) | Sub::Until(_, g) => self.sub_holds_now(g, letter),
-            Sub::StrongRelease(f, g) => self.sub_holds_now(f, letter) && self.sub_holds_now(g, letter),
-        }
+    /// The letter's literal: variable `proposition` of the symbolic letter, or its negation.
+    fn letter_literal(&mut self, proposition: u32, positive: bool) -> BddId {
+        let v = self.bdd.variable(proposition);
+        if positive { v } else { self.bdd.not(v) }
     }
 
-    fn var_holds_now(&self, var: u32, letter: Letter) -> bool {
-        match var.checked_sub(self.proposition_count()) {
-            None => letter.contains(var as usize),
-            Some(t) => self.sub_holds_now(self.temporal[t as usize], letter),
-        }
-    }
-
-    /// Does residual `id` hold on the one-letter trace `letter`?
-    fn holds_now(&self, id: BddId, letter: Letter) -> bool {
-        self.bdd.eval(id, |var| self.var_holds_now(var, letter))
-    }
-
-    /// Progression of a subformula through `letter` (the rules of the module docs).
-    fn progress_sub(&mut self, id: SubId, letter: Letter) -> BddId {
-        if let Some(&done) = self.progressed_sub.get(&(id, letter)) {
+    /// When subformula `id` holds on a one-letter trace: a BDD over the letter's variables.
+    fn sub_now(&mut self, id: SubId) -> BddId {
+        if let Some(&done) = self.now_sub.get(&id) {
             return done;
         }
         let result = match self.sub(id) {
             Sub::Bool(b) => Bdd::constant(b),
-            Sub::Literal { proposition, positive } => Bdd::constant(letter.contains(proposition as usize) == positive),
+            Sub::Literal { proposition, positive } => self.letter_literal(proposition, positive),
             Sub::And(l, r) => {
-                let (l, r) = (self.progress_sub(l, letter), self.progress_sub(r, letter));
+                let (l, r) = (self.sub_now(l), self.sub_now(r));
                 self.bdd.and(l, r)
             }
             Sub::Or(l, r) => {
-                let (l, r) = (self.progress_sub(l, letter), self.progress_sub(r, letter));
+                let (l, r) = (self.sub_now(l), self.sub_now(r));
+                self.bdd.or(l, r)
+            }
+            Sub::Next(_) => Bdd::constant(false),
+            Sub::Finally(g) | Sub::Until(_, g) => self.sub_now(g),
+            Sub::StrongRelease(f, g) => {
+                let (f, g) = (self.sub_now(f), self.sub_now(g));
+                self.bdd.and(f, g)
+            }
+        };
+        self.now_sub.insert(id, result);
+        result
+    }
+
+    /// Progression of a subformula through the symbolic letter (the rules of the module docs): a BDD over the
+    /// letter's variables and the residual variables.
+    fn progress_sub(&mut self, id: SubId) -> BddId {
+        if let Some(&done) = self.progressed_sub.get(&id) {
+            return done;
+        }
+        let result = match self.sub(id) {
+            Sub::Bool(b) => Bdd::constant(b),
+            Sub::Literal { proposition, positive } => self.letter_literal(proposition, positive),
+            Sub::And(l, r) => {
+                let (l, r) = (self.progress_sub(l), self.progress_sub(r));
+                self.bdd.and(l, r)
+            }
+            Sub::Or(l, r) => {
+                let (l, r) = (self.progress_sub(l), self.progress_sub(r));
                 self.bdd.or(l, r)
             }
             Sub::Next(g) => self.boolean(g),
             Sub::Finally(g) => {
-                let now = self.progress_sub(g, letter);
+                let now = self.progress_sub(g);
                 self.bdd.or(now, self.boolean(id))
             }
             Sub::Until(f, g) => {
-                let (pf, pg) = (self.progress_sub(f, letter), self.progress_sub(g, letter));
+                let (pf, pg) = (self.progress_sub(f), self.progress_sub(g));
                 let stay = self.bdd.and(pf, self.boolean(id));
                 self.bdd.or(pg, stay)
             }
             Sub::StrongRelease(f, g) => {
-                let (pf, pg) = (self.progress_sub(f, letter), self.progress_sub(g, letter));
+                let (pf, pg) = (self.progress_sub(f), self.progress_sub(g));
                 let stay = self.bdd.or(pf, self.boolean(id));
                 self.bdd.and(pg, stay)
             }
         };
-        self.progressed_sub.insert((id, letter), result);
+        self.progressed_sub.insert(id, result);
         result
     }
 
-    fn progress_var(&mut self, var: u32, letter: Letter) -> BddId {
-        match var.checked_sub(self.proposition_count()) {
-            None => Bdd::constant(letter.contains(var as usize)),
-            Some(t) => {
-                if let Some(&done) = self.progressed_var.get(&(var, letter)) {
-                    return done;
-                }
-                let result = self.progress_sub(self.temporal[t as usize], letter);
-                self.progressed_var.insert((var, letter), result);
-                result
-            }
-        }
-    }
-
-    /// Progression of a residual: each variable replaced by its progression.
-    fn progress(&mut self, id: BddId, letter: Letter) -> BddId {
+    /// Residual `id` with each variable replaced: its propositions by the letter's, its temporal subformulas by when
+    /// they hold now (`now`) or by their progression (otherwise). `substitute(ψ, true)` is `now(ψ, σ)` and
+    /// `substitute(ψ, false)` is `prog(ψ, σ)`, both for the symbolic letter `σ`.
+    fn substitute(&mut self, id: BddId, now: bool) -> BddId {
         let Some(var) = self.bdd.var(id) else {
             return id;
         };
-        if let Some(&done) = self.progressed.get(&(id, letter)) {
+        let memo = if now { &self.now } else { &self.progressed };
+        if let Some(&done) = memo.get(&id) {
             return done;
         }
         let (low, high) = (self.bdd.low(id), self.bdd.high(id));
-        let pv = self.progress_var(var, letter);
-        let (pl, ph) = (self.progress(low, letter), self.progress(high, letter));
-        let result = self.bdd.ite(pv, ph, pl);
-        self.progressed.insert((id, letter), result);
+        let replacement = match self.classify(var) {
+            Var::Proposition(p) => self.letter_literal(p, true),
+            Var::Temporal(t) if now => self.sub_now(self.temporal[t as usize]),
+            Var::Temporal(t) => self.progress_sub(self.temporal[t as usize]),
+            Var::Letter => unreachable!("residuals do not mention the letter being read"),
+        };
+        let (l, h) = (self.substitute(low, now), self.substitute(high, now));
+        let result = self.bdd.ite(replacement, h, l);
+        let memo = if now { &mut self.now } else { &mut self.progressed };
+        memo.insert(id, result);
         result
     }
 
@@ -511,9 +571,32 @@ impl<'a> Closure<'a> {
         }
     }
 
+    /// The residuals of states `roots` (`None` for `⊤`), kept for writing out.
+    fn residuals(&mut self, roots: Vec<Option<BddId>>) -> Residuals {
+        Residuals {
+            bdd: std::mem::take(&mut self.bdd).into_nodes(),
+            roots,
+            propositions: self.propositions.to_vec(),
+            temporal: self.temporal.iter().map(|&t| self.sub_formula(t)).collect(),
+        }
+    }
+}
+
+/// The residual formulas of a DFA's states as BDDs (the closure's variables from `P` on), written out as formulas
+/// on demand.
+#[derive(Clone, Debug)]
+struct Residuals {
+    bdd: Bdd,
+    roots: Vec<Option<BddId>>,
+    propositions: Vec<String>,
+    /// The formula of temporal variable `2P + t`.
+    temporal: Vec<Formula>,
+}
+
+impl Residuals {
     /// A residual as a formula. Residuals are monotone in the temporal variables, so `ite(v, H, L)` is written
     /// `(v & H) | L` for them.
-    fn to_formula(&self, id: BddId) -> Formula {
+    fn formula(&self, id: BddId) -> Formula {
         let Some(var) = self.bdd.var(id) else {
             return Formula::Bool(id == TRUE);
         };
@@ -528,11 +611,13 @@ impl<'a> Closure<'a> {
             (Formula::Bool(false), _) => b,
             _ => Formula::binary(BinaryOp::Or, a, b),
         };
-        let (h, l) = (self.to_formula(high), self.to_formula(low));
-        match var.checked_sub(self.proposition_count()) {
-            Some(t) => or(and(self.sub_formula(self.temporal[t as usize]), h), l),
+        let (h, l) = (self.formula(high), self.formula(low));
+        let p = self.propositions.len() as u32;
+        match var.checked_sub(2 * p) {
+            Some(t) => or(and(self.temporal[t as usize].clone(), h), l),
             None => {
-                let atom = Formula::atom(self.propositions[var as usize].clone());
+                let name = var.checked_sub(p).expect("residuals do not mention the letter being read");
+                let atom = Formula::atom(self.propositions[name as usize].clone());
                 or(and(atom.clone(), h), and(Formula::negation(atom), l))
             }
         }
@@ -553,58 +638,195 @@ struct RawDfa {
     next: Vec<usize>,
 }
 
+/// A node of a successor diagram: a reduced decision diagram over the letter's propositions (variable `i` is
+/// proposition `i`, tested in increasing order) whose leaves are states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Node {
+    Leaf(usize),
+    Branch { var: u32, low: u32, high: u32 },
+}
+
+/// Hash-consed successor diagrams: equal diagrams are one node.
+#[derive(Default)]
+struct Diagrams {
+    nodes: Vec<Node>,
+    unique: IdMap<Node, u32>,
+}
+
+impl Diagrams {
+    fn make(&mut self, node: Node) -> u32 {
+        if let Node::Branch { low, high, .. } = node
+            && low == high
+        {
+            return low;
+        }
+        if let Some(&id) = self.unique.get(&node) {
+            return id;
+        }
+        let id = self.nodes.len() as u32;
+        self.nodes.push(node);
+        self.unique.insert(node, id);
+        id
+    }
+
+    /// Writes the target of every letter under `node` into `row`, `k` propositions decided (the low `k` bits of
+    /// `bits`) out of `p`.
+    fn fill(&self, node: u32, k: u32, bits: usize, p: u32, row: &mut [usize]) {
+        match self.nodes[node as usize] {
+            Node::Leaf(target) => {
+                for rest in 0..1usize << (p - k) {
+                    row[bits | rest << k] = target;
+                }
+            }
+            Node::Branch { var, low, high } if var == k => {
+                self.fill(low, k + 1, bits, p, row);
+                self.fill(high, k + 1, bits | 1 << k, p, row);
+            }
+            Node::Branch { .. } => {
+                self.fill(node, k + 1, bits, p, row);
+                self.fill(node, k + 1, bits | 1 << k, p, row);
+            }
+        }
+    }
+
+    /// The diagram under `node` with every leaf `t` replaced by `leaf(t)`, built in `into` (memoised in `memo`).
+    fn relabel(
+        &self,
+        node: u32,
+        leaf: &impl Fn(usize) -> usize,
+        into: &mut Diagrams,
+        memo: &mut HashMap<u32, u32>,
+    ) -> u32 {
+        if let Some(&done) = memo.get(&node) {
+            return done;
+        }
+        let result = match self.nodes[node as usize] {
+            Node::Leaf(t) => into.make(Node::Leaf(leaf(t))),
+            Node::Branch { var, low, high } => {
+                let (low, high) = (self.relabel(low, leaf, into, memo), self.relabel(high, leaf, into, memo));
+                into.make(Node::Branch { var, low, high })
+            }
+        };
+        memo.insert(node, result);
+        result
+    }
+}
+
+/// A DFA whose transitions are successor diagrams, one per state; state 0 is the start.
+struct SymbolicDfa {
+    states: Vec<RawState>,
+    successors: Vec<u32>,
+    diagrams: Diagrams,
+}
+
+impl SymbolicDfa {
+    /// The explicit transition table, if it fits the budget.
+    fn explicit(&self, propositions: u32, options: &TranslateOptions) -> Result<RawDfa, Error> {
+        let letter_count = 1usize << propositions;
+        let too_large = || Error::TooLarge {
+            states: self.states.len(),
+            letters: letter_count,
+            max_states: options.max_states,
+            max_table: options.max_table,
+        };
+        let entries = self.states.len().checked_mul(letter_count).ok_or_else(too_large)?;
+        if entries > options.max_table {
+            return Err(too_large());
+        }
+        let mut next = vec![0; entries];
+        for (s, row) in next.chunks_mut(letter_count).enumerate() {
+            self.diagrams.fill(self.successors[s], 0, 0, propositions, row);
+        }
+        Ok(RawDfa { states: self.states.clone(), letter_count, next })
+    }
+}
+
+/// The progression automaton, built with symbolic letters: one progression per state (not per letter), whose
+/// distinct sub-diagrams below the letter's variables are the state's distinct successors.
 fn build_progression_automaton(
     closure: &mut Closure,
     root: BddId,
-    letter_count: usize,
     options: &TranslateOptions,
-) -> Result<RawDfa, Error> {
-    let mut states = vec![RawState::Residual(root)];
+) -> Result<SymbolicDfa, Error> {
+    let mut automaton =
+        SymbolicDfa { states: vec![RawState::Residual(root)], successors: Vec::new(), diagrams: Diagrams::default() };
     let mut index: HashMap<RawState, usize> = HashMap::from([(RawState::Residual(root), 0)]);
-    let mut next = Vec::new();
+    let mut memo: IdMap<(BddId, BddId), u32> = IdMap::default();
     let mut current = 0;
-    while current < states.len() {
-        if states.len() > options.max_states || (current + 1) * letter_count > options.max_table {
+    while current < automaton.states.len() {
+        let letters = 1usize << closure.proposition_count();
+        if automaton.states.len() > options.max_states || (current + 1).saturating_mul(letters) > options.max_table {
             return Err(Error::TooLarge {
-                states: states.len(),
-                letters: letter_count,
+                states: automaton.states.len(),
+                letters,
                 max_states: options.max_states,
                 max_table: options.max_table,
             });
         }
-        for l in 0..letter_count as u32 {
-            let letter = Letter(l);
-            let target = match states[current] {
-                RawState::Accept => RawState::Accept,
-                RawState::Residual(psi) if closure.holds_now(psi, letter) => RawState::Accept,
-                RawState::Residual(psi) => RawState::Residual(closure.progress(psi, letter)),
-            };
-            let id = *index.entry(target).or_insert_with(|| {
-                states.push(target);
-                states.len() - 1
-            });
-            next.push(id);
-        }
+        let (now, next) = match automaton.states[current] {
+            RawState::Accept => (TRUE, TRUE),
+            RawState::Residual(psi) => (closure.substitute(psi, true), closure.substitute(psi, false)),
+        };
+        let diagram = successors(closure, &mut automaton, &mut index, &mut memo, now, next);
+        automaton.successors.push(diagram);
         current += 1;
     }
-    Ok(RawDfa { states, letter_count, next })
+    Ok(automaton)
 }
 
-/// Moore's partition refinement: split classes by the classes of their successors until nothing splits.
-fn minimise(raw: &RawDfa) -> RawDfa {
-    let n = raw.letter_count;
+/// The successor diagram of a state whose "holds now" is `now` and whose progression is `next`: `⊤` where `now`
+/// holds, else the residual that `next` leaves once the letter's variables are decided.
+fn successors(
+    closure: &Closure,
+    automaton: &mut SymbolicDfa,
+    index: &mut HashMap<RawState, usize>,
+    memo: &mut IdMap<(BddId, BddId), u32>,
+    now: BddId,
+    next: BddId,
+) -> u32 {
+    if let Some(&done) = memo.get(&(now, next)) {
+        return done;
+    }
+    let p = closure.proposition_count();
+    let bdd = &closure.bdd;
+    let letter_var = |id: BddId| bdd.var(id).filter(|&v| v < p);
+    let result = match letter_var(now).into_iter().chain(letter_var(next)).min() {
+        None => {
+            let state = if now == TRUE { RawState::Accept } else { RawState::Residual(next) };
+            let target = *index.entry(state).or_insert_with(|| {
+                automaton.states.push(state);
+                automaton.states.len() - 1
+            });
+            automaton.diagrams.make(Node::Leaf(target))
+        }
+        Some(var) => {
+            let split = |id: BddId| if bdd.var(id) == Some(var) { (bdd.low(id), bdd.high(id)) } else { (id, id) };
+            let ((now0, now1), (next0, next1)) = (split(now), split(next));
+            let low = successors(closure, automaton, index, memo, now0, next0);
+            let high = successors(closure, automaton, index, memo, now1, next1);
+            automaton.diagrams.make(Node::Branch { var, low, high })
+        }
+    };
+    memo.insert((now, next), result);
+    result
+}
+
+/// Moore's partition refinement on successor diagrams: a state's signature is its class and its diagram with
+/// every leaf replaced by that leaf's class (hash-consed, so equal signatures are equal numbers); classes split
+/// until nothing splits.
+fn minimise(raw: &SymbolicDfa) -> SymbolicDfa {
     let count = raw.states.len();
     let mut class: Vec<usize> = raw.states.iter().map(|s| usize::from(*s == RawState::Accept)).collect();
     let mut class_count = class.iter().copied().max().map_or(0, |m| m + 1);
     loop {
-        let mut signatures: HashMap<Vec<usize>, usize> = HashMap::new();
+        let mut arena = Diagrams::default();
+        let mut memo = HashMap::new();
+        let mut signatures: HashMap<(usize, u32), usize> = HashMap::new();
         let mut refined = Vec::with_capacity(count);
         for s in 0..count {
-            let mut signature = Vec::with_capacity(n + 1);
-            signature.push(class[s]);
-            signature.extend(raw.next[s * n..(s + 1) * n].iter().map(|&t| class[t]));
+            let diagram = raw.diagrams.relabel(raw.successors[s], &|t| class[t], &mut arena, &mut memo);
             let fresh = signatures.len();
-            refined.push(*signatures.entry(signature).or_insert(fresh));
+            refined.push(*signatures.entry((class[s], diagram)).or_insert(fresh));
         }
         let refined_count = signatures.len();
         class = refined;
@@ -613,29 +835,28 @@ fn minimise(raw: &RawDfa) -> RawDfa {
         }
         class_count = refined_count;
     }
-    // Quotient: each class takes its first member as representative.
+    // Quotient: each class takes its first member as representative; the start's class becomes 0.
     let mut representative = vec![usize::MAX; class_count];
     for s in 0..count {
         if representative[class[s]] == usize::MAX {
             representative[class[s]] = s;
         }
     }
-    // Renumber classes so that the start's class is 0.
     let mut order: Vec<usize> = (0..class_count).collect();
     order.sort_by_key(|&c| (c != class[0], representative[c]));
     let mut renumber = vec![0; class_count];
     for (new, &old) in order.iter().enumerate() {
         renumber[old] = new;
     }
-    let states = order.iter().map(|&c| raw.states[representative[c]]).collect();
-    let next = order
+    let mut diagrams = Diagrams::default();
+    let mut memo = HashMap::new();
+    let leaf = |t: usize| renumber[class[t]];
+    let successors = order
         .iter()
-        .flat_map(|&c| {
-            let r = representative[c];
-            raw.next[r * n..(r + 1) * n].iter().map(|&t| renumber[class[t]])
-        })
+        .map(|&c| raw.diagrams.relabel(raw.successors[representative[c]], &leaf, &mut diagrams, &mut memo))
         .collect();
-    RawDfa { states, letter_count: n, next }
+    let states = order.iter().map(|&c| raw.states[representative[c]]).collect();
+    SymbolicDfa { states, successors, diagrams }
 }
 
 /// Breadth-first from state 0, letters in increasing order, with a rejecting sink (a non-accepting state that only

@@ -45,11 +45,17 @@ pub struct PlanOptions {
     /// The search stops with [`Error::Budget`] once it has generated this many product nodes. Default
     /// 50 000 000 (about 3 GB of tables).
     pub max_nodes: usize,
+    /// Called with the search's figures so far every [`PROGRESS_EVERY`] settled nodes (a long search shows it is
+    /// alive). Default none.
+    pub progress: Option<fn(&SearchStats)>,
 }
+
+/// How many settled product nodes pass between two [`PlanOptions::progress`] calls.
+pub const PROGRESS_EVERY: usize = 1 << 18;
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions { search: Search::AStar, max_nodes: 50_000_000 }
+        PlanOptions { search: Search::AStar, max_nodes: 50_000_000, progress: None }
     }
 }
 
@@ -230,6 +236,11 @@ fn search(
         current.settled = true;
         settled += 1;
         let (key, cost) = (current.key, current.cost);
+        if let Some(progress) = options.progress
+            && settled % PROGRESS_EVERY == 0
+        {
+            progress(&stats(&records, &index, &queue, settled));
+        }
         let z = StateId((key >> NODE_KEY_BITS) as u32);
         if dfa.is_accepting(z) {
             let path = trace_back(&records, record);
