@@ -9,7 +9,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use ltl_twin::episode::{self, EpisodeOptions, Outcome, Replanning};
 use ltl_twin::ltl::{self, Dfa, TranslateOptions, export};
 use ltl_twin::scene::{self, Scene, TaskBindings, TaskSpec};
-use ltl_twin::task::{self, Action, Location, Plan, PlanOptions, Search};
+use ltl_twin::task::{self, Action, Location, Plan, PlanOptions, Search, SearchStats};
 use serde_json::json;
 use std::io::IsTerminal;
 
@@ -94,6 +94,9 @@ struct BatchArgs {
     /// At most this many replans per episode.
     #[arg(long, default_value_t = 8, value_name = "N")]
     max_replans: usize,
+    /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
+    #[arg(long, default_value_t = 0.01, value_name = "M")]
+    knock_limit: f64,
     /// Override the scene's `randomize.start_offset` (m).
     #[arg(long, value_name = "M")]
     start_offset: Option<f64>,
@@ -174,6 +177,9 @@ struct RunArgs {
     /// At most this many replans per episode.
     #[arg(long, default_value_t = 8, value_name = "N")]
     max_replans: usize,
+    /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
+    #[arg(long, default_value_t = 0.01, value_name = "M")]
+    knock_limit: f64,
     /// Write the final placement of every object to FILE (the golden format of tests/golden/).
     #[arg(long, value_name = "FILE")]
     write_golden: Option<PathBuf>,
@@ -228,7 +234,8 @@ impl Budgets {
     }
 
     fn plan(&self, search: SearchArg) -> PlanOptions {
-        PlanOptions { search: search.into(), max_nodes: self.max_nodes }
+        let progress = std::io::stderr().is_terminal().then_some(search_progress as fn(&SearchStats));
+        PlanOptions { search: search.into(), max_nodes: self.max_nodes, progress }
     }
 }
 
@@ -335,6 +342,7 @@ pub fn run(cli: &Cli, signals: &Signals) -> Result<ExitCode> {
                 drops: Vec::new(),
                 no_replan: false,
                 max_replans: 8,
+                knock_limit: 0.01,
                 write_golden: None,
                 expect: None,
                 tolerance: 0.005,
@@ -425,7 +433,28 @@ fn plan_task(
     dfa: &Dfa,
     options: &PlanOptions,
 ) -> Result<Plan> {
-    task::plan(scene, bindings, dfa, options).with_context(|| task.path.display().to_string())
+    let plan = task::plan(scene, bindings, dfa, options).with_context(|| task.path.display().to_string());
+    if let Some(bar) = SEARCH_PROGRESS.get() {
+        bar.finish_and_clear();
+    }
+    plan
+}
+
+/// The spinner of a long search, on a terminal (made at the first progress call).
+static SEARCH_PROGRESS: std::sync::OnceLock<indicatif::ProgressBar> = std::sync::OnceLock::new();
+
+fn search_progress(stats: &SearchStats) {
+    let bar = SEARCH_PROGRESS.get_or_init(|| {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
+        bar
+    });
+    bar.set_message(format!(
+        "searching the product: {} nodes generated, {} settled, {} MiB (budget --max-nodes)",
+        stats.product_nodes_generated,
+        stats.product_nodes_settled,
+        stats.memory_bytes >> 20
+    ));
 }
 
 fn location_name(scene: &Scene, location: Location) -> String {
@@ -461,7 +490,7 @@ fn final_locations(scene: &Scene, plan: &Plan) -> serde_json::Map<String, serde_
 fn plan(args: &PlanArgs) -> Result<ExitCode> {
     let (task, scene, bindings) = load_problem(&args.task, args.scene.as_deref())?;
     let started = Instant::now();
-    let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
+    let dfa = translate_task(&task, &args.budgets)?;
     let dfa_us = started.elapsed().as_secs_f64() * 1e6;
     let options = args.budgets.plan(args.search);
     let searched = Instant::now();
@@ -700,13 +729,14 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
         episode::load_robot(&scene)?
     };
     let planning = Instant::now();
-    let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
+    let dfa = translate_task(&task, &args.budgets)?;
     let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
     let planning_s = planning.elapsed().as_secs_f64();
     task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
     let mut options = EpisodeOptions::for_scene(&scene);
     options.disturbances = parse_disturbances(args, &scene, &plan)?;
     options.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
+    options.knock_limit = knock_limit(args.knock_limit)?;
     options.clock = Some(Instant::now);
     options.stop = Some(std::sync::Arc::clone(&signals.stop));
 
@@ -811,6 +841,15 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
         report.qp.infeasible + report.qp.failed,
         report.min_constraint_distance_m * 1e3,
         report.qp.mean_solver_time_us
+    );
+    let c = &report.contacts;
+    println!(
+        "contacts:  deepest {:.1} mm, {} unplanned touches, largest knock {:.1} mm{}, grasp slip {:.1} mm",
+        c.max_penetration_m * 1e3,
+        c.unplanned_touches,
+        c.max_knock_m * 1e3,
+        c.knocked_object.as_ref().filter(|_| c.max_knock_m >= 0.0005).map_or(String::new(), |o| format!(" ({o})")),
+        c.max_grasp_slip_m * 1e3
     );
     for o in &report.final_objects {
         let p = o.position;
@@ -939,10 +978,11 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     }
 
     let (model, arm) = episode::load_robot(&scene)?;
-    let dfa = Dfa::translate(&task.formula, &args.budgets.translate())?;
+    let dfa = translate_task(&task, &args.budgets)?;
     let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
     let mut base = EpisodeOptions::for_scene(&scene);
     base.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
+    base.knock_limit = knock_limit(args.knock_limit)?;
     base.clock = Some(Instant::now);
     base.stop = Some(std::sync::Arc::clone(&signals.stop));
     let config = BatchConfig {
@@ -953,6 +993,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         shard,
         randomize,
         max_replans: (!args.no_replan).then_some(args.max_replans),
+        knock_limit: base.knock_limit,
         search: args.search.into(),
     };
     let setup = episode::Setup { scene: &scene, model: &model, arm: &arm, bindings: &bindings, dfa: &dfa };
@@ -1073,6 +1114,12 @@ fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool
     );
     let clearance = s.min_clearance_m.map_or("–".to_string(), |c| format!("{:+.1} mm", c * 1e3));
     println!("clearance: smallest {clearance}; {} replans in all", s.replans);
+    println!(
+        "contacts:  deepest {} mm, largest knock {} mm, {} unplanned touches in all",
+        mm(s.max_penetration_m),
+        mm(s.max_knock_m),
+        s.unplanned_touches
+    );
     if let (Some(wall), Some(rate)) = (s.wall_time_s, s.episodes_per_minute) {
         let threads = s.threads.map_or(String::new(), |t| format!(" on {t} threads"));
         println!(
@@ -1082,6 +1129,20 @@ fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool
     }
     println!("output:    {}/episodes.jsonl, {}/summary.json", out.display(), out.display());
     Ok(())
+}
+
+/// The task's formula as a DFA, errors naming the task file.
+fn translate_task(task: &TaskSpec, budgets: &Budgets) -> anyhow::Result<Dfa> {
+    Dfa::translate(&task.formula, &budgets.translate())
+        .with_context(|| format!("{}: translating its formula", task.path.display()))
+}
+
+/// `--knock-limit`, checked: a distance in metres above 0.
+fn knock_limit(metres: f64) -> anyhow::Result<f64> {
+    if !(metres.is_finite() && metres > 0.0) {
+        anyhow::bail!("--knock-limit {metres}: expected a distance in metres above 0");
+    }
+    Ok(metres)
 }
 
 /// What the recording says about the run.

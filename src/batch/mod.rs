@@ -28,8 +28,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::episode::{
-    self, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference, NoObserver, ObjectVariation, Observer,
-    Setup,
+    self, ContactReport, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference, NoObserver,
+    ObjectVariation, Observer, Setup,
 };
 use crate::scene::{RandomizeParams, Scene};
 use crate::task::Plan;
@@ -99,6 +99,8 @@ pub struct BatchConfig {
     /// Replans allowed per episode; `None` runs open loop.
     pub max_replans: Option<usize>,
     /// The search of the first plan (its length sets how many actions random interference is drawn for).
+    /// The knock limit of every episode (m): `EpisodeOptions::knock_limit`.
+    pub knock_limit: f64,
     pub search: crate::task::Search,
 }
 
@@ -152,6 +154,8 @@ pub struct EpisodeLine {
     pub placement_errors_m: BTreeMap<String, f64>,
     /// Smallest safety clearance (m); `None` if the episode never ran a control tick.
     pub min_clearance_m: Option<f64>,
+    /// What the hand touched (the run report's `contacts`).
+    pub contacts: ContactReport,
     pub sim_time_s: f64,
     /// Wall time of the episode (s), when the batch was given a clock; the only field that differs between runs.
     pub wall_time_s: Option<f64>,
@@ -178,6 +182,12 @@ pub struct Summary {
     pub placement_error_m: Percentiles,
     /// The smallest safety clearance of any episode (m); `None` without episodes.
     pub min_clearance_m: Option<f64>,
+    /// The deepest hand contact of any episode (m); `None` without episodes.
+    pub max_penetration_m: Option<f64>,
+    /// The largest knock of a cuboid no action moved, over every episode (m); `None` without episodes.
+    pub max_knock_m: Option<f64>,
+    /// Unplanned touches over every episode.
+    pub unplanned_touches: usize,
     pub replans: usize,
     pub sim_time_s: f64,
     /// Wall time of the batch or, merged, the sum of its shards' (s).
@@ -325,6 +335,7 @@ pub fn run_episode<O: Observer>(
             .collect(),
         placement_errors_m: placement_errors(setup.scene, &report),
         min_clearance_m: Some(report.min_constraint_distance_m).filter(|c| c.is_finite()),
+        contacts: report.contacts.clone(),
         sim_time_s: report.sim_time_s,
         wall_time_s,
     })
@@ -389,6 +400,9 @@ pub fn summarize(
             max: errors.last().copied(),
         },
         min_clearance_m: lines.iter().filter_map(|l| l.min_clearance_m).min_by(f64::total_cmp),
+        max_penetration_m: lines.iter().map(|l| l.contacts.max_penetration_m).max_by(f64::total_cmp),
+        max_knock_m: lines.iter().map(|l| l.contacts.max_knock_m).max_by(f64::total_cmp),
+        unplanned_touches: lines.iter().map(|l| l.contacts.unplanned_touches).sum(),
         replans: lines.iter().map(|l| l.replans).sum(),
         sim_time_s: lines.iter().map(|l| l.sim_time_s).sum(),
         wall_time_s,

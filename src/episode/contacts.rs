@@ -12,7 +12,7 @@ use crate::scene::ObjectId;
 use crate::sim::{Body, HandPart, Observation};
 
 /// The contact figures of a run (the report's `contacts`).
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactReport {
     /// Deepest interpenetration between the hand or the held cuboid and any other body (m).
     pub max_penetration_m: f64,

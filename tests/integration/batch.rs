@@ -51,6 +51,7 @@ impl Problem {
             shard,
             randomize,
             max_replans: Some(8),
+            knock_limit: 0.01,
             search: Search::Dijkstra,
         }
     }
