@@ -5,6 +5,7 @@
 - `plan`: the last plan document (markdown);
 - `dfa_states`: the monitor's DFA state series; `accepting`: its last "accepting" value;
 - `properties`: the recording's properties (`RecordingInfo:name`, `run:task`, `run:outcome`, …);
+- `contacts`: the largest value of each contact plot (`penetration_mm`, `knock_mm`, `grasp_slip_mm`);
 - `application_id`, and `blueprints`: how many blueprints the file carries.
 
 Used by tests/integration/episode.rs; needs tests/requirements.txt.
@@ -50,6 +51,10 @@ for column in props.columns:
         if len(value):
             properties[column[len("property:") :]] = str(value.iloc[-1][0])
 accepting = series("/plots/dfa/accepting:Scalars:scalars")
+contacts = {}
+for plot in ["penetration_mm", "knock_mm", "grasp_slip_mm"]:
+    values = series(f"/plots/contacts/{plot}:Scalars:scalars")
+    contacts[plot] = max(values) if values else None
 print(
     json.dumps(
         {
@@ -59,6 +64,7 @@ print(
             "dfa_states": series("/plots/dfa/state:Scalars:scalars"),
             "accepting": accepting[-1] if accepting else None,
             "properties": properties,
+            "contacts": contacts,
             "application_id": rrd.recordings()[0].application_id,
             "blueprints": len(rrd.blueprints()),
         }

@@ -389,6 +389,16 @@ fn the_recording_reads_back_in_rerun_with_the_reported_final_positions() {
     assert!(states.windows(2).any(|w| w[0] != w[1]), "the DFA moves: {states:?}");
     assert_eq!(states.last().copied(), report["dfa_states"].as_array().unwrap().last().unwrap().as_f64());
     assert_eq!(recorded["accepting"], 1.0);
+    // The contact plots (sampled at the display rate) never exceed the report's maxima, and the grasps show.
+    let contacts = &report["contacts"];
+    for (plot, key) in
+        [("penetration_mm", "max_penetration_m"), ("knock_mm", "max_knock_m"), ("grasp_slip_mm", "max_grasp_slip_m")]
+    {
+        let plotted = recorded["contacts"][plot].as_f64().unwrap_or_else(|| panic!("{plot} is recorded"));
+        let reported = contacts[key].as_f64().unwrap() * 1e3;
+        assert!(plotted <= reported + 1e-6, "{plot}: {plotted} mm plotted, {reported} mm reported");
+    }
+    assert!(recorded["contacts"]["penetration_mm"].as_f64().unwrap() > 0.0, "the fingers touch what they grasp");
     for (name, object) in report["final_objects"].as_object().unwrap() {
         let reported: Vec<f64> = object["position"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         let logged: Vec<f64> =
