@@ -68,6 +68,11 @@ impl Bdd {
         Bdd { nodes: self.nodes, ..Bdd::default() }
     }
 
+    /// How many nodes the diagram holds.
+    pub(crate) fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
     fn node(&self, id: BddId) -> Node {
         self.nodes[id.0 as usize]
     }

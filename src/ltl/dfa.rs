@@ -85,16 +85,26 @@ pub enum Minimisation {
 pub struct TranslateOptions {
     /// Default: [`Minimisation::Minimal`].
     pub minimisation: Minimisation,
-    /// The translation stops with [`Error::TooLarge`] past this many states of the progression automaton, or once
-    /// its states × 2^propositions exceed this many transition-table entries. Defaults 1 000 000 states and
+    /// The translation stops with [`Error::TooLarge`] once it has found more states of the progression automaton
+    /// than this, or once the states found × 2^propositions exceed this many transition-table entries. Defaults 1 000 000 states and
     /// 20 000 000 entries (about 160 MB; `F q0 & … & F q11`, 4 096 states × 4 096 letters, fits).
     pub max_states: usize,
     pub max_table: usize,
+    /// The translation stops with [`Error::TooManyBddNodes`] once the residuals' BDDs hold more nodes than this.
+    /// Default 4 000 000 (about 300 MB with their tables). Nested `U`/`M` formulas whose automata outgrow the
+    /// table budget reach it first (one grew to 30 M nodes over 47 s before the table budget stopped it), while
+    /// every accepted formula of `examples/ltl_fuzz.rs` stayed under 1.4 M.
+    pub max_bdd_nodes: usize,
 }
 
 impl Default for TranslateOptions {
     fn default() -> Self {
-        TranslateOptions { minimisation: Minimisation::Minimal, max_states: 1_000_000, max_table: 20_000_000 }
+        TranslateOptions {
+            minimisation: Minimisation::Minimal,
+            max_states: 1_000_000,
+            max_table: 20_000_000,
+            max_bdd_nodes: 4_000_000,
+        }
     }
 }
 
@@ -755,7 +765,17 @@ fn build_progression_automaton(
     let mut current = 0;
     while current < automaton.states.len() {
         let letters = 1usize << closure.proposition_count();
-        if automaton.states.len() > options.max_states || (current + 1).saturating_mul(letters) > options.max_table {
+        // States found (not only those expanded) count: a formula whose automaton outgrows the budget is refused
+        // as soon as its frontier shows it, instead of after every state before it has been progressed.
+        let found = automaton.states.len();
+        if closure.bdd.node_count() > options.max_bdd_nodes {
+            return Err(Error::TooManyBddNodes {
+                nodes: closure.bdd.node_count(),
+                states: found,
+                max: options.max_bdd_nodes,
+            });
+        }
+        if found > options.max_states || found.saturating_mul(letters) > options.max_table {
             return Err(Error::TooLarge {
                 states: automaton.states.len(),
                 letters,

@@ -113,6 +113,10 @@ pub enum Error {
         "the DFA grows past its budget ({states} states found × {letters} letters; at most {max_states} states and {max_table} table entries): write the task with fewer propositions (each one doubles the letters), or raise --max-states if the states are the limit"
     )]
     TooLarge { states: usize, letters: usize, max_states: usize, max_table: usize },
+    #[error(
+        "the formula's residuals grow past their budget ({nodes} BDD nodes after {states} DFA states found; at most {max}, about 300 MB): the automaton of this formula is very large; write it with fewer nested U/M"
+    )]
+    TooManyBddNodes { nodes: usize, states: usize, max: usize },
 }
 
 impl Error {
@@ -121,7 +125,7 @@ impl Error {
         match self {
             Error::Parse(e) => Some(e.span),
             Error::NotCoSafe { span, .. } => *span,
-            Error::TooManyPropositions { .. } | Error::TooLarge { .. } => None,
+            Error::TooManyPropositions { .. } | Error::TooLarge { .. } | Error::TooManyBddNodes { .. } => None,
         }
     }
 }
