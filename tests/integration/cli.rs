@@ -86,3 +86,73 @@ fn a_task_without_a_scene_is_refused_with_a_hint() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--scene"));
 }
+
+#[test]
+fn dfa_format_dot_draws_task_two_with_its_eight_states_and_json_embeds_the_text() {
+    let out = ltl_twin(&["dfa", "specs/task2.toml", "--format", "dot"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let dot = String::from_utf8(out.stdout).unwrap();
+    assert!(dot.starts_with("digraph ") && dot.trim_end().ends_with('}'), "{dot}");
+    // States 0..7 are drawn (the rejecting sink left out), one accepting double circle.
+    for s in 0..8 {
+        assert!(dot.contains(&format!("\n  {s} [shape=")), "state {s}: {dot}");
+    }
+    assert!(!dot.contains("\n  8 [shape="), "{dot}");
+    assert_eq!(dot.matches("doublecircle").count(), 1, "{dot}");
+    for (format, key) in [("dot", "dot"), ("hoa", "hoa")] {
+        let out = ltl_twin(&["dfa", "specs/task2.toml", "--format", format, "--json"]);
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let plain = ltl_twin(&["dfa", "specs/task2.toml", "--format", format]);
+        assert_eq!(json[key].as_str().unwrap(), String::from_utf8(plain.stdout).unwrap(), "--json embeds the {format}");
+        assert_eq!((json["states"].as_u64(), json["edges"].as_u64()), (Some(8), Some(20)));
+    }
+}
+
+#[test]
+fn plan_full_abstraction_counts_the_papers_40_656_reachable_nodes() {
+    let out = ltl_twin(&["plan", "specs/task2.toml", "--full-abstraction"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("abstraction: 40656 reachable nodes"), "{text}");
+}
+
+#[test]
+fn run_prints_its_report_and_with_no_record_writes_no_file() {
+    let dir = std::env::temp_dir().join(format!("ltl-twin-cli-{}-norecord", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // From an empty folder: the built-in task, scene and URDF; nothing written.
+    let out = Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
+        .args(["run", "--no-record"])
+        .current_dir(&dir)
+        .output()
+        .expect("the binary runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "--no-record wrote something");
+    let text = String::from_utf8(out.stdout).unwrap();
+    for line in
+        ["task:      task2 (", "plan:      15 actions", "  15. place meat at heat", "time:      ", "control:   "]
+    {
+        assert!(text.contains(line), "{line:?} in {text}");
+    }
+    assert!(text.contains("contacts:  deepest ") && text.contains(" 0 unplanned touches"), "{text}");
+    assert!(text.contains("  meat   heat ") && text.contains("  book   book "), "{text}");
+    assert!(text.contains("success:   every action finished and the monitor accepts"), "{text}");
+    assert!(!text.contains("recording:"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_action_that_times_out_fails_the_run_with_exit_1_and_its_kind() {
+    // The salad pushed against the open hand around the book: the fingers stop on it, the grasp misses, and the
+    // retry's approach is blocked by the salad's keep-out cylinder until the action's 40 s run out. (The shove
+    // knocks the salad about 12 mm: a 1 m knock limit keeps that from ending the run first.)
+    let args = ["run", "specs/task2.toml", "--nudge", "salad@2:0.23,-0.43,0", "--knock-limit", "1"];
+    let out = ltl_twin(&[&args[..], &["--no-record", "--json"]].concat());
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["success"], false);
+    assert_eq!(report["failure"]["kind"], "timed_out", "{}", report["failure"]);
+    assert_eq!(report["failure"]["action"], 2);
+    assert!(report["failure"]["text"].as_str().unwrap().contains("timed out in its"), "{}", report["failure"]);
+    assert_eq!(report["actions"][1]["outcome"], "timed_out");
+}
