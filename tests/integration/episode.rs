@@ -399,6 +399,44 @@ fn the_recording_reads_back_in_rerun_with_the_reported_final_positions() {
         assert!(plotted <= reported + 1e-6, "{plot}: {plotted} mm plotted, {reported} mm reported");
     }
     assert!(recorded["contacts"]["penetration_mm"].as_f64().unwrap() > 0.0, "the fingers touch what they grasp");
+    // What the README says a recording holds: the regions with their labels, every link of the arm with its
+    // shapes, the cuboids, a tool path per finished action, the constraint planes and cylinders, the plots and
+    // the log (the blueprint is counted above).
+    let entities: Vec<&str> = recorded["entities"].as_array().unwrap().iter().map(|e| e.as_str().unwrap()).collect();
+    let rig = Rig::paper();
+    for region in rig.scene.regions() {
+        let label = rig.scene.label_name(region.label);
+        assert_eq!(recorded["region_labels"][&region.name], format!("{} ({label})", region.name));
+    }
+    for link in rig.model.links().iter().filter(|l| !l.visuals.is_empty()) {
+        for path in [format!("/world/robot/{}", link.name), format!("/world/robot/{}/shape_0", link.name)] {
+            assert!(entities.contains(&path.as_str()), "{path} in {entities:?}");
+        }
+    }
+    let actions = report["actions"].as_array().unwrap().len();
+    let mut expected: Vec<String> = (0..actions).map(|i| format!("/world/tool_path/{i}")).collect();
+    expected.extend(rig.scene.objects().iter().map(|o| format!("/world/objects/{}/box", o.name)));
+    expected.extend(
+        [
+            "/world/table",
+            "/world/walls/back",
+            "/world/walls/side",
+            "/world/tool",
+            "/world/constraints/region",
+            "/world/constraints/cylinders",
+            "/plots/height_error",
+            "/plots/min_clearance",
+            "/plots/qp_solver_us",
+            "/plots/dfa/state",
+            "/plan",
+            "/log",
+        ]
+        .map(String::from),
+    );
+    expected.extend(rig.arm.joints.iter().map(|j| format!("/plots/joint_velocity/{}", rig.model.joint(*j).name)));
+    for path in &expected {
+        assert!(entities.contains(&path.as_str()), "{path} in {entities:?}");
+    }
     for (name, object) in report["final_objects"].as_object().unwrap() {
         let reported: Vec<f64> = object["position"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         let logged: Vec<f64> =
