@@ -584,6 +584,18 @@ fn an_unwritable_recording_path_is_refused_before_the_run() {
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("cannot write the recording"));
     assert!(run.stdout.is_empty(), "nothing ran");
+    // Before planning, too: with a task no plan satisfies, the recording path is still what is refused (the
+    // recorder's own check comes after planning and would report the missing plan instead).
+    let dir = temp_dir("unwritable");
+    let task = dir.join("unsat.toml");
+    let text = "formula = \"F(a & b)\"\nscene = \"SCENE\"\n[propositions]\na = { object = \"meat\", label = \"heat\" }\n\
+                b = { object = \"salad\", label = \"heat\" }\n";
+    std::fs::write(&task, text.replace("SCENE", root().join("scenes/assistive_table.toml").to_str().unwrap())).unwrap();
+    let run = ltl_twin(&["run", task.to_str().unwrap(), "--out", "/proc/no-such-dir/x.rrd"]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write the recording") && !err.contains("no plan"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
