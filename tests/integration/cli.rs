@@ -2,6 +2,10 @@
 
 use std::process::{Command, Output};
 
+use ltl_twin::ltl::{Dfa, TranslateOptions};
+use ltl_twin::scene::TaskSpec;
+use ltl_twin::task::{self, PlanOptions, Search};
+
 fn ltl_twin(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
         .args(args)
@@ -50,16 +54,60 @@ fn plan_json_of_task_one_has_the_fields_users_script_against() {
     let out = ltl_twin(&["plan", "specs/task1.toml", "--search", "astar", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The library's plan of the same task, to compare against.
+    let rig = super::control::Rig::paper();
+    let scene = &rig.scene;
+    let task = TaskSpec::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/task1.toml")).unwrap();
+    let bindings = scene.bind(&task).unwrap();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+    let plan = task::plan(scene, &bindings, &dfa, &PlanOptions::with(Search::AStar)).unwrap();
+
+    // Every key the README lists, with its type.
     assert_eq!(json["accepted"], true);
-    assert!(json["cost"].as_f64().unwrap() > 0.0);
+    assert!((json["cost"].as_f64().unwrap() - plan.cost).abs() < 1e-9, "{} vs {}", json["cost"], plan.cost);
     let steps = json["steps"].as_array().unwrap();
-    assert_eq!(steps[0]["text"].as_str().unwrap().split(' ').next(), Some("move"));
-    let finals = json["final_locations"].as_object().unwrap();
-    assert_eq!(finals.len(), 4);
-    assert!(finals.values().all(|v| v.is_string()));
-    for key in ["product_nodes_generated", "product_nodes_settled", "plan_us"] {
-        assert!(json["stats"][key].as_f64().unwrap() > 0.0, "{key}");
+    assert_eq!(steps.len(), plan.actions.len());
+    for (step, planned) in steps.iter().zip(&plan.actions) {
+        assert_eq!(step["text"], planned.action.describe(scene), "{step}");
+        let kind = step["kind"].as_str().unwrap();
+        let keys: Vec<&str> = step.as_object().unwrap().keys().map(String::as_str).collect();
+        let expected: &[&str] = match kind {
+            "move" => &["kind", "text", "to"],
+            "carry" => &["kind", "object", "text", "to"],
+            "grasp" | "place" => &["kind", "object", "region", "text"],
+            other => panic!("unknown step kind {other}"),
+        };
+        assert_eq!(keys, expected, "{step}");
+        assert!(step.as_object().unwrap().values().all(|v| v.is_string()), "{step}");
     }
+    // Final locations: the plan's last node, object by object.
+    let finals = json["final_locations"].as_object().unwrap();
+    let last = &plan.nodes.last().unwrap().node;
+    assert_eq!(finals.len(), scene.objects().len());
+    for o in scene.object_ids() {
+        let expected = match last.object_location(o).region() {
+            Some(r) => scene.region(r).name.clone(),
+            None => "gripper".to_string(),
+        };
+        assert_eq!(finals[&scene.object(o).name], expected.as_str(), "{}", scene.object(o).name);
+    }
+    // The label trace and the DFA states, one per plan node.
+    let trace = json["label_trace"].as_array().unwrap();
+    let states = json["dfa_states"].as_array().unwrap();
+    assert_eq!((trace.len(), states.len()), (plan.nodes.len(), plan.nodes.len()));
+    assert!(trace.iter().all(|labels| labels.as_array().unwrap().iter().all(|l| l.is_string())));
+    for (state, node) in states.iter().zip(&plan.nodes) {
+        assert_eq!(state.as_u64(), Some(u64::from(node.dfa_state.0)));
+    }
+    // Search figures: the node counts are the library's own; sizes and times are numbers.
+    let stats = &json["stats"];
+    assert_eq!(stats["product_nodes_generated"].as_u64(), Some(plan.stats.product_nodes_generated as u64));
+    assert_eq!(stats["product_nodes_settled"].as_u64(), Some(plan.stats.product_nodes_settled as u64));
+    assert_eq!(stats["memory_bytes"].as_u64(), Some(plan.stats.memory_bytes as u64));
+    for key in ["dfa_us", "search_us", "plan_us"] {
+        assert!(stats[key].is_f64(), "{key}: {}", stats[key]);
+    }
+    assert_eq!((stats["dfa_states"].as_u64(), stats["dfa_edges"].as_u64()), (Some(3), Some(5)));
 }
 
 #[test]
