@@ -492,7 +492,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         self.kinematics.world_from_link(self.setup.arm.tool).translation.vector.into()
     }
 
-    /// One control period toward `goal`; returns the target, the tick and the observation it acted on.
+    /// One control period toward `goal`; returns the target, the tick and the world as observed after it.
     fn tick(&mut self, goal: Goal, number: usize) -> (Target, Tick, Observation) {
         let (model, arm) = (self.setup.model, self.setup.arm);
         let obs = self.sim.observe();
@@ -549,7 +549,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             knock: self.watch.current_knock(),
         };
         self.observer.on_tick(&frame);
-        (target, tick, obs)
+        (target, tick, after)
     }
 
     /// Runs `phase` of `action` until it is done, the deadline passes, or the held object is lost; with
@@ -569,8 +569,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         let mut initial_distance = None;
         let mut slip = slip;
         loop {
-            let (target, tick, _) = self.tick(Goal::Phase(phase, action), number);
-            let obs = self.sim.observe();
+            let (target, tick, obs) = self.tick(Goal::Phase(phase, action), number);
             if let Some(held) = self.held
                 && obs.attached != Some(held.object)
             {

@@ -422,11 +422,16 @@ impl SimWorld {
 
     /// Puts the arm at `q` at rest (before the first step).
     fn place_arm(&mut self, q: &[f64]) {
+        let model = &self.model;
         let (mb, _) = self.world.multibody_joints.get_mut(self.multibody).expect("the arm");
-        for (c, &link) in self.coordinate_links.iter().enumerate() {
-            let joint = &mut mb.link_mut(link).expect("mapped link").joint;
-            let current = joint.coords()[3] as f64;
-            joint.apply_displacement(&[(q[c] - current) as Real]);
+        for joint in model.joints() {
+            let Some(c) = joint.coordinate else { continue };
+            let link = &mut mb.link_mut(self.coordinate_links[c]).expect("mapped link").joint;
+            let current = link.coords()[3] as f64;
+            link.apply_displacement(&[(q[c] - current) as Real]);
+            // The URDF's effort limit bounds the motor's torque (set once: later motor updates keep it), so the
+            // arm and the fingers yield to contacts.
+            link.data.set_motor_max_force(JointAxis::AngX, joint.max_effort as Real);
         }
         mb.forward_kinematics(&self.world.bodies, true);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
@@ -435,14 +440,10 @@ impl SimWorld {
 
     fn apply_motors(&mut self) {
         let (k, d) = (self.options.motor_stiffness as Real, self.options.motor_damping as Real);
-        let model = &self.model;
         let (mb, _) = self.world.multibody_joints.get_mut(self.multibody).expect("the arm");
-        for joint in model.joints() {
-            let Some(c) = joint.coordinate else { continue };
-            let link = &mut mb.link_mut(self.coordinate_links[c]).expect("mapped link").joint;
-            link.data.set_motor(JointAxis::AngX, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
-            // The URDF's effort limit bounds the motor's torque: the arm and the fingers yield to contacts.
-            link.data.set_motor_max_force(JointAxis::AngX, joint.max_effort as Real);
+        for (c, &link) in self.coordinate_links.iter().enumerate() {
+            let joint = &mut mb.link_mut(link).expect("mapped link").joint;
+            joint.data.set_motor(JointAxis::AngX, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
         }
     }
 
