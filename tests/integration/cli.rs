@@ -2,7 +2,7 @@
 
 use std::process::{Command, Output};
 
-use ltl_twin::ltl::{Dfa, TranslateOptions};
+use ltl_twin::ltl::{self, Dfa, TranslateOptions};
 use ltl_twin::scene::TaskSpec;
 use ltl_twin::task::{self, PlanOptions, Search};
 
@@ -30,7 +30,9 @@ fn dfa_prints_hoa_for_a_formula_given_inline() {
     let out = ltl_twin(&["dfa", "--formula", "F(a & X F b)", "--format", "hoa"]);
     assert!(out.status.success());
     let hoa = String::from_utf8(out.stdout).unwrap();
-    assert!(hoa.starts_with("HOA: v1\n") && hoa.ends_with("--END--\n"), "{hoa}");
+    assert!(hoa.ends_with("--END--\n"), "{hoa}");
+    let dfa = Dfa::translate(&ltl::parse_co_safe("F(a & X F b)").unwrap(), &TranslateOptions::default()).unwrap();
+    assert_eq!(super::ltl::check_hoa(&hoa, &dfa), Ok(()), "{hoa}");
 }
 
 #[test]

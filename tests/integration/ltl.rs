@@ -1,12 +1,12 @@
 //! The `ltl` module against its oracle: data-driven cases, the paper's DFA sizes, properties over random formulas and
 //! traces, bad inputs, and the well-formedness of the HOA export.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashSet};
 use std::path::{Path, PathBuf};
 
 use ltl_twin::ltl::{
-    self, CoSafe, Dfa, Error, Formula, Letter, Minimisation, ParseErrorKind, TranslateOptions, UnaryOp, export,
-    semantics,
+    self, CoSafe, Dfa, Error, Formula, Letter, Minimisation, ParseErrorKind, StateId, TranslateOptions, UnaryOp,
+    export, semantics,
 };
 use ltl_twin::scene::{self, TaskSpec};
 use proptest::prelude::*;
@@ -77,25 +77,65 @@ fn distance_to_accepting_counts_the_fewest_letters() {
 
 use super::strategies::{any_formula, co_safe_formula, trace};
 
-/// Every pair of states the two automata reach together on words of length ≤ `depth` agrees on acceptance: the two
-/// accept the same words of length ≤ `depth` (an exhaustive check, without listing the words).
-fn agree_up_to(a: &Dfa, b: &Dfa, depth: usize) -> Result<(), String> {
+/// The two automata accept the same words: every pair of states they reach together on one word agrees on
+/// acceptance, explored until no new pair appears (a fixed point, so words of every length are covered).
+fn equivalent(a: &Dfa, b: &Dfa) -> Result<(), String> {
     assert_eq!(a.letter_count(), b.letter_count());
-    let mut frontier = BTreeSet::from([(a.start(), b.start())]);
-    for length in 1..=depth {
-        let mut next = BTreeSet::new();
-        for &(s, t) in &frontier {
-            for l in 0..a.letter_count() as u32 {
-                let pair = (a.step(s, Letter(l)), b.step(t, Letter(l)));
-                if a.is_accepting(pair.0) != b.is_accepting(pair.1) {
-                    return Err(format!("they disagree on a word of length {length}"));
-                }
-                next.insert(pair);
+    let mut seen = HashSet::from([(a.start(), b.start())]);
+    let mut stack = vec![(a.start(), b.start(), 0usize)];
+    while let Some((s, t, length)) = stack.pop() {
+        if a.is_accepting(s) != b.is_accepting(t) {
+            return Err(format!("they disagree on a word of length {length}"));
+        }
+        for l in 0..a.letter_count() as u32 {
+            let pair = (a.step(s, Letter(l)), b.step(t, Letter(l)));
+            if seen.insert(pair) {
+                stack.push((pair.0, pair.1, length + 1));
             }
         }
-        frontier = next;
     }
     Ok(())
+}
+
+/// Why `dfa` is not minimal, if it is not: a state the start does not reach, or two states no word tells apart
+/// (the table-filling fixed point: two states are apart when one accepts and the other not, or when some letter
+/// leads them to states already apart).
+fn not_minimal(dfa: &Dfa) -> Option<String> {
+    let n = dfa.state_count();
+    let step = |s: usize, l: u32| dfa.step(StateId(s as u32), Letter(l)).index();
+    let mut reached = vec![false; n];
+    let mut stack = vec![dfa.start().index()];
+    reached[dfa.start().index()] = true;
+    while let Some(s) = stack.pop() {
+        for l in 0..dfa.letter_count() as u32 {
+            let t = step(s, l);
+            if !std::mem::replace(&mut reached[t], true) {
+                stack.push(t);
+            }
+        }
+    }
+    if let Some(s) = reached.iter().position(|r| !r) {
+        return Some(format!("state {s} is unreachable"));
+    }
+    let accepting = |s: usize| dfa.is_accepting(StateId(s as u32));
+    let mut apart: Vec<Vec<bool>> = (0..n).map(|p| (0..n).map(|q| accepting(p) != accepting(q)).collect()).collect();
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for p in 0..n {
+            for q in p + 1..n {
+                if !apart[p][q] && (0..dfa.letter_count() as u32).any(|l| apart[step(p, l)][step(q, l)]) {
+                    apart[p][q] = true;
+                    apart[q][p] = true;
+                    changed = true;
+                }
+            }
+        }
+    }
+    (0..n)
+        .flat_map(|p| (p + 1..n).map(move |q| (p, q)))
+        .find(|&(p, q)| !apart[p][q])
+        .map(|(p, q)| format!("states {p} and {q} accept the same words"))
 }
 
 proptest! {
@@ -112,12 +152,14 @@ proptest! {
     }
 
     #[test]
-    fn the_minimal_and_the_raw_automaton_agree_on_every_trace_up_to_length_six(f in co_safe_formula()) {
+    fn the_minimal_automaton_accepts_what_the_raw_one_does_and_no_two_of_its_states_are_equivalent(
+        f in co_safe_formula(),
+    ) {
         let formula = CoSafe::new(f).unwrap();
         let raw = translate(&formula, Minimisation::Raw);
         let minimal = translate(&formula, Minimisation::Minimal);
-        prop_assert!(minimal.state_count() <= raw.state_count());
-        prop_assert_eq!(agree_up_to(&raw, &minimal, 6), Ok(()));
+        prop_assert_eq!(equivalent(&raw, &minimal), Ok(()));
+        prop_assert_eq!(not_minimal(&minimal), None);
     }
 
     #[test]
@@ -239,8 +281,9 @@ fn bad_task_files_name_the_file_and_the_place() {
 // HOA v1.
 
 /// Checks the HOA text by reading it back: header, body, guards over the declared APs, and the same transitions as
-/// `dfa` (each letter of each state leads where the DFA goes, or nowhere for the rejecting sink).
-fn check_hoa(text: &str, dfa: &Dfa) -> Result<(), String> {
+/// `dfa`: for each state and each letter exactly one guard holds and its edge goes where the DFA goes, or none
+/// holds when the DFA goes to the rejecting sink (which HOA leaves out).
+pub(super) fn check_hoa(text: &str, dfa: &Dfa) -> Result<(), String> {
     let mut lines = text.lines();
     let mut header = std::collections::HashMap::new();
     if lines.next() != Some("HOA: v1") {
@@ -269,6 +312,7 @@ fn check_hoa(text: &str, dfa: &Dfa) -> Result<(), String> {
         return Err("expected `Acceptance: 1 Inf(0)`".into());
     }
     let mut seen = vec![false; states];
+    let mut edges: Vec<Vec<(&str, usize)>> = vec![Vec::new(); states];
     let mut current: Option<usize> = None;
     let mut ended = false;
     for line in lines {
@@ -283,7 +327,7 @@ fn check_hoa(text: &str, dfa: &Dfa) -> Result<(), String> {
             }
             seen[id] = true;
             let accepting = rest.ends_with("{0}");
-            if accepting != dfa.is_accepting(ltl::StateId(id as u32)) {
+            if accepting != dfa.is_accepting(StateId(id as u32)) {
                 return Err(format!("state {id} acceptance differs"));
             }
             current = Some(id);
@@ -295,17 +339,25 @@ fn check_hoa(text: &str, dfa: &Dfa) -> Result<(), String> {
         if target >= states {
             return Err(format!("edge to missing state {target}"));
         }
-        for l in 0..dfa.letter_count() as u32 {
-            if eval_hoa_guard(guard, Letter(l), ap_count)? {
-                let expected = dfa.step(ltl::StateId(state as u32), Letter(l));
-                if expected.index() != target {
-                    return Err(format!("state {state} letter {l}: HOA goes to {target}, DFA to {}", expected.0));
-                }
-            }
-        }
+        edges[state].push((guard, target));
     }
     if !ended || seen.iter().any(|s| !s) {
         return Err("missing --END-- or a state".into());
+    }
+    for (state, edges) in edges.iter().enumerate() {
+        for l in 0..dfa.letter_count() as u32 {
+            let mut targets = Vec::new();
+            for &(guard, target) in edges {
+                if eval_hoa_guard(guard, Letter(l), ap_count)? {
+                    targets.push(target);
+                }
+            }
+            let expected = dfa.step(StateId(state as u32), Letter(l));
+            let wanted = if Some(expected) == dfa.rejecting_sink() { vec![] } else { vec![expected.index()] };
+            if targets != wanted {
+                return Err(format!("state {state} letter {l}: HOA goes to {targets:?}, the DFA to {wanted:?}"));
+            }
+        }
     }
     Ok(())
 }
