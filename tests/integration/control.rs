@@ -23,6 +23,40 @@ impl Rig {
     }
 }
 
+/// The tightest distance of the robot's control points to what the controller must keep them from, beyond the
+/// scene's margins, from forward kinematics alone (not the controller's own figure): the tool point, each fingertip
+/// and each link from the third joint on, as spheres of the scene's radii, against the table top, the walls' boxes
+/// and, for the tool and fingertips, the target's obstacle cylinders below their tops (m; negative when violated).
+pub fn fk_clearance(rig: &Rig, data: &KinematicsData, target: &Target) -> f64 {
+    let (scene, arm) = (&rig.scene, &rig.arm);
+    let margins = &scene.controller;
+    let mut points = vec![(arm.tool, 0.0, true)];
+    points.extend(arm.fingertips().map(|link| (link, scene.robot.fingertip_radius, true)));
+    points.extend(arm.joints[2..].iter().map(|&j| (rig.model.joint(j).child, scene.robot.link_radius, false)));
+    let mut clearance = f64::INFINITY;
+    for (link, radius, near_objects) in points {
+        let p = data.world_from_link(link).translation.vector;
+        clearance = clearance.min(p.z - scene.table.top_height - margins.table_clearance - radius);
+        for wall in &scene.walls {
+            let outside = |i: usize| ((p[i] - wall.centre[i]).abs() - wall.size[i] / 2.0).max(0.0);
+            let to_box = (0..3).map(|i| outside(i).powi(2)).sum::<f64>().sqrt();
+            clearance = clearance.min(to_box - margins.safe_distance - radius);
+        }
+        let own = if link == arm.tool { target.held_radius } else { radius };
+        for o in target.obstacles.iter().filter(|o| near_objects && p.z < o.top) {
+            let to_axis = (p.x - o.centre[0]).hypot(p.y - o.centre[1]);
+            clearance = clearance.min(to_axis - o.radius - margins.safe_distance - own);
+        }
+    }
+    clearance
+}
+
+/// The largest commanded joint speed as a fraction of its URDF velocity limit.
+pub fn speed_ratio(rig: &Rig, velocities: &[f64]) -> f64 {
+    let limits = rig.arm.joints.iter().map(|&j| rig.model.joint(j).max_velocity);
+    velocities.iter().zip(limits).map(|(v, limit)| v.abs() / limit).fold(0.0, f64::max)
+}
+
 /// Integrates the controller's commands and records what matters.
 pub struct Run<'a> {
     rig: &'a Rig,
@@ -31,7 +65,13 @@ pub struct Run<'a> {
     q: Vec<f64>,
     pub objects: Vec<ObjectPose>,
     pub held: Option<Held>,
+    /// The controller's own smallest clearance ([`Tick::min_clearance`]).
     pub min_clearance: f64,
+    /// The smallest [`fk_clearance`] over the configurations the commands led to.
+    pub min_fk_clearance: f64,
+    /// The largest [`speed_ratio`] of a command.
+    pub max_speed_ratio: f64,
+    /// The smallest distance of an arm joint to its URDF limits over the configurations reached (rad).
     pub min_limit_margin: f64,
     pub ticks: usize,
     pub failures: usize,
@@ -53,6 +93,8 @@ impl<'a> Run<'a> {
             objects,
             held: None,
             min_clearance: f64::INFINITY,
+            min_fk_clearance: f64::INFINITY,
+            max_speed_ratio: 0.0,
             min_limit_margin: f64::INFINITY,
             ticks: 0,
             failures: 0,
@@ -78,7 +120,14 @@ impl<'a> Run<'a> {
         }
         robot::forward_kinematics(&self.rig.model, &mut self.data, &self.q);
         self.min_clearance = self.min_clearance.min(tick.min_clearance);
-        self.min_limit_margin = self.min_limit_margin.min(tick.joint_limit_margin);
+        self.min_fk_clearance = self.min_fk_clearance.min(fk_clearance(self.rig, &self.data, target));
+        self.max_speed_ratio = self.max_speed_ratio.max(speed_ratio(self.rig, &tick.velocities));
+        for &j in &self.rig.arm.joints {
+            let joint = self.rig.model.joint(j);
+            if let (Some((lower, upper)), Some(c)) = (joint.limits(), joint.coordinate) {
+                self.min_limit_margin = self.min_limit_margin.min(self.q[c] - lower).min(upper - self.q[c]);
+            }
+        }
         self.ticks += 1;
         let tool = self.tool();
         if let Some(h) = self.held {
@@ -183,10 +232,17 @@ fn the_arm_visits_every_region_empty_and_carrying_within_tolerance_and_constrain
     }
     run.act(&Action::Carry { object: meat, to: Location::Transit }, &options);
     println!(
-        "ticks {} min clearance {:.4} m, min limit margin {:.3} rad, failures {}",
-        run.ticks, run.min_clearance, run.min_limit_margin, run.failures
+        "ticks {} min clearance {:.4} m (controller {:.4} m), top speed {:.0} % of the limit, min limit margin {:.3} \
+         rad, failures {}",
+        run.ticks,
+        run.min_fk_clearance,
+        run.min_clearance,
+        100.0 * run.max_speed_ratio,
+        run.min_limit_margin,
+        run.failures
     );
-    assert!(run.min_clearance >= -0.001, "min clearance {}", run.min_clearance);
+    assert!(run.min_fk_clearance >= -0.001, "min clearance {}", run.min_fk_clearance);
+    assert!(run.max_speed_ratio <= 1.0 + 1e-6, "{}", run.max_speed_ratio);
     assert!(run.min_limit_margin >= 0.0);
     assert_eq!(run.failures, 0);
     let _ = (ObjectId(0), region(&rig, "prep"));
@@ -224,7 +280,8 @@ fn an_obstacle_between_two_regions_is_passed_over_by_the_skills_and_never_entere
     );
     let highest = path.iter().map(|t| t[2]).fold(f64::MIN, f64::max);
     assert!(highest > pen_top + 0.1, "it went over: highest {highest}");
-    assert!(run.min_clearance >= -0.001, "{}", run.min_clearance);
+    assert!(run.min_fk_clearance >= -0.001, "{}", run.min_fk_clearance);
+    assert!(run.max_speed_ratio <= 1.0 + 1e-6, "{}", run.max_speed_ratio);
 
     // The bare controller, told to slide straight across at grasp height: it goes around or stops, never in.
     let mut run = Run::new(&rig);
@@ -246,7 +303,8 @@ fn an_obstacle_between_two_regions_is_passed_over_by_the_skills_and_never_entere
     }
     let path = &run.tool_path[start..];
     assert!(path.iter().all(|&t| !inside_cylinder(t, midpoint, pen_radius, pen_top)), "never inside");
-    assert!(run.min_clearance >= -0.001, "{}", run.min_clearance);
+    assert!(run.min_fk_clearance >= -0.001, "{}", run.min_fk_clearance);
+    assert!(run.max_speed_ratio <= 1.0 + 1e-6, "{}", run.max_speed_ratio);
     let last = run.tick(&target);
     assert!(last.region_excess < 0.001, "it went around the pen into the book region: {last:?}");
 }

@@ -3,17 +3,39 @@
 use std::path::PathBuf;
 
 use ltl_twin::episode::{
-    self, Disturbance, EpisodeOptions, EpisodeReport, Failure, Golden, Interference, NoObserver, Outcome, ReplanCause,
-    Replanning,
+    self, Disturbance, EpisodeOptions, EpisodeReport, Event, Failure, Frame, Golden, Interference, Observer, Outcome,
+    ReplanCause, Replanning,
 };
 use ltl_twin::ltl::{Dfa, TranslateOptions, semantics};
 use ltl_twin::scene::{Scene, TaskSpec};
 use ltl_twin::task::{self, PlanOptions, Search};
 
-use super::control::Rig;
+use super::control::{Rig, fk_clearance, speed_ratio};
 
 /// Runs a task file on the paper's scene (planned with A*), with options set by `options`.
 pub fn run_task(file: &str, options: impl FnOnce(&Scene, &mut EpisodeOptions)) -> EpisodeReport {
+    run_task_watched(file, options, |_, _| {})
+}
+
+/// An observer calling a closure on every control tick.
+struct Watch<'r, F> {
+    rig: &'r Rig,
+    watch: F,
+}
+
+impl<F: FnMut(&Rig, &Frame)> Observer for Watch<'_, F> {
+    fn on_tick(&mut self, frame: &Frame) {
+        (self.watch)(self.rig, frame);
+    }
+    fn on_event(&mut self, _: f64, _: &Event) {}
+}
+
+/// [`run_task`], with `watch` called on every control tick.
+pub fn run_task_watched(
+    file: &str,
+    options: impl FnOnce(&Scene, &mut EpisodeOptions),
+    watch: impl FnMut(&Rig, &Frame),
+) -> EpisodeReport {
     let rig = Rig::paper();
     let task = TaskSpec::load(&root().join(file)).unwrap();
     let scene: &Scene = &rig.scene;
@@ -23,7 +45,7 @@ pub fn run_task(file: &str, options: impl FnOnce(&Scene, &mut EpisodeOptions)) -
     let mut opts = EpisodeOptions::for_scene(scene);
     options(scene, &mut opts);
     let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
-    let report = episode::run(&setup, &plan, &opts, &mut NoObserver).unwrap();
+    let report = episode::run(&setup, &plan, &opts, &mut Watch { rig: &rig, watch }).unwrap();
     // Whatever happened, the monitor's verdict agrees with the reference semantics on the trace it observed.
     let holds = semantics::satisfied_by_some_prefix(task.formula.nnf(), &report.observed_trace);
     assert_eq!(report.accepted, holds, "{file}: the monitor and the oracle agree on {:?}", report.observed_trace);
@@ -87,8 +109,20 @@ fn planned_regions(file: &str) -> Vec<(String, String)> {
 #[test]
 fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
     for (name, file) in [("task1", "specs/task1.toml"), ("task2", "specs/task2.toml")] {
-        let report = run_task(file, |_, _| {});
+        // Clearances recomputed from the observed joint positions, and the commands against the speed limits.
+        let (mut min_clearance, mut max_speed_ratio) = (f64::INFINITY, 0.0f64);
+        let report = run_task_watched(
+            file,
+            |_, _| {},
+            |rig, frame| {
+                min_clearance = min_clearance.min(fk_clearance(rig, frame.kinematics, frame.target));
+                max_speed_ratio = max_speed_ratio.max(speed_ratio(rig, &frame.tick.velocities));
+            },
+        );
         assert!(report.success && report.accepted, "{name}: {:?}", report.failure);
+        println!("{name}: clearance {min_clearance:.4} m, top speed {:.0} % of the limit", 100.0 * max_speed_ratio);
+        assert!(min_clearance >= -0.001, "{name}: {min_clearance}");
+        assert!(max_speed_ratio <= 1.0 + 1e-6, "{name}: {max_speed_ratio}");
         assert!(report.actions.iter().all(|a| a.completed));
         for (object, region) in planned_regions(file) {
             let o = report.final_objects.iter().find(|o| o.name == object).unwrap();
