@@ -25,18 +25,27 @@ fn the_arm_holds_still_and_tracks_velocity_commands() {
         let expected = rig.scene.table.top_height + o.size[2] / 2.0;
         assert!((pose.position[2] - expected).abs() < 2e-3, "{}: {:?}", o.name, pose.position);
     }
-    // A joint-1 velocity of 0.2 rad/s for 1 s.
-    sim.command(&[0.2, 0.0, 0.0, 0.0, 0.0, 0.0]);
-    for _ in 0..second {
+    // Every arm joint at its own velocity for 1 s, both signs, within each joint's speed limit: each travels its
+    // command's distance within 2 %, and over the last 0.1 s moves at its command within 2 %.
+    let command = [0.2, -0.15, 0.1, 0.3, -0.25, 0.35];
+    sim.command(&command);
+    let mut tail_start = None;
+    for k in 0..second {
+        if k == second - second / 10 {
+            tail_start = Some(sim.observe());
+        }
         sim.step();
     }
-    let moved = sim.observe();
-    let c = rig.model.joint(rig.arm.joints[0]).coordinate.unwrap();
-    let travelled = moved.q[c] - held.q[c];
-    println!("joint 1 travelled {travelled:.4} rad of 0.2, velocity {:.4}", moved.q_dot[c]);
-    assert!((travelled - 0.2).abs() < 0.01, "{travelled}");
-    // The instantaneous velocity rings around the command at 8 ms steps; the position follows it closely.
-    assert!((moved.q_dot[c] - 0.2).abs() < 0.05, "{}", moved.q_dot[c]);
+    let (moved, tail_start) = (sim.observe(), tail_start.unwrap());
+    let tail_time = moved.time - tail_start.time;
+    for (i, (&j, &wanted)) in rig.arm.joints.iter().zip(&command).enumerate() {
+        let c = rig.model.joint(j).coordinate.unwrap();
+        let travelled = moved.q[c] - held.q[c];
+        let velocity = (moved.q[c] - tail_start.q[c]) / tail_time;
+        println!("joint {}: travelled {travelled:.4} rad of {wanted}, then {velocity:.4} rad/s", i + 1);
+        assert!((travelled - wanted).abs() <= 0.02 * wanted.abs(), "joint {}: travelled {travelled}", i + 1);
+        assert!((velocity - wanted).abs() <= 0.02 * wanted.abs(), "joint {}: {velocity} rad/s", i + 1);
+    }
 }
 
 /// Drives the arm with the controller toward `target` for `seconds`; returns the lowest the tool point went.
