@@ -236,6 +236,8 @@ impl RelaxedCosts {
 mod tests {
     use std::collections::{BTreeMap, HashMap};
 
+    use proptest::prelude::*;
+
     use super::*;
     use crate::ltl::{self, TranslateOptions};
     use crate::scene::{Binding, TaskSpec, synthetic};
@@ -289,42 +291,82 @@ mod tests {
         cost
     }
 
+    /// Checks `h ≤` the exact cost-to-go at every product node of a synthetic scene (`objects` cuboids, `regions`
+    /// regions labelled `l0…`) for `formula` over `p0…`, `binds[i]` binding `p{i}` as (object, label); returns how
+    /// many nodes the heuristic informs (more than half the true cost) and how many there are.
+    fn check_admissible(objects: usize, regions: usize, formula: &str, binds: &[(usize, usize)]) -> (usize, usize) {
+        let scene = synthetic::scene(objects, regions).unwrap();
+        let bindings: BTreeMap<String, Binding> = binds
+            .iter()
+            .enumerate()
+            .map(|(i, &(o, r))| (format!("p{i}"), Binding { object: format!("o{o}"), label: format!("l{r}") }))
+            .collect();
+        let task = TaskSpec {
+            path: "t".into(),
+            name: "t".into(),
+            sentence: None,
+            scene: None,
+            formula_text: formula.into(),
+            formula: ltl::parse_co_safe(formula).unwrap(),
+            bindings,
+        };
+        let bound = scene.bind(&task).unwrap();
+        let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+        let abstraction = Abstraction::new(&scene);
+        let labeller = Labeller::new(&scene, &bound, &dfa).unwrap();
+        let relaxed = RelaxedCosts::build(&scene, &dfa, &labeller.bits, abstraction.shortest_leg()).unwrap();
+        let exact = exact_costs(&abstraction, &labeller, &dfa);
+        let mut informative = 0;
+        for (&(node, z), &c) in &exact {
+            let h = relaxed.estimate(&node, z, labeller.letter(&node));
+            assert!(h <= c + 1e-9, "{formula}: h = {h} > {c} at {node:?}, {z:?}");
+            informative += usize::from(h > 0.5 * c && c > 0.0);
+        }
+        (informative, exact.len())
+    }
+
     #[test]
-    fn the_relaxed_costs_never_exceed_the_true_cost_to_go() {
+    fn the_relaxed_costs_never_exceed_the_true_cost_to_go_and_inform_most_nodes() {
         let cases = [
             (2, 4, "F(p0 & p1)", [(0, 1), (1, 2), (0, 3)]),
             (2, 4, "F(p0 & X F !p1) & F p2", [(0, 1), (1, 1), (1, 3)]),
             (3, 5, "(!p1 U p0) & F(p2 & X p1)", [(0, 3), (1, 0), (2, 4)]),
         ];
         for (objects, regions, formula, binds) in cases {
-            let scene = synthetic::scene(objects, regions).unwrap();
-            let bindings: BTreeMap<String, Binding> = binds
-                .iter()
-                .enumerate()
-                .map(|(i, &(o, r))| (format!("p{i}"), Binding { object: format!("o{o}"), label: format!("l{r}") }))
-                .collect();
-            let task = TaskSpec {
-                path: "t".into(),
-                name: "t".into(),
-                sentence: None,
-                scene: None,
-                formula_text: formula.into(),
-                formula: ltl::parse_co_safe(formula).unwrap(),
-                bindings,
-            };
-            let bound = scene.bind(&task).unwrap();
-            let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-            let abstraction = Abstraction::new(&scene);
-            let labeller = Labeller::new(&scene, &bound, &dfa).unwrap();
-            let relaxed = RelaxedCosts::build(&scene, &dfa, &labeller.bits, abstraction.shortest_leg()).unwrap();
-            let exact = exact_costs(&abstraction, &labeller, &dfa);
-            let mut informative = 0;
-            for (&(node, z), &c) in &exact {
-                let h = relaxed.estimate(&node, z, labeller.letter(&node));
-                assert!(h <= c + 1e-9, "{formula}: h = {h} > {c} at {node:?}, {z:?}");
-                informative += usize::from(h > 0.5 * c && c > 0.0);
-            }
-            assert!(informative * 4 > exact.len(), "{formula}: the heuristic is mostly uninformative");
+            let (informative, nodes) = check_admissible(objects, regions, formula, &binds);
+            assert!(informative * 4 > nodes, "{formula}: the heuristic is mostly uninformative");
+        }
+    }
+
+    /// Co-safe formulas over `p0`, `p1`, `p2` as text: literals, `& | U M X F`.
+    fn co_safe_text() -> impl Strategy<Value = String> {
+        let leaf =
+            (0..3usize, any::<bool>()).prop_map(|(i, negated)| format!("{}p{i}", if negated { "!" } else { "" }));
+        leaf.prop_recursive(4, 12, 2, |inner| {
+            let binary =
+                |op: &'static str| (inner.clone(), inner.clone()).prop_map(move |(l, r)| format!("({l} {op} {r})"));
+            prop_oneof![
+                binary("&"),
+                binary("|"),
+                binary("U"),
+                binary("M"),
+                inner.clone().prop_map(|f| format!("X {f}")),
+                inner.clone().prop_map(|f| format!("F {f}")),
+            ]
+        })
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+
+        #[test]
+        fn the_relaxed_costs_never_exceed_the_true_cost_to_go_on_random_tasks(
+            (objects, regions) in (1..=3usize, 2..=5usize).prop_filter("fewer objects than regions", |(o, r)| o < r),
+            formula in co_safe_text(),
+            binds in proptest::collection::vec((0..3usize, 0..5usize), 3),
+        ) {
+            let binds: Vec<(usize, usize)> = binds.iter().map(|&(o, l)| (o % objects, l % regions)).collect();
+            check_admissible(objects, regions, &formula, &binds);
         }
     }
 }

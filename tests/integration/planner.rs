@@ -355,7 +355,7 @@ fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally
 }
 
 fn small_problem() -> impl Strategy<Value = (Vec<usize>, usize, ltl::Formula, Vec<(usize, usize)>)> {
-    (3..=5usize, 2..=3usize).prop_filter("fewer objects than regions", |(r, o)| o < r).prop_flat_map(
+    (3..=6usize, 1..=4usize).prop_filter("fewer objects than regions", |(r, o)| o < r).prop_flat_map(
         |(regions, objects)| {
             (
                 proptest::collection::vec(0..3usize, regions),
@@ -368,7 +368,7 @@ fn small_problem() -> impl Strategy<Value = (Vec<usize>, usize, ltl::Formula, Ve
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
 
     #[test]
     fn plans_from_mid_task_states_cost_what_brute_force_costs_and_pass_the_verifier(
