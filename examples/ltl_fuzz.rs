@@ -1,7 +1,8 @@
 //! Translation time over random nested `U`/`M` formulas (issue 12): how many take over a second, and the slowest.
 //!
 //! `cargo run --release --example ltl_fuzz [-- COUNT [SEED]]` (defaults 600 and 1): formulas of 8–12 atoms with
-//! `U`, `M`, `F`, `X`, `&`, `|` nested 7 deep, each translated with the default budgets.
+//! `U`, `M`, `F`, `X`, `&`, `|` nested 7 deep, each translated with the default budgets. The slowest five are
+//! printed, or as many as `LTL_FUZZ_SHOW` says.
 
 use std::time::Instant;
 
@@ -41,7 +42,8 @@ fn main() {
     results.sort_by(|a, b| b.0.total_cmp(&a.0));
     let over = results.iter().filter(|r| r.0 > 1.0).count();
     println!("{} co-safe formulas translated; {over} took over 1 s", results.len());
-    for (seconds, outcome, text) in results.iter().take(5) {
+    let show = std::env::var("LTL_FUZZ_SHOW").ok().and_then(|v| v.parse().ok()).unwrap_or(5);
+    for (seconds, outcome, text) in results.iter().take(show) {
         let outcome: String = outcome.chars().take(70).collect();
         println!("{seconds:7.3} s  {outcome}\n           {text}");
     }

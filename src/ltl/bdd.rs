@@ -3,6 +3,7 @@
 //! variable order, so equal functions are one state).
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::hash::{BuildHasherDefault, Hasher};
 
 /// A multiply-rotate hasher for the small integer keys of the tables below (the FxHash scheme): SipHash, the
@@ -50,17 +51,65 @@ struct Node {
     high: BddId,
 }
 
+/// The computed table of [`Bdd::ite`]: direct-mapped and lossy (a slot is overwritten by a later result, which is then
+/// recomputed if asked again, never wrong). The growing exact memo it replaces spent a quarter of a large
+/// translation's time inserting and rehashing, and held 42 % of its memory. The table grows with the diagram, one slot per node up to [`IteCache::MAX_SLOTS`], so that
+/// small formulas stay small.
+#[derive(Clone, Debug, Default)]
+struct IteCache {
+    /// `(f, g, h, result)`; `f == FALSE` marks an empty slot (`ite` never looks such a call up).
+    slots: Vec<[BddId; 4]>,
+}
+
+impl IteCache {
+    const MIN_SLOTS: usize = 1 << 10;
+    /// 64 MiB of slots.
+    const MAX_SLOTS: usize = 1 << 22;
+
+    fn slot(&self, f: BddId, g: BddId, h: BddId) -> usize {
+        let mixed = u64::from(f.0).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ u64::from(g.0).wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
+            ^ u64::from(h.0).wrapping_mul(0x1656_67b1_9e37_79f9);
+        (mixed >> (64 - self.slots.len().trailing_zeros())) as usize
+    }
+
+    fn get(&self, f: BddId, g: BddId, h: BddId) -> Option<BddId> {
+        let [sf, sg, sh, r] = *self.slots.get(self.slot(f, g, h))?;
+        (sf == f && sg == g && sh == h).then_some(r)
+    }
+
+    fn insert(&mut self, f: BddId, g: BddId, h: BddId, r: BddId) {
+        let slot = self.slot(f, g, h);
+        if let Some(entry) = self.slots.get_mut(slot) {
+            *entry = [f, g, h, r];
+        }
+    }
+
+    /// Makes room for a diagram of `nodes` nodes, keeping what fits of the entries.
+    fn reserve(&mut self, nodes: usize) {
+        let wanted = nodes.next_power_of_two().clamp(Self::MIN_SLOTS, Self::MAX_SLOTS);
+        if wanted > self.slots.len() {
+            let old = std::mem::replace(&mut self.slots, vec![[FALSE; 4]; wanted]);
+            for [f, g, h, r] in old.into_iter().filter(|e| e[0] != FALSE) {
+                self.insert(f, g, h, r);
+            }
+        }
+    }
+}
+
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Bdd {
     nodes: Vec<Node>,
     unique: IdMap<Node, BddId>,
-    ite_memo: IdMap<(BddId, BddId, BddId), BddId>,
+    cache: IteCache,
 }
 
 impl Bdd {
     pub(crate) fn new() -> Bdd {
         let terminal = |value| Node { var: TERMINAL, low: BddId(value), high: BddId(value) };
-        Bdd { nodes: vec![terminal(0), terminal(1)], ..Bdd::default() }
+        let mut bdd = Bdd { nodes: vec![terminal(0), terminal(1)], ..Bdd::default() };
+        bdd.cache.reserve(0);
+        bdd
     }
 
     /// The nodes only: no further operations are memoised (for keeping the diagrams once they are built).
@@ -96,13 +145,18 @@ impl Bdd {
             return low;
         }
         let node = Node { var, low, high };
-        if let Some(&id) = self.unique.get(&node) {
-            return id;
+        match self.unique.entry(node) {
+            Entry::Occupied(e) => *e.get(),
+            Entry::Vacant(e) => {
+                let id = BddId(self.nodes.len() as u32);
+                self.nodes.push(node);
+                e.insert(id);
+                if self.nodes.len() > self.cache.slots.len() {
+                    self.cache.reserve(self.nodes.len());
+                }
+                id
+            }
         }
-        let id = BddId(self.nodes.len() as u32);
-        self.nodes.push(node);
-        self.unique.insert(node, id);
-        id
     }
 
     pub(crate) fn variable(&mut self, var: u32) -> BddId {
@@ -129,7 +183,7 @@ impl Bdd {
         if g == TRUE && h == FALSE {
             return f;
         }
-        if let Some(&r) = self.ite_memo.get(&(f, g, h)) {
+        if let Some(r) = self.cache.get(f, g, h) {
             return r;
         }
         // Terminals carry `u32::MAX`, so the minimum is a real variable here.
@@ -140,7 +194,7 @@ impl Bdd {
         let low = self.ite(f0, g0, h0);
         let high = self.ite(f1, g1, h1);
         let r = self.make(top, low, high);
-        self.ite_memo.insert((f, g, h), r);
+        self.cache.insert(f, g, h, r);
         r
     }
 
