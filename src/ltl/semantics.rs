@@ -17,7 +17,7 @@
 //! A task is met by a trace when some nonempty prefix of it satisfies the task's co-safe NNF at position 0
 //! ([`satisfied_by_some_prefix`]): that is the language the DFA of [`super::Dfa`] accepts.
 
-use std::collections::{BTreeSet, HashSet};
+use std::collections::BTreeSet;
 
 use super::formula::{BinaryOp, Formula, UnaryOp};
 
@@ -32,25 +32,7 @@ impl Valuation for BTreeSet<String> {
     }
 }
 
-impl Valuation for BTreeSet<&str> {
-    fn holds(&self, atom: &str) -> bool {
-        self.contains(atom)
-    }
-}
-
-impl Valuation for HashSet<String> {
-    fn holds(&self, atom: &str) -> bool {
-        self.contains(atom)
-    }
-}
-
 impl Valuation for [&str] {
-    fn holds(&self, atom: &str) -> bool {
-        self.contains(&atom)
-    }
-}
-
-impl Valuation for Vec<&str> {
     fn holds(&self, atom: &str) -> bool {
         self.contains(&atom)
     }
