@@ -87,8 +87,8 @@ fn label(scene: &Scene, bindings: &TaskBindings, formula: &CoSafe, node: &Abstra
         .collect()
 }
 
-/// Why `node` cannot be a node of `abstraction`, if it cannot: two objects sharing a location, a held object not
-/// at transit, an object at a spot that is not its own or that the abstraction does not have, or an action that
+/// Why `node` cannot be a node of `abstraction`, if it cannot: two objects sharing a location (two at transit
+/// among them), a held object not at transit, an object at a spot that is not its own or that the abstraction does not have, or an action that
 /// does not match the gripper. [`super::plan_from`] checks its start with it.
 pub(crate) fn check_node(abstraction: &Abstraction, node: &AbstractNode) -> Result<(), String> {
     let scene = abstraction.scene();
@@ -111,12 +111,8 @@ pub(crate) fn check_node(abstraction: &Abstraction, node: &AbstractNode) -> Resu
             _ => {}
         }
     }
-    let at_transit: Vec<usize> = (0..locations.len()).filter(|&i| locations[i] == Location::Transit).collect();
-    if at_transit.len() > 1 {
-        return Err("two objects are at transit (in the gripper)".into());
-    }
-    if at_transit.first().map(|&i| scene.objects()[i].name.as_str()) != node.held.map(|o| scene.object(o).name.as_str())
-    {
+    // At most one object is at transit: two would share it.
+    if locations.iter().position(|&l| l == Location::Transit) != node.held.map(ObjectId::index) {
         return Err("the object at transit must be the one held".into());
     }
     let holds = matches!(node.action, ActionKind::Grasp | ActionKind::Hold);

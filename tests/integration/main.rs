@@ -10,3 +10,4 @@ mod planner;
 mod robot;
 mod sim;
 mod strategies;
+mod verify;
