@@ -125,6 +125,8 @@ fn the_verifier_rejects_every_kind_of_corrupted_plan() {
         Err(VerifyError::WrongLabel { index: 5, .. })
     ));
     assert!(matches!(corrupt(&|p| p.cost += 0.01), Err(VerifyError::CostMismatch { .. })));
+    // The tolerance is relative: 3e-9 on a cost of 6.1 is rounding, not a wrong cost.
+    assert_eq!(corrupt(&|p| p.cost += 3e-9), Ok(()));
     // Cut short: every step legal and the cost right, but the trace does not satisfy the formula.
     let cut = corrupt(&|p| {
         p.nodes.truncate(10);

@@ -1,7 +1,8 @@
 //! The plan verifier rule by rule: each rule of a valid node and of a legal step broken on its own, in plans of one
 //! or two nodes for the formula `true` (so labels and the trace pass and only the rule under test can fail), on
-//! the paper's scene with the heat region shrunk to 5 cm (too small for the meat) and, where spots matter, the
-//! salad and the book lying at spots of their own (the salad's graspable, the book's not).
+//! the paper's scene with the heat region shrunk to 5 cm (too small for the meat), the transit point 5 cm off the
+//! x axis and, where spots matter, the salad and the book lying at spots of their own (the salad's graspable, the
+//! book's not).
 
 use std::path::Path;
 
@@ -14,9 +15,11 @@ use ltl_twin::task::{
 fn scene() -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/assistive_table.toml");
     let text = std::fs::read_to_string(&path).unwrap();
-    let heat = "centre = [0.05, -0.50]\nsize = [0.12, 0.12]";
-    assert!(text.contains(heat), "the paper scene's heat region");
-    Scene::parse(&text.replace(heat, "centre = [0.05, -0.50]\nsize = [0.05, 0.05]"), &path).unwrap()
+    let (heat, transit) = ("centre = [0.05, -0.50]\nsize = [0.12, 0.12]", "transit = [0.30, 0.0, 0.20]");
+    assert!(text.contains(heat) && text.contains(transit), "the paper scene's heat region and transit point");
+    // The transit point moved off y = 0, so that travel's y term counts.
+    let text = text.replace(heat, "centre = [0.05, -0.50]\nsize = [0.05, 0.05]");
+    Scene::parse(&text.replace(transit, "transit = [0.30, 0.05, 0.20]"), &path).unwrap()
 }
 
 struct World<'a> {
