@@ -53,8 +53,9 @@ struct Node {
 
 /// The computed table of [`Bdd::ite`]: direct-mapped and lossy (a slot is overwritten by a later result, which is then
 /// recomputed if asked again, never wrong). The growing exact memo it replaces spent a quarter of a large
-/// translation's time inserting and rehashing, and held 42 % of its memory. The table grows with the diagram, one slot per node up to [`IteCache::MAX_SLOTS`], so that
-/// small formulas stay small.
+/// translation's time inserting and rehashing, and held 42 % of its memory. The table grows with the diagram, one
+/// slot per node up to [`IteCache::MAX_SLOTS`], so that small formulas stay small. A diagram kept by
+/// [`Bdd::into_nodes`] has no slots: it caches nothing.
 #[derive(Clone, Debug, Default)]
 struct IteCache {
     /// `(f, g, h, result)`; `f == FALSE` marks an empty slot (`ite` never looks such a call up).

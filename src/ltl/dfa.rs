@@ -86,8 +86,8 @@ pub struct TranslateOptions {
     /// Default: [`Minimisation::Minimal`].
     pub minimisation: Minimisation,
     /// The translation stops with [`Error::TooLarge`] once it has found more states of the progression automaton
-    /// than this, or once the states found × 2^propositions exceed this many transition-table entries. Defaults 1 000 000 states and
-    /// 20 000 000 entries (about 160 MB; `F q0 & … & F q11`, 4 096 states × 4 096 letters, fits).
+    /// than this, or once the states found × 2^propositions exceed this many transition-table entries. Defaults
+    /// 1 000 000 states and 20 000 000 entries (about 160 MB; `F q0 & … & F q11`, 4 096 states × 4 096 letters, fits).
     pub max_states: usize,
     pub max_table: usize,
     /// The translation stops with [`Error::TooManyBddNodes`] once the residuals' BDDs hold more nodes than this.

@@ -88,8 +88,8 @@ fn label(scene: &Scene, bindings: &TaskBindings, formula: &CoSafe, node: &Abstra
 }
 
 /// Why `node` cannot be a node of `abstraction`, if it cannot: two objects sharing a location (two at transit
-/// among them), a held object not at transit, an object at a spot that is not its own or that the abstraction does not have, or an action that
-/// does not match the gripper. [`super::plan_from`] checks its start with it.
+/// among them), a held object not at transit, an object at a spot that is not its own or that the abstraction
+/// does not have, or an action that does not match the gripper. [`super::plan_from`] checks its start with it.
 pub(crate) fn check_node(abstraction: &Abstraction, node: &AbstractNode) -> Result<(), String> {
     let scene = abstraction.scene();
     let locations = node.object_locations();
