@@ -52,6 +52,20 @@ pub struct TaskSpec {
 }
 
 impl TaskSpec {
+    /// A task made in memory (generated tasks, tests): named `name`, with no file, sentence or default scene, and
+    /// the formula's text as [`std::fmt::Display`] writes it.
+    pub fn in_memory(name: &str, formula: CoSafe, bindings: BTreeMap<String, Binding>) -> TaskSpec {
+        TaskSpec {
+            path: name.into(),
+            name: name.into(),
+            sentence: None,
+            scene: None,
+            formula_text: formula.formula().to_string(),
+            formula,
+            bindings,
+        }
+    }
+
     pub fn load(path: &Path) -> Result<TaskSpec, Error> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
         TaskSpec::parse(&text, path)

@@ -301,15 +301,7 @@ mod tests {
             .enumerate()
             .map(|(i, &(o, r))| (format!("p{i}"), Binding { object: format!("o{o}"), label: format!("l{r}") }))
             .collect();
-        let task = TaskSpec {
-            path: "t".into(),
-            name: "t".into(),
-            sentence: None,
-            scene: None,
-            formula_text: formula.into(),
-            formula: ltl::parse_co_safe(formula).unwrap(),
-            bindings,
-        };
+        let task = TaskSpec::in_memory("t", ltl::parse_co_safe(formula).unwrap(), bindings);
         let bound = scene.bind(&task).unwrap();
         let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
         let abstraction = Abstraction::new(&scene);

@@ -296,15 +296,7 @@ fn random_task(
         .map(|(a, &(o, l))| (a.to_string(), Binding { object: format!("o{o}"), label: used[l % used.len()].clone() }))
         .collect();
     let formula = ltl::CoSafe::new(formula).unwrap();
-    let task = TaskSpec {
-        path: "random".into(),
-        name: "random".into(),
-        sentence: None,
-        scene: None,
-        formula_text: formula.formula().to_string(),
-        formula,
-        bindings: bindings_file,
-    };
+    let task = TaskSpec::in_memory("random", formula, bindings_file);
     let bindings = scene.bind(&task).unwrap();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
     (task, bindings, dfa)

@@ -36,15 +36,7 @@ struct World<'a> {
 impl<'a> World<'a> {
     fn new(scene: &'a Scene) -> World<'a> {
         let formula = ltl::parse_co_safe("true").unwrap();
-        let task = TaskSpec {
-            path: "true".into(),
-            name: "true".into(),
-            sentence: None,
-            scene: None,
-            formula_text: "true".into(),
-            formula: formula.clone(),
-            bindings: Default::default(),
-        };
+        let task = TaskSpec::in_memory("true", formula.clone(), Default::default());
         let bindings = scene.bind(&task).unwrap();
         let (meat, salad, book) = ["meat", "salad", "book"].map(|n| scene.find_object(n).unwrap()).into();
         let mut spots = vec![None; scene.objects().len()];
