@@ -178,7 +178,7 @@ mod tests {
     }
 
     #[test]
-    fn isop_covers_exactly_the_letters() {
+    fn isop_covers_exactly_the_letters_with_prime_and_irredundant_cubes() {
         for vars in 0..=4usize {
             let size = 1u32 << vars;
             // Every function of up to three variables, and a sample of four.
@@ -190,8 +190,49 @@ mod tests {
                 for l in 0..size {
                     assert_eq!(cubes.iter().any(|c| c.matches(l)), letters.contains(&l), "f={f:#b} l={l}");
                 }
+                // Irredundant: each cube covers a letter no other cube does. Prime: a cube with any literal dropped
+                // covers a letter outside the guard.
+                for (i, &c) in cubes.iter().enumerate() {
+                    let alone = (0..size)
+                        .any(|l| c.matches(l) && cubes.iter().enumerate().all(|(j, d)| j == i || !d.matches(l)));
+                    assert!(alone, "f={f:#b}: {c:?} is redundant in {cubes:?}");
+                    for v in (0..vars as u32).filter(|v| c.care >> v & 1 == 1) {
+                        let wider = Cube { care: c.care & !(1 << v), value: c.value & !(1 << v) };
+                        let outside = (0..size).any(|l| wider.matches(l) && !letters.contains(&l));
+                        assert!(outside, "f={f:#b}: {c:?} is not prime (variable {v} can go) in {cubes:?}");
+                    }
+                }
             }
         }
+    }
+
+    #[test]
+    fn no_letters_and_every_letter_are_written_as_the_constants() {
+        let literal = |v: usize, positive: bool| if positive { v.to_string() } else { format!("!{v}") };
+        let written = |letters: &[u32]| write_guard(&cover(letters, 2), 2, ("t", "f"), "&", literal);
+        assert_eq!(written(&[]), "f");
+        assert_eq!(written(&[0, 1, 2, 3]), "t");
+        assert_eq!(written(&[1, 3]), "0");
+        assert_eq!(written(&[0, 3]), "!0&!1 | 0&1");
+    }
+
+    #[test]
+    fn dot_labels_each_edge_with_its_guard_and_quotes_the_title() {
+        let formula = crate::ltl::parse_co_safe("a U b").unwrap();
+        let dfa = Dfa::translate(&formula, &Default::default()).unwrap();
+        let expected = r#"digraph "say \"a U b\"\\n\nnow" {
+  rankdir=LR;
+  node [shape=circle];
+  start [shape=point, label=""];
+  start -> 0;
+  0 [shape=circle, tooltip="a U b"];
+  1 [shape=doublecircle, tooltip="true"];
+  0 -> 0 [label="a & !b"];
+  0 -> 1 [label="b"];
+  1 -> 1 [label="true"];
+}
+"#;
+        assert_eq!(to_dot(&dfa, "say \"a U b\"\\n\nnow"), expected);
     }
 
     #[test]

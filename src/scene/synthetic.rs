@@ -28,6 +28,11 @@ pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Erro
     }
     let radius = 0.45;
     let spread = 160f64.to_radians();
+    // 8 cm squares, smaller where neighbours on the arc would overlap (above 12 regions): two neighbours'
+    // centres are a chord apart, at worst along a diagonal, so a side under `chord / √2` keeps them apart.
+    let chord = if regions == 1 { f64::INFINITY } else { 2.0 * radius * (spread / (regions - 1) as f64 / 2.0).sin() };
+    let room = chord / 2f64.sqrt();
+    let side = if room > 0.08 { 0.08 } else { 0.95 * room };
     let regions: Vec<RegionFile> = labels
         .iter()
         .enumerate()
@@ -37,7 +42,7 @@ pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Erro
                 name: format!("r{i}"),
                 label: format!("l{label}"),
                 centre: [radius * angle.cos(), radius * angle.sin()],
-                size: [0.08, 0.08],
+                size: [side, side],
                 colour: "#808080".into(),
             }
         })

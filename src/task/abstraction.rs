@@ -360,6 +360,82 @@ mod tests {
     }
 
     #[test]
+    fn the_largest_key_fills_exactly_node_key_bits() {
+        // Every field at its largest code: PLACE, everything at transit, the last of fifteen objects held.
+        let scene = synthetic::scene(MAX_OBJECTS, 16).unwrap();
+        let a = Abstraction::new(&scene);
+        let last = ObjectId(MAX_OBJECTS as u8 - 1);
+        let node = a.node(ActionKind::Place, Location::Transit, Some(last), &[Location::Transit; MAX_OBJECTS]);
+        assert_eq!(a.encode(&node).0, (1 << NODE_KEY_BITS) - 1);
+        assert_eq!(a.decode(a.encode(&node)), node);
+    }
+
+    #[test]
+    fn travel_is_the_straight_line_from_a_centre_on_the_table_to_the_transit_point() {
+        let mut scene = synthetic::scene(2, 4).unwrap();
+        scene.planner.transit = [0.1, -0.05, 0.3];
+        let spot = Spot { centre: [0.4, 0.2], graspable: true };
+        let a = Abstraction::with_spots(&scene, &[None, Some(spot)]);
+        let [tx, ty, tz] = scene.planner.transit;
+        let line = |[x, y]: [f64; 2]| ((x - tx).powi(2) + (y - ty).powi(2) + tz * tz).sqrt();
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        for (i, region) in scene.regions().iter().enumerate() {
+            let r = Location::Region(RegionId(i as u8));
+            assert!(close(a.travel(r, Location::Transit), line(region.centre)), "{}", region.name);
+            assert!(close(a.travel(Location::Transit, r), line(region.centre)), "{}", region.name);
+        }
+        let s = Location::Spot(ObjectId(1));
+        assert!(close(a.travel(s, Location::Transit), line(spot.centre)));
+        assert!(close(a.travel(Location::Transit, s), line(spot.centre)));
+        assert!(a.travel(Location::Spot(ObjectId(0)), Location::Transit).is_nan(), "object 0 has no spot");
+        assert!(a.travel(Location::Region(RegionId(0)), Location::Region(RegionId(1))).is_nan(), "not adjacent");
+
+        let legs: Vec<f64> = scene.regions().iter().map(|r| line(r.centre)).chain([line(spot.centre)]).collect();
+        let shortest = legs.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(close(a.shortest_leg(), shortest));
+        for (grasp, place) in [(0.05, 0.07), (0.9, 0.08), (0.9, 0.9)] {
+            scene.planner.grasp_cost = grasp;
+            scene.planner.place_cost = place;
+            let a = Abstraction::with_spots(&scene, &[None, Some(spot)]);
+            assert!(close(a.cheapest_positive_cost(), shortest.min(grasp).min(place)), "grasp {grasp}, place {place}");
+        }
+    }
+
+    #[test]
+    fn a_spot_is_entered_only_with_an_empty_gripper_to_grasp_a_graspable_object_lying_there() {
+        use ActionKind::{Grasp, Hold, Move};
+        let scene = synthetic::scene(2, 4).unwrap();
+        let spot = Spot { centre: [0.4, 0.2], graspable: true };
+        let a = Abstraction::with_spots(&scene, &[None, Some(spot)]);
+        let ungraspable = Abstraction::with_spots(&scene, &[None, Some(Spot { graspable: false, ..spot })]);
+        let s = Location::Spot(ObjectId(1));
+        let lying = [Location::Region(RegionId(0)), s];
+        let successors = |a: &Abstraction, node: AbstractNode| {
+            let mut out = Vec::new();
+            a.successors(&node, &mut out);
+            out
+        };
+        let enters_spot = |a: &Abstraction, node| successors(a, node).iter().any(|(n, _)| n.end_effector == s);
+
+        let at_transit = a.node(Move, Location::Transit, None, &lying);
+        let to_spot: Vec<_> = successors(&a, at_transit).into_iter().filter(|(n, _)| n.end_effector == s).collect();
+        assert_eq!(to_spot, vec![(a.node(Move, s, None, &lying), a.travel(s, Location::Transit))]);
+        let holding = a.node(Hold, Location::Transit, Some(ObjectId(0)), &[Location::Transit, s]);
+        assert!(!enters_spot(&a, holding), "carrying");
+        let elsewhere = [Location::Region(RegionId(0)), Location::Region(RegionId(2))];
+        assert!(!enters_spot(&a, a.node(Move, Location::Transit, None, &elsewhere)), "the object left its spot");
+        assert!(!enters_spot(&ungraspable, at_transit), "ungraspable");
+
+        let at_spot = a.node(Move, s, None, &lying);
+        let grasped = a.node(Grasp, s, Some(ObjectId(1)), &[Location::Region(RegionId(0)), Location::Transit]);
+        let back = (a.node(Move, Location::Transit, None, &lying), a.travel(s, Location::Transit));
+        assert_eq!(successors(&a, at_spot), vec![back, (grasped, scene.planner.grasp_cost)]);
+        assert_eq!(successors(&ungraspable, at_spot), vec![back], "ungraspable");
+        let back = (a.node(Move, Location::Transit, None, &elsewhere), a.travel(s, Location::Transit));
+        assert_eq!(successors(&a, a.node(Move, s, None, &elsewhere)), vec![back], "nothing lies at the spot");
+    }
+
+    #[test]
     fn a_move_between_two_regions_passes_through_transit() {
         let scene = synthetic::scene(2, 4).unwrap();
         let a = Abstraction::new(&scene);

@@ -21,12 +21,24 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use super::abstraction::{AbstractNode, Location};
+use super::abstraction::{AbstractNode, ActionKind, Location};
 use crate::ltl::{Dfa, Letter, StateId};
 use crate::scene::{ObjectId, Scene};
 
 /// Relaxed graphs with more states than this are not built.
 const MAX_RELAXED_STATES: usize = 1 << 20;
+
+/// The weaker estimate for tasks whose relaxed graph is too large: `c` (`cheapest`, the cheapest positive edge
+/// cost) times the positive edges among the `d = distance_to_accepting(z)` edges the DFA still needs (the argument
+/// is in [`super::search`]'s docs).
+pub(crate) fn edge_count_estimate(dfa: &Dfa, cheapest: f64, node: &AbstractNode, z: StateId) -> f64 {
+    let d = dfa.distance_to_accepting(z).unwrap_or(0);
+    let positive_edges = match node.action {
+        ActionKind::Move | ActionKind::Hold => d.div_ceil(2),
+        ActionKind::Grasp | ActionKind::Place => d / 2,
+    };
+    cheapest * positive_edges as f64
+}
 
 /// Costs-to-go of the relaxed problem, for lookups at real nodes.
 pub(crate) struct RelaxedCosts {
@@ -308,12 +320,19 @@ mod tests {
         let labeller = Labeller::new(&scene, &bound, &dfa).unwrap();
         let relaxed = RelaxedCosts::build(&scene, &dfa, &labeller.bits, abstraction.shortest_leg()).unwrap();
         let exact = exact_costs(&abstraction, &labeller, &dfa);
+        let cheapest = abstraction.cheapest_positive_cost();
         let mut informative = 0;
+        let mut fallback_informative = 0;
         for (&(node, z), &c) in &exact {
             let h = relaxed.estimate(&node, z, labeller.letter(&node));
             assert!(h <= c + 1e-9, "{formula}: h = {h} > {c} at {node:?}, {z:?}");
             informative += usize::from(h > 0.5 * c && c > 0.0);
+            let fallback = edge_count_estimate(&dfa, cheapest, &node, z);
+            assert!((0.0..=c + 1e-9).contains(&fallback), "{formula}: fallback h = {fallback}, cost {c} at {node:?}");
+            fallback_informative += usize::from(fallback > 0.0);
         }
+        let needs_steps = exact.values().filter(|&&c| c > 0.0).count();
+        assert!(needs_steps == 0 || fallback_informative > 0, "{formula}: the fallback estimate is always 0");
         (informative, exact.len())
     }
 

@@ -20,8 +20,8 @@ use std::collections::BinaryHeap;
 use rustc_hash::FxHashMap;
 
 use super::Error;
-use super::abstraction::{AbstractNode, Abstraction, ActionKind, NODE_KEY_BITS, NodeKey};
-use super::heuristic::RelaxedCosts;
+use super::abstraction::{AbstractNode, Abstraction, NODE_KEY_BITS, NodeKey};
+use super::heuristic::{RelaxedCosts, edge_count_estimate};
 use super::plan::Plan;
 use crate::ltl::{Dfa, Letter, StateId};
 use crate::scene::{Scene, TaskBindings};
@@ -198,14 +198,7 @@ fn search(
         match (options.search, &relaxed) {
             (Search::Dijkstra, _) => 0.0,
             (Search::AStar, Some(relaxed)) => relaxed.estimate(node, z, letter),
-            (Search::AStar, None) => {
-                let d = dfa.distance_to_accepting(z).unwrap_or(0);
-                let positive_edges = match node.action {
-                    ActionKind::Move | ActionKind::Hold => d.div_ceil(2),
-                    ActionKind::Grasp | ActionKind::Place => d / 2,
-                };
-                cheapest * positive_edges as f64
-            }
+            (Search::AStar, None) => edge_count_estimate(dfa, cheapest, node, z),
         }
     };
 

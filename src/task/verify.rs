@@ -150,7 +150,7 @@ fn others_stay(scene: &Scene, a: &AbstractNode, b: &AbstractNode, object: Object
     scene.object_ids().filter(|&o| o != object).all(|o| a.object_location(o) == b.object_location(o))
 }
 
-/// The cost of a legal step, or why it is illegal.
+/// The cost of a legal step between two nodes that passed [`check_node`], or why it is illegal.
 fn check_step(abstraction: &Abstraction, a: &AbstractNode, b: &AbstractNode) -> Result<f64, String> {
     use ActionKind::*;
     let scene = abstraction.scene();
@@ -180,7 +180,8 @@ fn check_step(abstraction: &Abstraction, a: &AbstractNode, b: &AbstractNode) -> 
                 }
                 _ => return Err("a grasp must happen where an object lies".into()),
             };
-            if !stays || b.held != Some(object) || b.object_location(object) != Location::Transit {
+            // Both nodes passed `check_node`, so the object `b` holds is the one at transit.
+            if !stays || b.held != Some(object) {
                 return Err("a grasp must take the object lying here into the gripper".into());
             }
             if !others_stay(scene, a, b, object) {
