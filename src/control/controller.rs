@@ -193,10 +193,6 @@ impl<'a> Controller<'a> {
             .fold(0.0, f64::max)
     }
 
-    pub fn gains(&self) -> &ControllerParams {
-        &self.gains
-    }
-
     /// One tick at the configuration `data` holds (run [`robot::forward_kinematics`] first): the QP of
     /// [`Controller::problem`], solved. On any failure the velocities are zero (a safe stop) and the status says why.
     pub fn step(&mut self, data: &KinematicsData, target: &Target) -> Tick {

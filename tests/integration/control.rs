@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use ltl_twin::control::skills::{self, Held, ObjectPose, Phase, SkillOptions, WorldView};
-use ltl_twin::control::{Controller, QpStatus, Target, Tick};
+use ltl_twin::control::{Clearance, Controller, Obstacle, QpStatus, Target, Tick};
 use ltl_twin::robot::{self, Arm, KinematicsData, RobotModel};
 use ltl_twin::scene::{ObjectId, RegionId, Scene};
 use ltl_twin::task::{Action, Location};
@@ -107,10 +107,35 @@ impl<'a> Run<'a> {
         [t.x, t.y, t.z]
     }
 
+    /// The smallest distance of a limited arm joint to its URDF limits at the current configuration (rad).
+    fn limit_margin(&self) -> f64 {
+        let mut margin = f64::INFINITY;
+        for &j in &self.rig.arm.joints {
+            let joint = self.rig.model.joint(j);
+            if let (Some((lower, upper)), Some(c)) = (joint.limits(), joint.coordinate) {
+                margin = margin.min(self.q[c] - lower).min(upper - self.q[c]);
+            }
+        }
+        margin
+    }
+
     /// One control period: command, integrate, recompute kinematics.
     pub fn tick(&mut self, target: &Target) -> Tick {
+        let before = fk_clearance(self.rig, &self.data, target);
         let tick = self.controller.step(&self.data, target);
         assert!(tick.velocities.iter().all(|v| v.is_finite()), "no NaN leaves the controller");
+        // The controller measures walls to their planes, which lie no farther than their boxes; the table and the
+        // cylinders it measures as the test does.
+        let reported = tick.min_clearance;
+        assert!(reported <= before + 1e-9, "the controller reports {reported} where there is {before}");
+        if !matches!(tick.tightest, Some(Clearance::Wall { .. })) {
+            assert!((reported - before).abs() < 1e-9, "{:?}: reported {reported}, there is {before}", tick.tightest);
+        }
+        let approach =
+            self.data.world_from_link(self.rig.arm.tool).rotation * self.rig.arm.gripper.approach.into_inner();
+        let tilt = approach.angle(&-nalgebra::Vector3::z());
+        assert!((tick.tilt - tilt).abs() < 1e-6, "reported tilt {}, there is {tilt}", tick.tilt);
+        assert!((tick.joint_limit_margin - self.limit_margin()).abs() < 1e-12, "{}", tick.joint_limit_margin);
         if tick.status != QpStatus::Solved {
             self.failures += 1;
         }
@@ -122,12 +147,7 @@ impl<'a> Run<'a> {
         self.min_clearance = self.min_clearance.min(tick.min_clearance);
         self.min_fk_clearance = self.min_fk_clearance.min(fk_clearance(self.rig, &self.data, target));
         self.max_speed_ratio = self.max_speed_ratio.max(speed_ratio(self.rig, &tick.velocities));
-        for &j in &self.rig.arm.joints {
-            let joint = self.rig.model.joint(j);
-            if let (Some((lower, upper)), Some(c)) = (joint.limits(), joint.coordinate) {
-                self.min_limit_margin = self.min_limit_margin.min(self.q[c] - lower).min(upper - self.q[c]);
-            }
-        }
+        self.min_limit_margin = self.min_limit_margin.min(self.limit_margin());
         self.ticks += 1;
         let tool = self.tool();
         if let Some(h) = self.held {
@@ -324,4 +344,151 @@ fn a_target_that_makes_no_sense_stops_the_arm_instead_of_sending_nan() {
     let tick = run.tick(&target);
     assert_eq!(tick.status, QpStatus::Failed);
     assert!(tick.velocities.iter().all(|&v| v == 0.0));
+}
+
+/// The QP's cost, `½ xᵀ P x + cᵀ x` over `x = [q̇; s]`, is what the module docs say it is:
+/// `Σ wᵢ² (ėᵢ² + 2 η eᵢ ėᵢ) + λ |q̇|² + ρ s²`, with each task error `eᵢ` (tool height, gripper tilt, yaw) and its rate
+/// `ėᵢ` under `q̇` taken from forward kinematics alone (central differences), not from the controller's Jacobians.
+#[test]
+fn the_qp_cost_is_the_weighted_task_error_rate_plus_damping_and_slack() {
+    use nalgebra::{DVector, Vector3};
+    let rig = Rig::paper();
+    let (model, arm, g) = (&rig.model, &rig.arm, &rig.scene.controller);
+    let mut data = KinematicsData::new(model);
+    data.world_from_root = robot::mount_pose(rig.scene.robot.base, rig.scene.robot.yaw);
+    let home: Vec<f64> =
+        rig.scene.robot.home.iter().zip([0.3, -0.2, 0.25, 0.4, -0.3, 0.5]).map(|(q, d)| q + d).collect();
+    let q0 = arm.configuration(model, &home);
+    robot::forward_kinematics(model, &mut data, &q0);
+    let tool_height = data.world_from_link(arm.tool).translation.vector.z;
+    let wanted = Vector3::new(1.0, 2.0, 0.0).normalize();
+    let target = Target {
+        height: tool_height - 0.07,
+        region: None,
+        closing_direction: Some(wanted),
+        obstacles: vec![],
+        held_radius: 0.0,
+        floor: None,
+    };
+    let (problem, _) = Controller::new(model, arm, &rig.scene).unwrap().problem(&data, &target);
+
+    // (weight, error) of each task row at configuration `q`.
+    let errors = |q: &[f64]| -> Vec<(f64, f64)> {
+        let mut data = data.clone();
+        robot::forward_kinematics(model, &mut data, q);
+        let pose = data.world_from_link(arm.tool);
+        let approach = pose.rotation * arm.gripper.approach.into_inner();
+        let closing = pose.rotation * arm.gripper.closing.into_inner();
+        let tilt = approach + Vector3::z();
+        let perpendicular = Vector3::z().cross(&wanted).normalize();
+        let mut rows = vec![(1.0, pose.translation.vector.z - target.height)];
+        rows.extend((0..3).map(|i| (g.orientation_weight, tilt[i])));
+        rows.push((g.yaw_weight, closing.dot(&perpendicular)));
+        rows
+    };
+    let n = arm.joints.len();
+    let at_start = errors(&q0);
+    for trial in 0..6 {
+        let rates: Vec<f64> = (0..n).map(|i| ((trial * n + i) as f64 * 1.7).sin() * 0.4).collect();
+        let slack = 0.1 * trial as f64;
+        let h = 1e-6;
+        let shifted = |sign: f64| {
+            let mut q = q0.clone();
+            for (c, v) in arm.coordinates(model).zip(&rates) {
+                q[c] += sign * h * v;
+            }
+            errors(&q)
+        };
+        let (ahead, behind) = (shifted(1.0), shifted(-1.0));
+        let mut expected = g.damping * rates.iter().map(|v| v * v).sum::<f64>() + g.slack_weight * slack * slack;
+        for (k, &(w, e)) in at_start.iter().enumerate() {
+            let rate = (ahead[k].1 - behind[k].1) / (2.0 * h);
+            expected += w * w * (rate * rate + 2.0 * g.task_gain * e * rate);
+        }
+        let x = DVector::from_iterator(n + 1, rates.iter().copied().chain([slack]));
+        let cost = 0.5 * x.dot(&(&problem.p * &x)) + problem.c.dot(&x);
+        assert!((cost - expected).abs() <= 1e-6 * expected.abs().max(1.0), "trial {trial}: {cost} vs {expected}");
+    }
+}
+
+/// The QP's one-joint rows bound each arm joint's speed by its URDF speed limit and, for a limited joint, by
+/// `joint_limit_gain` times its distance to the limit it moves toward; near a limit the latter binds.
+#[test]
+fn the_joint_rows_bound_each_speed_by_its_limit_and_its_distance_to_the_position_limits() {
+    let rig = Rig::paper();
+    let (model, arm, g) = (&rig.model, &rig.arm, &rig.scene.controller);
+    let mut home = rig.scene.robot.home.clone();
+    let mut near_a_limit = 0;
+    for (i, &j) in arm.joints.iter().enumerate() {
+        if let Some((lower, upper)) = model.joint(j).limits() {
+            // Alternately 0.05 rad inside the upper and 0.08 rad inside the lower limit.
+            home[i] = if near_a_limit % 2 == 0 { upper - 0.05 } else { lower + 0.08 };
+            near_a_limit += 1;
+        }
+    }
+    assert!(near_a_limit >= 2, "the JACO has limited joints");
+    let q = arm.configuration(model, &home);
+    let mut data = KinematicsData::new(model);
+    data.world_from_root = robot::mount_pose(rig.scene.robot.base, rig.scene.robot.yaw);
+    robot::forward_kinematics(model, &mut data, &q);
+    let tool_height = data.world_from_link(arm.tool).translation.vector.z;
+    let target = Target {
+        height: tool_height,
+        region: None,
+        closing_direction: None,
+        obstacles: vec![],
+        held_radius: 0.0,
+        floor: None,
+    };
+    let (problem, tick) = Controller::new(model, arm, &rig.scene).unwrap().problem(&data, &target);
+    let n = arm.joints.len();
+    let mut margin = f64::INFINITY;
+    for (i, (&j, c)) in arm.joints.iter().zip(arm.coordinates(model)).enumerate() {
+        let joint = model.joint(j);
+        // The largest speed each way that the rows on joint `i` alone allow.
+        let mut allowed = [f64::INFINITY; 2];
+        for (row, &b) in problem.a.row_iter().zip(problem.b.iter()) {
+            if (0..=n).all(|k| k == i || row[k] == 0.0) && row[i] != 0.0 {
+                let side = usize::from(row[i] < 0.0);
+                allowed[side] = allowed[side].min(b / row[i].abs());
+            }
+        }
+        let (up, down) = match joint.limits() {
+            Some((lower, upper)) => {
+                margin = margin.min(upper - q[c]).min(q[c] - lower);
+                (g.joint_limit_gain * (upper - q[c]), g.joint_limit_gain * (q[c] - lower))
+            }
+            None => (f64::INFINITY, f64::INFINITY),
+        };
+        let expected = [joint.max_velocity.min(up), joint.max_velocity.min(down)];
+        for side in 0..2 {
+            assert!((allowed[side] - expected[side]).abs() < 1e-12, "joint {i}: {allowed:?}, expected {expected:?}");
+        }
+    }
+    assert!(margin <= 0.05 + 1e-12 && (tick.joint_limit_margin - margin).abs() < 1e-12, "{}", tick.joint_limit_margin);
+}
+
+/// A cylinder standing between the tool and its region holds the tool at its boundary: the cylinder becomes the
+/// tightest constraint, and [`Run::tick`] checks the controller's figure for it against the test's own.
+#[test]
+fn a_cylinder_in_the_way_is_the_tightest_constraint_and_reported_as_the_test_measures_it() {
+    let rig = Rig::paper();
+    let mut run = Run::new(&rig);
+    let [x, y, z] = run.tool();
+    let (towards, radius) = (0.2, 0.03);
+    let target = Target {
+        height: z,
+        region: Some([x + 2.0 * towards - 0.02, y - 0.02, x + 2.0 * towards + 0.02, y + 0.02]),
+        closing_direction: None,
+        obstacles: vec![Obstacle { centre: [x + towards, y], radius, top: z + 1.0 }],
+        held_radius: 0.0,
+        floor: None,
+    };
+    let mut tight = 0;
+    for _ in 0..400 {
+        let tick = run.tick(&target);
+        tight += usize::from(matches!(tick.tightest, Some(Clearance::Obstacle { .. })) && tick.min_clearance < 0.005);
+    }
+    assert!(tight >= 5, "the cylinder was the tightest constraint, within 5 mm, on only {tight} of 400 ticks");
+    assert!(run.min_fk_clearance >= -0.001, "{}", run.min_fk_clearance);
 }
