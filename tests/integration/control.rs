@@ -21,6 +21,15 @@ impl Rig {
         let (model, arm) = ltl_twin::episode::load_robot(&scene).unwrap();
         Rig { scene, model, arm }
     }
+
+    /// The full configuration for the arm joints' values `arm`, and the robot's kinematics there on its mount.
+    pub fn kinematics(&self, arm: &[f64]) -> (Vec<f64>, KinematicsData) {
+        let mut data = KinematicsData::new(&self.model);
+        data.world_from_root = robot::mount_pose(self.scene.robot.base, self.scene.robot.yaw);
+        let q = self.arm.configuration(&self.model, arm);
+        robot::forward_kinematics(&self.model, &mut data, &q);
+        (q, data)
+    }
 }
 
 /// The tightest distance of the robot's control points to what the controller must keep them from, beyond the
@@ -80,10 +89,7 @@ pub struct Run<'a> {
 
 impl<'a> Run<'a> {
     pub fn new(rig: &'a Rig) -> Run<'a> {
-        let mut data = KinematicsData::new(&rig.model);
-        data.world_from_root = robot::mount_pose(rig.scene.robot.base, rig.scene.robot.yaw);
-        let q = rig.arm.configuration(&rig.model, &rig.scene.robot.home);
-        robot::forward_kinematics(&rig.model, &mut data, &q);
+        let (q, data) = rig.kinematics(&rig.scene.robot.home);
         let objects = skills::start_poses(&rig.scene);
         Run {
             rig,
@@ -354,12 +360,9 @@ fn the_qp_cost_is_the_weighted_task_error_rate_plus_damping_and_slack() {
     use nalgebra::{DVector, Vector3};
     let rig = Rig::paper();
     let (model, arm, g) = (&rig.model, &rig.arm, &rig.scene.controller);
-    let mut data = KinematicsData::new(model);
-    data.world_from_root = robot::mount_pose(rig.scene.robot.base, rig.scene.robot.yaw);
     let home: Vec<f64> =
         rig.scene.robot.home.iter().zip([0.3, -0.2, 0.25, 0.4, -0.3, 0.5]).map(|(q, d)| q + d).collect();
-    let q0 = arm.configuration(model, &home);
-    robot::forward_kinematics(model, &mut data, &q0);
+    let (q0, data) = rig.kinematics(&home);
     let tool_height = data.world_from_link(arm.tool).translation.vector.z;
     let wanted = Vector3::new(1.0, 2.0, 0.0).normalize();
     let target = Target {
@@ -427,10 +430,7 @@ fn the_joint_rows_bound_each_speed_by_its_limit_and_its_distance_to_the_position
         }
     }
     assert!(near_a_limit >= 2, "the JACO has limited joints");
-    let q = arm.configuration(model, &home);
-    let mut data = KinematicsData::new(model);
-    data.world_from_root = robot::mount_pose(rig.scene.robot.base, rig.scene.robot.yaw);
-    robot::forward_kinematics(model, &mut data, &q);
+    let (q, data) = rig.kinematics(&home);
     let tool_height = data.world_from_link(arm.tool).translation.vector.z;
     let target = Target {
         height: tool_height,
