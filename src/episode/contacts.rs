@@ -141,3 +141,116 @@ pub fn part_name(part: HandPart, names: impl Fn(ObjectId) -> String) -> String {
         HandPart::Held(o) => format!("the held {}", names(o)),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::testkit::{BOOK, MEAT, PEN, SALAD, at_rest, paper_scene};
+    use crate::sim::Touch;
+
+    fn name(o: ObjectId) -> String {
+        ["meat", "salad", "book", "pen"][o.index()].to_string()
+    }
+
+    fn touch(part: HandPart, other: Body, depth: f64) -> Touch {
+        Touch { part, other, depth }
+    }
+
+    #[test]
+    fn distances_are_euclidean_and_parts_are_named() {
+        assert_eq!(distance([1.0, 2.0, 3.0], [4.0, 6.0, 15.0]), 13.0);
+        assert_eq!(distance([4.0, 6.0, 15.0], [1.0, 2.0, 3.0]), 13.0);
+        assert_eq!(part_name(HandPart::Palm, name), "palm");
+        assert_eq!(part_name(HandPart::Finger(1), name), "finger 2");
+        assert_eq!(part_name(HandPart::Held(PEN), name), "the held pen");
+    }
+
+    #[test]
+    fn a_touch_the_action_is_not_about_counts_once_as_it_begins_and_depth_and_slip_keep_their_maxima() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        let mut watch = ContactWatch::new(&obs, 0.02);
+        watch.start_action(vec![MEAT], &obs);
+        obs.touches = vec![
+            touch(HandPart::Palm, Body::Object(BOOK), 0.001),
+            touch(HandPart::Finger(0), Body::Object(MEAT), 0.004),
+            touch(HandPart::Finger(1), Body::Table, 0.002),
+        ];
+        obs.held_slip = 0.003;
+        assert_eq!(watch.observe(&obs, name), [NewTouch { part: HandPart::Palm, object: BOOK }]);
+        obs.touches[1].depth = 0.0;
+        obs.held_slip = 0.001;
+        obs.touches.push(touch(HandPart::Finger(2), Body::Object(BOOK), 0.0));
+        assert_eq!(
+            watch.observe(&obs, name),
+            [NewTouch { part: HandPart::Finger(2), object: BOOK }],
+            "the palm still touches"
+        );
+        obs.touches.clear();
+        assert!(watch.observe(&obs, name).is_empty());
+        obs.touches = vec![touch(HandPart::Held(MEAT), Body::Object(SALAD), 0.0)];
+        assert_eq!(watch.observe(&obs, name), [NewTouch { part: HandPart::Held(MEAT), object: SALAD }]);
+        let r = watch.report();
+        assert_eq!((r.unplanned_touches, r.max_penetration_m, r.max_grasp_slip_m), (3, 0.004, 0.003));
+        assert_eq!((r.max_knock_m, r.knocked_object.clone()), (0.0, None));
+        assert_eq!((watch.knocked(), watch.current_knock()), (None, 0.0));
+    }
+
+    #[test]
+    fn a_cuboid_no_action_moved_is_knocked_by_its_distance_from_its_reference_and_past_the_limit_remembered() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        let mut watch = ContactWatch::new(&obs, 0.25);
+        watch.start_action(vec![MEAT], &obs);
+        // The meat the action is about and a held salad may move; the book and the pen may not.
+        obs.objects[MEAT.index()].position[0] += 0.3;
+        obs.objects[SALAD.index()].position[2] += 0.3;
+        obs.attached = Some(SALAD);
+        watch.observe(&obs, name);
+        assert_eq!((watch.knocked(), watch.current_knock(), watch.report().knocked_object.clone()), (None, 0.0, None));
+
+        // The book and the pen knocked the same distance, exactly the limit (0.5 + 0.25 is exact in binary).
+        let (book, pen) = (BOOK.index(), PEN.index());
+        obs.objects[book].position = [0.5, 0.0, 1.0];
+        obs.objects[pen].position = [0.5, 0.0, 1.0];
+        let mut watch = ContactWatch::new(&obs, 0.25);
+        obs.objects[book].position[0] = 0.75;
+        obs.objects[pen].position[0] = 0.75;
+        watch.observe(&obs, name);
+        assert_eq!((watch.knocked(), watch.current_knock()), (None, 0.25));
+        assert_eq!((watch.report().max_knock_m, watch.report().knocked_object.as_deref()), (0.25, Some("book")));
+        obs.objects[pen].position[0] = 0.875;
+        watch.observe(&obs, name);
+        assert_eq!((watch.knocked(), watch.current_knock()), (Some((PEN, 0.375)), 0.375));
+        assert_eq!(watch.report().knocked_object.as_deref(), Some("pen"));
+        // Back in place: the current knock drops, the maximum and the first knock stay.
+        obs.objects[pen].position[0] = 0.5;
+        obs.objects[book].position[0] = 1.5;
+        watch.observe(&obs, name);
+        assert_eq!((watch.knocked(), watch.current_knock()), (Some((PEN, 0.375)), 1.0));
+        obs.objects[book].position[0] = 0.5;
+        watch.observe(&obs, name);
+        assert_eq!(watch.current_knock(), 0.0);
+        assert_eq!((watch.report().max_knock_m, watch.report().knocked_object.as_deref()), (1.0, Some("book")));
+    }
+
+    #[test]
+    fn a_cuboid_is_rebased_where_it_rests_when_the_next_action_starts_or_a_person_puts_it_down() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        let mut watch = ContactWatch::new(&obs, 0.01);
+        watch.start_action(vec![MEAT], &obs);
+        obs.objects[MEAT.index()].position[0] += 0.2; // carried and placed
+        watch.observe(&obs, name);
+        watch.start_action(vec![SALAD], &obs);
+        watch.observe(&obs, name);
+        assert_eq!((watch.knocked(), watch.current_knock()), (None, 0.0), "the meat rests where it was placed");
+        obs.objects[BOOK.index()].position[1] += 0.1; // a person moves the book
+        watch.rebase(BOOK, &obs);
+        watch.observe(&obs, name);
+        assert_eq!((watch.knocked(), watch.current_knock()), (None, 0.0));
+        obs.objects[MEAT.index()].position[0] += 0.02;
+        watch.observe(&obs, name);
+        assert_eq!(watch.knocked().map(|(o, _)| o), Some(MEAT), "no longer about the action, the meat is knocked");
+    }
+}

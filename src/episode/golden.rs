@@ -111,3 +111,80 @@ impl Golden {
         rows
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::testkit::report_ending;
+
+    const RUN: &[(&str, Option<&str>, [f64; 3])] =
+        &[("meat", Some("heat"), [0.05, -0.5, 0.77]), ("salad", None, [0.3, 0.1, 0.775])];
+
+    fn golden() -> Golden {
+        Golden::of(&report_ending(RUN))
+    }
+
+    #[test]
+    fn a_golden_holds_every_final_object_and_survives_a_save_and_a_load() {
+        let g = golden();
+        assert_eq!(g.final_objects.len(), 2);
+        assert_eq!(g.final_objects["meat"], GoldenObject { region: Some("heat".into()), position: RUN[0].2 });
+        assert_eq!(g.final_objects["salad"], GoldenObject { region: None, position: RUN[1].2 });
+
+        let dir = std::env::temp_dir().join(format!("ltl-twin-golden-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("g.json");
+        g.save(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("{\n  \"final_objects\"") && text.ends_with("}\n"), "{text}");
+        assert_eq!(Golden::load(&path).unwrap(), g);
+
+        std::fs::write(&path, r#"{"final_objects": {"meat": {"region": "heat"}}}"#).unwrap();
+        let message = Golden::load(&path).unwrap_err().to_string();
+        assert!(message.contains("g.json: not a golden file: missing field `position`"), "{message}");
+        assert!(matches!(Golden::load(&dir.join("absent.json")), Err(Error::Read { .. })));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_same_run_matches_its_golden_row_by_row() {
+        let rows = golden().compare(&report_ending(RUN), 0.0);
+        assert_eq!(rows.len(), 2);
+        assert!(rows.iter().all(|r| r.ok && r.distance_m == 0.0), "{rows:?}");
+        assert_eq!(rows[1].object, "salad");
+        assert_eq!(rows[1].got, Some(RUN[1].2));
+        assert_eq!(rows[1].got_region, Some(None));
+    }
+
+    #[test]
+    fn a_placement_is_ok_up_to_the_tolerance_as_a_euclidean_distance_in_the_same_region() {
+        // The meat 3-4-12 cm away from its golden position: 13 cm.
+        let mut moved = RUN.to_vec();
+        moved[0].2 = [0.05 + 0.03, -0.5 - 0.04, 0.77 + 0.12];
+        let rows = golden().compare(&report_ending(&moved), 0.13);
+        assert!((rows[0].distance_m - 0.13).abs() < 1e-12, "{}", rows[0].distance_m);
+        let at = |tolerance: f64| golden().compare(&report_ending(&moved), tolerance)[0].ok;
+        assert!(at(rows[0].distance_m), "a distance equal to the tolerance is within it");
+        assert!(!at(rows[0].distance_m * (1.0 - 1e-9)));
+        assert!(rows[1].ok, "the salad did not move");
+
+        let mut elsewhere = RUN.to_vec();
+        elsewhere[0].1 = Some("cool");
+        let rows = golden().compare(&report_ending(&elsewhere), 1.0);
+        assert!(!rows[0].ok && rows[0].distance_m == 0.0);
+        assert_eq!(rows[0].got_region, Some(Some("cool".into())));
+        assert_eq!(rows[0].expected_region, Some("heat".into()));
+    }
+
+    #[test]
+    fn a_missing_object_and_an_object_the_golden_lacks_are_rows_that_fail() {
+        let rows = golden().compare(&report_ending(&[RUN[1], ("pen", Some("pen"), [0.0, 0.0, 0.0])]), 1.0);
+        assert_eq!(
+            rows.iter().map(|r| (r.object.as_str(), r.ok)).collect::<Vec<_>>(),
+            [("meat", false), ("salad", true), ("pen", false)]
+        );
+        assert_eq!((rows[0].got, rows[0].got_region.clone(), rows[0].distance_m), (None, None, f64::INFINITY));
+        assert_eq!(rows[2].got, Some([0.0; 3]));
+        assert_eq!(rows[2].distance_m, f64::INFINITY);
+    }
+}

@@ -155,3 +155,174 @@ pub fn check_all(scene: &Scene, plan: &Plan, disturbances: &[Disturbance]) -> Re
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::testkit::{BOOK, MEAT, SALAD, paper_scene, paper_scene_edited, region, task1};
+
+    fn nudge(action: usize, object: ObjectId, delta: [f64; 3]) -> Disturbance {
+        Disturbance { action, interference: Interference::Nudge { object, delta } }
+    }
+
+    fn moved(action: usize, object: ObjectId, to: RegionId) -> Disturbance {
+        Disturbance { action, interference: Interference::Move { object, region: to } }
+    }
+
+    fn drop(action: usize) -> Disturbance {
+        Disturbance { action, interference: Interference::Drop }
+    }
+
+    /// `d` checked against Task 1's plan, as the world it expects when the action starts (`Predictable`), and
+    /// with nothing known (`AfterInterference`).
+    fn check(scene: &Scene, d: Disturbance) -> [Result<(), String>; 2] {
+        let (_, plan) = task1(scene);
+        let mut node = plan.actions.get(d.action).map_or(plan.nodes[0].node, |a| plan.nodes[a.from].node);
+        [Foresight::Predictable, Foresight::AfterInterference].map(|world| d.check(scene, &plan, world, &mut node))
+    }
+
+    fn err(s: &str) -> Result<(), String> {
+        Err(s.to_string())
+    }
+
+    #[test]
+    fn every_disturbance_is_described_in_words() {
+        let scene = paper_scene();
+        assert_eq!(nudge(0, MEAT, [0.03, -0.001, 0.0]).describe(&scene), "meat slid by (0.030, -0.001, 0.000) m");
+        assert_eq!(moved(0, SALAD, region(&scene, "cool")).describe(&scene), "salad moved to cool");
+        assert_eq!(drop(0).describe(&scene), "the held cuboid slips");
+        let any = Disturbance { action: 0, interference: Interference::MoveAny { pick: 3 } };
+        assert_eq!(any.describe(&scene), "a person moves a cuboid to a free region");
+    }
+
+    #[test]
+    fn a_nudge_must_be_finite_level_or_upward_and_smaller_than_the_table_in_any_world() {
+        let scene = paper_scene();
+        let always = |e: &str| [err(e), err(e)];
+        // Task 1's action 1 moves to wait; the meat lies at prep, (0.35, -0.40).
+        assert_eq!(check(&scene, nudge(0, MEAT, [f64::NAN, 0.0, 0.0])), always("the displacement must be finite"));
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, f64::INFINITY, 0.0])), always("the displacement must be finite"));
+        assert_eq!(
+            check(&scene, nudge(0, MEAT, [0.0, 0.0, -1e-6])),
+            always("the displacement must not point down into the table")
+        );
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.01, 0.02, 0.0])), [Ok(()), Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.01, 0.02, 0.05])), [Ok(()), Ok(())]);
+        // As large as the table's diagonal is allowed (only a predictable world then knows it leaves the table).
+        let [x, y] = scene.table.size;
+        assert_eq!(check(&scene, nudge(0, MEAT, [x, y, 0.0]))[1], Ok(()));
+        assert_eq!(
+            check(&scene, nudge(0, MEAT, [x, y * (1.0 + 1e-9), 0.0])),
+            always("the displacement is larger than the table")
+        );
+    }
+
+    #[test]
+    fn a_nudge_in_a_predictable_world_must_keep_its_region_centre_on_the_table_and_not_touch_the_held_cuboid() {
+        let scene = paper_scene();
+        let leaves = err("meat would leave the table");
+        // Off the far edge (x 0.80) one way, the right edge (y -0.70) the other; the opposite nudges stay on it.
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.5, 0.0, 0.0])), [leaves.clone(), Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [-0.5, 0.0, 0.0])), [Ok(()), Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, -0.35, 0.0])), [leaves, Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, 0.35, 0.0])), [Ok(()), Ok(())]);
+        // Action 3 carries the salad.
+        assert_eq!(check(&scene, nudge(2, SALAD, [0.01, 0.0, 0.0])), [err("salad is in the gripper then"), Ok(())]);
+        assert_eq!(check(&scene, nudge(2, MEAT, [0.01, 0.0, 0.0])), [Ok(()), Ok(())]);
+    }
+
+    #[test]
+    fn a_move_needs_a_region_the_cuboid_fits_that_is_free_then_and_a_cuboid_out_of_the_gripper() {
+        let scene = paper_scene();
+        let (cool, wait, prep) = (region(&scene, "cool"), region(&scene, "wait"), region(&scene, "prep"));
+        assert_eq!(check(&scene, moved(0, MEAT, cool)), [Ok(()), Ok(())]);
+        assert_eq!(check(&scene, moved(0, MEAT, prep)), [Ok(()), Ok(())], "back where it lies");
+        assert_eq!(check(&scene, moved(0, MEAT, wait)), [err("wait is occupied by salad then"), Ok(())]);
+        assert_eq!(check(&scene, moved(2, SALAD, cool)), [err("salad is in the gripper then"), Ok(())]);
+
+        // The book region made smaller than the meat (6 cm): refused in any world.
+        let small = paper_scene_edited(|t| {
+            t.replace("centre = [-0.12, 0.40]\nsize = [0.12, 0.12]", "centre = [-0.12, 0.40]\nsize = [0.05, 0.05]")
+        });
+        let book_region = region(&small, "book");
+        assert_eq!(
+            check(&small, moved(0, MEAT, book_region)),
+            [err("meat does not fit book"), err("meat does not fit book")]
+        );
+    }
+
+    #[test]
+    fn a_move_in_a_predictable_world_updates_the_world_the_next_check_sees() {
+        let scene = paper_scene();
+        let (_, plan) = task1(&scene);
+        let cool = region(&scene, "cool");
+        let mut node = plan.nodes[plan.actions[0].from].node;
+        moved(0, MEAT, cool).check(&scene, &plan, Foresight::Predictable, &mut node).unwrap();
+        assert_eq!(node.object_location(MEAT), Location::Region(cool));
+        assert_eq!(node.object_location(SALAD), plan.nodes[0].node.object_location(SALAD));
+        let mut unchanged = node;
+        moved(0, SALAD, region(&scene, "heat"))
+            .check(&scene, &plan, Foresight::AfterInterference, &mut unchanged)
+            .unwrap();
+        assert_eq!(unchanged, node, "nothing is known after an interference");
+    }
+
+    #[test]
+    fn only_a_carry_can_drop_its_cuboid_and_only_actions_of_the_plan_can_be_interfered_with() {
+        let scene = paper_scene();
+        assert_eq!(check(&scene, drop(2)), [Ok(()), Ok(())]);
+        assert_eq!(
+            check(&scene, drop(1)),
+            [err("action 2 is `grasp salad at wait`, not a carry: only a held cuboid can slip"), Ok(())]
+        );
+        assert_eq!(check(&scene, drop(15)), [err("the plan has actions 1 to 15"), Ok(())]);
+        assert_eq!(check(&scene, nudge(15, MEAT, [0.01, 0.0, 0.0])), [err("the plan has actions 1 to 15"), Ok(())]);
+        let any = Disturbance { action: 99, interference: Interference::MoveAny { pick: 0 } };
+        assert_eq!(check(&scene, any), [Ok(()), Ok(())], "a random move is resolved when it happens");
+    }
+
+    #[test]
+    fn the_blocker_of_a_move_names_the_held_cuboid_the_misfit_or_the_occupant() {
+        let scene = paper_scene();
+        let cool = region(&scene, "cool");
+        let nobody = |_: RegionId| None;
+        assert_eq!(move_blocker(&scene, None, nobody, MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, Some(MEAT), nobody, MEAT, cool), err("meat is in the gripper then"));
+        assert_eq!(move_blocker(&scene, Some(BOOK), nobody, MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, None, |_| Some(SALAD), MEAT, cool), err("cool is occupied by salad then"));
+        assert_eq!(move_blocker(&scene, None, |_| Some(MEAT), MEAT, cool), Ok(()));
+        let small = paper_scene_edited(|t| {
+            t.replace("centre = [0.05, 0.50]\nsize = [0.12, 0.12]", "centre = [0.05, 0.50]\nsize = [0.12, 0.05]")
+        });
+        assert_eq!(move_blocker(&small, None, nobody, MEAT, cool), err("meat does not fit cool"));
+    }
+
+    #[test]
+    fn check_all_checks_the_first_interfered_action_in_order_and_later_ones_in_any_world() {
+        let scene = paper_scene();
+        let (_, plan) = task1(&scene);
+        let (cool, heat) = (region(&scene, "cool"), region(&scene, "heat"));
+        let any = |action| Disturbance { action, interference: Interference::MoveAny { pick: 1 } };
+        assert_eq!(check_all(&scene, &plan, &[]), Ok(()));
+        assert_eq!(check_all(&scene, &plan, &[nudge(0, MEAT, [0.01, 0.0, 0.0]), drop(4)]), Ok(()));
+        assert_eq!(
+            check_all(&scene, &plan, &[any(5), drop(0)]),
+            Err((1, "action 1 is `move to wait`, not a carry: only a held cuboid can slip".into()))
+        );
+        assert_eq!(check_all(&scene, &plan, &[drop(2), any(0)]), Ok(()));
+        // Two moves in one action: the second sees the first's result.
+        assert_eq!(
+            check_all(&scene, &plan, &[moved(0, MEAT, cool), moved(0, BOOK, cool)]),
+            Err((1, "cool is occupied by meat then".into()))
+        );
+        assert_eq!(check_all(&scene, &plan, &[moved(0, MEAT, cool), moved(0, BOOK, heat)]), Ok(()));
+        // Later actions: only what holds in any world.
+        assert_eq!(check_all(&scene, &plan, &[moved(0, MEAT, cool), moved(3, BOOK, cool)]), Ok(()));
+        assert_eq!(
+            check_all(&scene, &plan, &[moved(0, MEAT, cool), nudge(3, BOOK, [0.0, 0.0, -0.1])]),
+            Err((1, "the displacement must not point down into the table".into()))
+        );
+        assert_eq!(check_all(&scene, &plan, &[drop(15)]), Err((0, "the plan has actions 1 to 15".into())));
+        assert_eq!(check_all(&scene, &plan, &[drop(15), drop(2)]), Ok(()), "a replan may make the plan longer");
+    }
+}

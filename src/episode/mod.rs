@@ -30,6 +30,8 @@ mod interference;
 pub mod monitor;
 pub mod observe;
 mod report;
+#[cfg(test)]
+mod testkit;
 
 use std::time::Instant;
 
@@ -1097,4 +1099,92 @@ pub fn run<O: Observer>(
         }
     };
     Ok(episode.finish(failure, replans))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use testkit::{BOOK, MEAT, PEN, SALAD, at_rest, paper_scene, region};
+
+    #[test]
+    fn an_action_is_about_its_cuboid_or_for_a_move_the_cuboids_lying_where_it_goes() {
+        let scene = paper_scene();
+        let mut now = at_rest(&scene);
+        let (prep, cool) = (region(&scene, "prep"), region(&scene, "cool"));
+        assert_eq!(about(&scene, &Action::Grasp { object: SALAD, at: Location::Region(prep) }, &now), [SALAD]);
+        assert_eq!(about(&scene, &Action::Carry { object: BOOK, to: Location::Transit }, &now), [BOOK]);
+        assert_eq!(about(&scene, &Action::Place { object: PEN, region: cool }, &now), [PEN]);
+        assert_eq!(about(&scene, &Action::Move { to: Location::Spot(BOOK) }, &now), [BOOK]);
+        assert_eq!(about(&scene, &Action::Move { to: Location::Transit }, &now), []);
+        assert_eq!(about(&scene, &Action::Move { to: Location::Region(prep) }, &now), [MEAT]);
+        assert_eq!(about(&scene, &Action::Move { to: Location::Region(cool) }, &now), []);
+        // Where they lie now, not where they started.
+        now.objects[PEN.index()].position = now.objects[MEAT.index()].position;
+        assert_eq!(about(&scene, &Action::Move { to: Location::Region(prep) }, &now), [MEAT, PEN]);
+    }
+
+    #[test]
+    fn an_action_leaves_the_hand_where_it_goes_grasps_or_places() {
+        let scene = paper_scene();
+        let prep = region(&scene, "prep");
+        assert_eq!(destination(&Action::Move { to: Location::Spot(PEN) }), Location::Spot(PEN));
+        assert_eq!(destination(&Action::Carry { object: PEN, to: Location::Transit }), Location::Transit);
+        assert_eq!(destination(&Action::Grasp { object: MEAT, at: Location::Region(prep) }), Location::Region(prep));
+        assert_eq!(destination(&Action::Place { object: MEAT, region: prep }), Location::Region(prep));
+    }
+
+    #[test]
+    fn every_outcome_but_finishing_is_the_failure_of_its_kind_numbered_from_one() {
+        let scene = paper_scene();
+        let action = Action::Grasp { object: MEAT, at: Location::Region(region(&scene, "prep")) };
+        let untouched = Sides { positive: false, negative: true };
+        let outcomes = [
+            (ActionOutcome::Finished, Outcome::Finished, None),
+            (ActionOutcome::TimedOut { phase: Phase::Descend }, Outcome::TimedOut, Some("timed_out")),
+            (
+                ActionOutcome::GraspMissed { object: MEAT, untouched, offset: [0.0, 0.03, 0.0] },
+                Outcome::GraspMissed,
+                Some("grasp_missed"),
+            ),
+            (ActionOutcome::ObjectLost { object: MEAT }, Outcome::ObjectLost, Some("object_lost")),
+            (ActionOutcome::Interrupted, Outcome::Interrupted, Some("interrupted")),
+            (ActionOutcome::Knocked { object: PEN, displacement: 0.02 }, Outcome::Knocked, Some("knocked")),
+        ];
+        for (outcome, kind, failure) in outcomes {
+            assert_eq!(outcome_kind(&outcome), kind);
+            assert_eq!(failure_of(&scene, 4, &action, outcome).as_ref().map(Failure::kind), failure);
+        }
+        let missed = ActionOutcome::GraspMissed { object: MEAT, untouched, offset: [0.0, 0.03, 0.0] };
+        assert_eq!(
+            failure_of(&scene, 4, &action, missed),
+            Some(Failure::GraspMissed {
+                action: 5,
+                text: "grasp meat at prep".into(),
+                object: "meat".into(),
+                untouched,
+                offset: [0.0, 0.03, 0.0]
+            })
+        );
+        assert_eq!(
+            failure_of(&scene, 0, &action, ActionOutcome::Knocked { object: PEN, displacement: 0.02 }),
+            Some(Failure::Knocked {
+                action: 1,
+                text: "grasp meat at prep".into(),
+                object: "pen".into(),
+                displacement_m: 0.02
+            })
+        );
+        assert_eq!(
+            failure_of(&scene, 2, &action, ActionOutcome::Interrupted),
+            Some(Failure::Interrupted { action: 3 })
+        );
+        assert_eq!(
+            failure_of(&scene, 2, &action, ActionOutcome::TimedOut { phase: Phase::Rise }),
+            Some(Failure::TimedOut { action: 3, text: "grasp meat at prep".into(), phase: Phase::Rise })
+        );
+        assert_eq!(
+            failure_of(&scene, 2, &action, ActionOutcome::ObjectLost { object: MEAT }),
+            Some(Failure::ObjectLost { action: 3, text: "grasp meat at prep".into(), object: "meat".into() })
+        );
+    }
 }

@@ -69,3 +69,50 @@ impl<'a> Monitor<'a> {
         &self.states
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ltl::{TranslateOptions, parse_co_safe};
+
+    fn dfa(formula: &str) -> Dfa {
+        Dfa::translate(&parse_co_safe(formula).unwrap(), &TranslateOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn the_monitor_follows_the_dfa_letter_by_letter_and_keeps_every_label_and_state() {
+        // Propositions in the DFA's order: a, b, c (a is bit 0).
+        let dfa = dfa("F(a & b & X F c)");
+        let (ab, c) = (Letter(0b011), Letter(0b100));
+        let mut m = Monitor::new(&dfa);
+        assert_eq!((m.state(), m.trace(), m.states()), (dfa.start(), &[][..], &[][..]));
+        assert!(!m.accepting() && !m.rejected());
+
+        let after_ab = dfa.step(dfa.start(), ab);
+        assert_ne!(after_ab, dfa.start());
+        assert_eq!(m.read(ab, 2), after_ab);
+        assert_eq!(m.state(), after_ab);
+        assert_eq!(m.names(ab), ["a", "b"]);
+        assert_eq!(m.trace(), [vec!["a".to_string(), "b".to_string()], vec!["a".to_string(), "b".to_string()]]);
+        assert_eq!(m.states(), [after_ab, after_ab]);
+        assert!(!m.accepting() && !m.rejected());
+
+        let done = m.read(c, 1);
+        assert_eq!(done, dfa.step(after_ab, c));
+        assert!(m.accepting() && !m.rejected());
+        assert_eq!(m.trace().last().unwrap(), &["c"]);
+        assert_eq!(m.states(), [after_ab, after_ab, done]);
+        assert_eq!(m.read(Letter(0), 0), done, "reading a letter no times changes nothing");
+        assert_eq!(m.trace().len(), 3);
+    }
+
+    #[test]
+    fn the_monitor_is_rejected_in_the_sink_and_never_accepting_there() {
+        let dfa = dfa("!a U b");
+        let mut m = Monitor::new(&dfa);
+        assert!(m.names(Letter(0)).is_empty());
+        m.read(Letter(0b01), 1);
+        assert!(m.rejected() && !m.accepting());
+        assert_eq!(m.trace(), [vec!["a".to_string()]]);
+    }
+}

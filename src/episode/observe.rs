@@ -166,3 +166,164 @@ pub fn differences(scene: &Scene, expected: &AbstractNode, observed: &AbstractNo
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::testkit::{BOOK, MEAT, PEN, SALAD, at_rest, paper_scene, region};
+    use crate::scene::RegionId;
+    use crate::sim::Observation;
+
+    fn observe<'a>(scene: &'a Scene, obs: &Observation, hand: Location) -> ObservedState<'a> {
+        observed_state(scene, obs, hand, &RestOptions::default())
+    }
+
+    fn place(obs: &mut Observation, o: ObjectId, xy: [f64; 2]) {
+        obs.objects[o.index()].position[0] = xy[0];
+        obs.objects[o.index()].position[1] = xy[1];
+    }
+
+    /// `o`'s location and, at its spot, whether it is graspable there.
+    fn location(state: &ObservedState, o: ObjectId) -> (Location, Option<bool>) {
+        let l = state.node.object_location(o);
+        (l, matches!(l, Location::Spot(_)).then(|| state.abstraction.spot(o).expect("a spot").graspable))
+    }
+
+    fn in_region(scene: &Scene, name: &str) -> (Location, Option<bool>) {
+        (Location::Region(region(scene, name)), None)
+    }
+
+    #[test]
+    fn a_world_at_rest_where_it_started_is_the_abstraction_start() {
+        let scene = paper_scene();
+        let state = observe(&scene, &at_rest(&scene), Location::Transit);
+        assert_eq!(state.node, Abstraction::new(&scene).start());
+        assert!(state.unreachable.is_empty());
+    }
+
+    #[test]
+    fn an_object_that_does_not_rest_upright_on_the_table_top_lies_at_a_spot_it_cannot_be_grasped_from() {
+        let scene = paper_scene();
+        let top = scene.table.top_height;
+        type Change = fn(&mut Observation, f64);
+        let cases: [(&str, Change); 6] = [
+            ("meat fell off the table", |o, _| o.objects[0].position[0] = 0.81),
+            ("meat fell off the table", |o, top| o.objects[0].position[2] = top - 1e-9),
+            ("meat lies on its side (tilted 10°)", |o, _| o.object_tilts[0] = 0.17),
+            ("meat is still moving", |o, _| o.object_speeds[0] = 0.05),
+            ("meat does not lie on the table top (10 mm above it)", |o, _| o.objects[0].position[2] += 0.01),
+            ("meat does not lie on the table top (-15 mm above it)", |o, _| o.objects[0].position[2] -= 0.015),
+        ];
+        for (why, change) in cases {
+            let mut obs = at_rest(&scene);
+            change(&mut obs, top);
+            let state = observe(&scene, &obs, Location::Transit);
+            assert_eq!(location(&state, MEAT), (Location::Spot(MEAT), Some(false)), "{why}");
+            assert_eq!(state.unreachable, [why]);
+            assert_eq!(location(&state, SALAD), in_region(&scene, "wait"));
+        }
+        // Just inside every limit, it rests in its region.
+        let mut obs = at_rest(&scene);
+        obs.object_tilts[0] = 0.1699;
+        obs.object_speeds[0] = 0.0499;
+        obs.objects[0].position[2] += 0.0099;
+        assert_eq!(location(&observe(&scene, &obs, Location::Transit), MEAT), in_region(&scene, "prep"));
+    }
+
+    #[test]
+    fn an_object_resting_outside_every_region_is_graspable_at_its_spot_when_within_reach() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        place(&mut obs, MEAT, [0.2, 0.2]);
+        place(&mut obs, PEN, [0.78, 0.3]); // on the table, 0.83 m from the base: beyond its 0.72 m reach
+        let state = observe(&scene, &obs, Location::Transit);
+        assert_eq!(location(&state, MEAT), (Location::Spot(MEAT), Some(true)));
+        assert_eq!(state.abstraction.spot(MEAT).unwrap().centre, [0.2, 0.2]);
+        assert_eq!(location(&state, PEN), (Location::Spot(PEN), Some(false)));
+        assert_eq!(state.unreachable, ["pen lies out of the arm's reach"]);
+        // Tilted inside its region, the salad is not there.
+        obs.object_tilts[SALAD.index()] = 1.5;
+        let state = observe(&scene, &obs, Location::Transit);
+        assert_eq!(location(&state, SALAD), (Location::Spot(SALAD), Some(false)));
+        assert_eq!(state.unreachable, ["salad lies on its side (tilted 86°)", "pen lies out of the arm's reach"]);
+    }
+
+    #[test]
+    fn of_two_objects_resting_in_one_region_the_one_nearer_its_centre_is_there() {
+        let scene = paper_scene();
+        let prep = scene.region(region(&scene, "prep")).centre;
+        for offset in [[-0.03, 0.0], [0.0, 0.03], [0.03, 0.0], [0.0, -0.03]] {
+            let mut obs = at_rest(&scene);
+            place(&mut obs, SALAD, [prep[0] + offset[0], prep[1] + offset[1]]);
+            obs.objects[SALAD.index()].position[2] = scene.resting_height(SALAD);
+            let state = observe(&scene, &obs, Location::Transit);
+            assert_eq!(location(&state, MEAT), in_region(&scene, "prep"), "salad at {offset:?} from the centre");
+            assert_eq!(location(&state, SALAD), (Location::Spot(SALAD), Some(true)));
+            // Swapped: the salad at the centre, the meat off it.
+            let (m, s) = (obs.objects[MEAT.index()].position, obs.objects[SALAD.index()].position);
+            place(&mut obs, MEAT, [s[0], s[1]]);
+            place(&mut obs, SALAD, [m[0], m[1]]);
+            let state = observe(&scene, &obs, Location::Transit);
+            assert_eq!(location(&state, SALAD), in_region(&scene, "prep"), "meat at {offset:?} from the centre");
+            assert_eq!(location(&state, MEAT), (Location::Spot(MEAT), Some(true)));
+        }
+    }
+
+    #[test]
+    fn the_held_object_is_in_the_gripper_and_the_hand_stays_at_the_spot_it_took_it_from() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        obs.attached = Some(BOOK);
+        place(&mut obs, BOOK, [0.2, -0.1]);
+        obs.objects[BOOK.index()].position[2] += 0.05;
+        let state = observe(&scene, &obs, Location::Spot(BOOK));
+        assert_eq!(
+            (state.node.action, state.node.held, state.node.end_effector),
+            (ActionKind::Hold, Some(BOOK), Location::Spot(BOOK))
+        );
+        assert_eq!(state.node.object_location(BOOK), Location::Transit);
+        assert_eq!(state.abstraction.spot(BOOK).unwrap().centre, [0.2, -0.1]);
+        // Held, from a region: the hand is where the caller says.
+        let state = observe(&scene, &obs, Location::Region(RegionId(0)));
+        assert_eq!(state.node.end_effector, Location::Region(RegionId(0)));
+    }
+
+    #[test]
+    fn a_hand_at_a_spot_is_still_there_while_its_object_lies_there_and_at_transit_once_it_left() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        place(&mut obs, MEAT, [0.2, 0.2]);
+        let state = observe(&scene, &obs, Location::Spot(MEAT));
+        assert_eq!((state.node.action, state.node.end_effector), (ActionKind::Move, Location::Spot(MEAT)));
+        // A person put it back in its region.
+        let state = observe(&scene, &at_rest(&scene), Location::Spot(MEAT));
+        assert_eq!(state.node.end_effector, Location::Transit);
+        assert_eq!(state.node, Abstraction::new(&scene).start());
+    }
+
+    #[test]
+    fn differences_name_each_object_the_hand_and_otherwise_the_action() {
+        let scene = paper_scene();
+        let a = Abstraction::new(&scene);
+        let start = a.start();
+        assert!(differences(&scene, &start, &start).is_empty());
+        let mut locations = start.object_locations().to_vec();
+        locations[SALAD.index()] = Location::Region(region(&scene, "cool"));
+        let cool = a.node(ActionKind::Move, Location::Transit, None, &locations);
+        assert_eq!(differences(&scene, &start, &cool), ["salad: planned at wait, observed at cool"]);
+        locations[MEAT.index()] = Location::Transit;
+        let held = a.node(ActionKind::Hold, Location::Region(region(&scene, "prep")), Some(MEAT), &locations);
+        assert_eq!(
+            differences(&scene, &held, &cool),
+            ["meat: planned in the gripper, observed at prep", "hand: planned at prep, observed at transit"]
+        );
+        let grasp = a.node(ActionKind::Grasp, Location::Transit, None, start.object_locations());
+        assert_eq!(differences(&scene, &grasp, &start), ["action: planned Grasp, observed Move"]);
+        let grasp_elsewhere = a.node(ActionKind::Grasp, Location::Transit, None, &{
+            let mut l = start.object_locations().to_vec();
+            l[PEN.index()] = Location::Spot(PEN);
+            l
+        });
+        assert_eq!(differences(&scene, &grasp_elsewhere, &start), ["pen: planned at pen's spot, observed at pen"]);
+    }
+}

@@ -193,3 +193,64 @@ pub struct EpisodeReport {
     pub qp: QpStats,
     pub sim_time_s: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn every_failure() -> Vec<Failure> {
+        let text = "grasp meat at prep".to_string();
+        vec![
+            Failure::TimedOut { action: 2, text: text.clone(), phase: Phase::Descend },
+            Failure::GraspMissed {
+                action: 2,
+                text: text.clone(),
+                object: "meat".into(),
+                untouched: Sides { positive: true, negative: false },
+                offset: [0.01, 0.0, 0.02],
+            },
+            Failure::Knocked { action: 3, text: text.clone(), object: "pen".into(), displacement_m: 0.0123 },
+            Failure::ObjectLost { action: 3, text, object: "meat".into() },
+            Failure::TaskUnsatisfiable { reason: "salad fell off the table".into() },
+            Failure::NoPlan { reason: "book lies on its side".into() },
+            Failure::ReplanLimit { limit: 3 },
+            Failure::NotAccepted,
+            Failure::Interrupted { action: 4 },
+        ]
+    }
+
+    #[derive(serde::Serialize)]
+    struct WithFailure {
+        #[serde(serialize_with = "failure_json")]
+        failure: Option<Failure>,
+    }
+
+    #[test]
+    fn every_failure_kind_is_its_json_tag_and_the_json_carries_its_fields_and_sentence() {
+        let failures = every_failure();
+        let kinds: std::collections::BTreeSet<&str> = failures.iter().map(Failure::kind).collect();
+        assert_eq!(kinds.len(), failures.len(), "kinds are distinct");
+        for f in failures {
+            let json = serde_json::to_value(WithFailure { failure: Some(f.clone()) }).unwrap();
+            let failure = &json["failure"];
+            assert_eq!(failure["kind"], f.kind(), "{f:?}");
+            assert_eq!(failure["text"], f.to_string(), "{f:?}");
+        }
+        let knocked = serde_json::to_value(WithFailure { failure: Some(every_failure()[2].clone()) }).unwrap();
+        assert_eq!(knocked["failure"]["object"], "pen");
+        assert_eq!(knocked["failure"]["displacement_m"], 0.0123);
+        assert_eq!(
+            knocked["failure"]["text"],
+            "action 3 (grasp meat at prep): the pen was knocked 12.3 mm though no action moved it"
+        );
+        assert_eq!(serde_json::to_string(&WithFailure { failure: None }).unwrap(), r#"{"failure":null}"#);
+    }
+
+    #[test]
+    fn every_replan_cause_is_named_as_in_the_json() {
+        for cause in [ReplanCause::Deviation, ReplanCause::GraspMissed, ReplanCause::ObjectLost] {
+            assert_eq!(serde_json::to_value(cause).unwrap(), cause.name());
+        }
+        assert_eq!(ReplanCause::GraspMissed.name(), "grasp_missed");
+    }
+}
