@@ -206,9 +206,10 @@ mod tests {
         let scene = paper_scene();
         let top = scene.table.top_height;
         type Change = fn(&mut Observation, f64);
-        let cases: [(&str, Change); 6] = [
+        let cases: [(&str, Change); 7] = [
             ("meat fell off the table", |o, _| o.objects[0].position[0] = 0.81),
             ("meat fell off the table", |o, top| o.objects[0].position[2] = top - 1e-9),
+            ("meat does not lie on the table top (-20 mm above it)", |o, top| o.objects[0].position[2] = top),
             ("meat lies on its side (tilted 10°)", |o, _| o.object_tilts[0] = 0.17),
             ("meat is still moving", |o, _| o.object_speeds[0] = 0.05),
             ("meat does not lie on the table top (10 mm above it)", |o, _| o.objects[0].position[2] += 0.01),

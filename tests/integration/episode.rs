@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use ltl_twin::control::{QpStatus, Tick};
 use ltl_twin::episode::{
     self, Disturbance, EpisodeOptions, EpisodeReport, Event, Failure, Frame, Golden, Interference, Observer, Outcome,
     ReplanCause, Replanning,
@@ -111,14 +112,18 @@ fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
     for (name, file) in [("task1", "specs/task1.toml"), ("task2", "specs/task2.toml")] {
         // Clearances recomputed from the observed joint positions, and the commands against the speed limits.
         let (mut min_clearance, mut max_speed_ratio) = (f64::INFINITY, 0.0f64);
+        let (mut ticks, mut period): (Vec<(f64, Tick)>, f64) = (Vec::new(), 0.0);
         let report = run_task_watched(
             file,
             |_, _| {},
             |rig, frame| {
                 min_clearance = min_clearance.min(fk_clearance(rig, frame.kinematics, frame.target));
                 max_speed_ratio = max_speed_ratio.max(speed_ratio(rig, &frame.tick.velocities));
+                ticks.push((frame.time, frame.tick.clone()));
+                period = rig.scene.simulation.control_period;
             },
         );
+        assert_qp_stats_tally(name, &report, &ticks, period);
         assert!(report.success && report.accepted, "{name}: {:?}", report.failure);
         println!("{name}: clearance {min_clearance:.4} m, top speed {:.0} % of the limit", 100.0 * max_speed_ratio);
         assert!(min_clearance >= -0.001, "{name}: {min_clearance}");
@@ -141,6 +146,32 @@ fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
         assert!(c.max_grasp_slip_m <= 0.001, "{name}: {c:?}");
         check_golden(name, &report);
     }
+}
+
+/// The report's QP statistics and simulated time are those of the ticks the observer saw (time, tick), `period`
+/// apart.
+fn assert_qp_stats_tally(name: &str, report: &EpisodeReport, ticks: &[(f64, Tick)], period: f64) {
+    let q = &report.qp;
+    let n = ticks.len();
+    let count = |status: QpStatus| ticks.iter().filter(|(_, t)| t.status == status).count();
+    assert_eq!(
+        (q.ticks, q.solved, q.infeasible, q.failed),
+        (n, count(QpStatus::Solved), count(QpStatus::Infeasible), count(QpStatus::Failed)),
+        "{name}"
+    );
+    let iterations: u64 = ticks.iter().map(|(_, t)| u64::from(t.iterations)).sum();
+    assert!(iterations > 0 && (q.mean_iterations - iterations as f64 / n as f64).abs() < 1e-9, "{name}: {q:?}");
+    let solver_us: Vec<f64> = ticks.iter().map(|(_, t)| t.solver_time_s * 1e6).collect();
+    let mean = solver_us.iter().sum::<f64>() / n as f64;
+    assert!(mean > 0.0 && (q.mean_solver_time_us - mean).abs() <= 1e-9 * mean, "{name}: {q:?} against {mean}");
+    assert_eq!(q.max_solver_time_us, solver_us.iter().copied().fold(0.0, f64::max), "{name}");
+    // Simulated time advances only in control ticks, one control period each.
+    assert_eq!(report.sim_time_s, ticks.last().unwrap().0, "{name}");
+    assert!((report.sim_time_s - n as f64 * period).abs() < 1e-6, "{name}: {} s over {n} ticks", report.sim_time_s);
+    // Each action's duration is its share of that time.
+    let durations: f64 = report.actions.iter().map(|a| a.duration_s).sum();
+    assert!(report.actions.iter().all(|a| a.duration_s > 0.0), "{name}: {:?}", report.actions);
+    assert!(durations <= report.sim_time_s + 1e-9, "{name}: {durations} s of actions in {} s", report.sim_time_s);
 }
 
 #[test]
@@ -223,10 +254,20 @@ fn assert_repaired(what: &str, report: &EpisodeReport, causes: &[ReplanCause]) {
     assert!(report.interferences.iter().all(|i| i.skipped.is_none()), "{what}: {:?}", report.interferences);
     let got: Vec<ReplanCause> = report.replans.iter().map(|r| r.cause).collect();
     assert_eq!(got, causes, "{what}: {:?}", report.replans);
-    for r in &report.replans {
+    for (i, r) in report.replans.iter().enumerate() {
         assert!(!r.plan.is_empty() && r.new_cost > 0.0 && r.product_nodes > 0, "{what}: {r:?}");
         assert!(r.after_action >= 1 && r.time_s > 0.0, "{what}: {r:?}");
+        assert_eq!(r.number, i + 1, "{what}: {r:?}");
+        // The new plan's cost is the sum of its actions' costs; the old one still had work left.
+        assert_eq!(r.action_costs.len(), r.plan.len(), "{what}: {r:?}");
+        assert!((r.action_costs.iter().sum::<f64>() - r.new_cost).abs() < 1e-9, "{what}: {r:?}");
+        assert!(r.action_costs.iter().all(|&c| c > 0.0) && r.old_remaining_cost > 0.0, "{what}: {r:?}");
     }
+    let times: Vec<f64> = report.replans.iter().map(|r| r.time_s).collect();
+    assert!(
+        times.windows(2).all(|w| w[0] <= w[1]) && times.iter().all(|&t| t <= report.sim_time_s),
+        "{what}: {times:?}"
+    );
 }
 
 #[test]
@@ -235,6 +276,8 @@ fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
     // moved to cool as the book is being placed.
     let t1 = run_task("specs/task1.toml", |s, o| o.disturbances.push(moved(s, "salad", 2, "cool")));
     assert_repaired("task1 move", &t1, &[ReplanCause::Deviation]);
+    assert_eq!((t1.interferences.len(), t1.interferences[0].action), (1, 2), "{:?}", t1.interferences);
+    assert_eq!(t1.interferences[0].text, "salad moved to cool");
     assert_eq!(t1.replans[0].after_action, 1, "seen before the grasp, not after it missed");
     assert_eq!(t1.actions[1].text, "move to cool");
     assert!(t1.actions.iter().all(|a| a.outcome == Outcome::Finished), "{:?}", t1.actions);
