@@ -353,12 +353,43 @@ enum PhaseEnd {
     Interrupted,
 }
 
-#[derive(Default)]
+/// The running tallies behind the report's `min_constraint_distance_m` and `qp`.
 struct Stats {
     min_clearance: f64,
     qp: QpStats,
     iterations: u64,
     solver_time: f64,
+}
+
+impl Stats {
+    fn new() -> Stats {
+        Stats { min_clearance: f64::INFINITY, qp: QpStats::default(), iterations: 0, solver_time: 0.0 }
+    }
+
+    /// Counts one control tick.
+    fn record(&mut self, tick: &Tick) {
+        self.min_clearance = self.min_clearance.min(tick.min_clearance);
+        let qp = &mut self.qp;
+        qp.ticks += 1;
+        match tick.status {
+            QpStatus::Solved => qp.solved += 1,
+            QpStatus::Infeasible => qp.infeasible += 1,
+            QpStatus::Failed => qp.failed += 1,
+        }
+        qp.max_solver_time_us = qp.max_solver_time_us.max(tick.solver_time_s * 1e6);
+        self.iterations += u64::from(tick.iterations);
+        self.solver_time += tick.solver_time_s;
+    }
+
+    /// The QP statistics of the ticks so far, with their means.
+    fn qp(&self) -> QpStats {
+        let mut qp = self.qp.clone();
+        if qp.ticks > 0 {
+            qp.mean_iterations = self.iterations as f64 / qp.ticks as f64;
+            qp.mean_solver_time_us = self.solver_time * 1e6 / qp.ticks as f64;
+        }
+        qp
+    }
 }
 
 /// The world, the controller and the monitor of one episode (module docs). Owned by the episode loop.
@@ -444,7 +475,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             held: None,
             end_effector: Location::Transit,
             substeps,
-            stats: Stats { min_clearance: f64::INFINITY, ..Stats::default() },
+            stats: Stats::new(),
             actions: Vec::new(),
             interferences: Vec::new(),
             disturbances_settled: vec![false; options.disturbances.len()],
@@ -529,17 +560,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             let part = contacts::part_name(touch.part, name);
             self.event(&Event::Touched { index: number, part, object: name(touch.object) });
         }
-        let s = &mut self.stats;
-        s.min_clearance = s.min_clearance.min(tick.min_clearance);
-        s.qp.ticks += 1;
-        match tick.status {
-            QpStatus::Solved => s.qp.solved += 1,
-            QpStatus::Infeasible => s.qp.infeasible += 1,
-            QpStatus::Failed => s.qp.failed += 1,
-        }
-        s.iterations += tick.iterations as u64;
-        s.solver_time += tick.solver_time_s;
-        s.qp.max_solver_time_us = s.qp.max_solver_time_us.max(tick.solver_time_s * 1e6);
+        self.stats.record(&tick);
         let frame = Frame {
             time: self.sim.time(),
             observation: &obs,
@@ -947,11 +968,6 @@ impl<'a, O: Observer> Episode<'a, O> {
                 yaw: obs.objects[o.index()].yaw,
             })
             .collect();
-        let mut qp = self.stats.qp.clone();
-        if qp.ticks > 0 {
-            qp.mean_iterations = self.stats.iterations as f64 / qp.ticks as f64;
-            qp.mean_solver_time_us = self.stats.solver_time * 1e6 / qp.ticks as f64;
-        }
         let accepted = self.monitor.accepting();
         EpisodeReport {
             success: failure.is_none() && accepted,
@@ -965,7 +981,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             final_objects,
             min_constraint_distance_m: self.stats.min_clearance,
             contacts: self.watch.report().clone(),
-            qp,
+            qp: self.stats.qp(),
             sim_time_s: self.sim.time(),
         }
     }
@@ -1121,6 +1137,45 @@ mod tests {
         // Where they lie now, not where they started.
         now.objects[PEN.index()].position = now.objects[MEAT.index()].position;
         assert_eq!(about(&scene, &Action::Move { to: Location::Region(prep) }, &now), [MEAT, PEN]);
+    }
+
+    fn tick(status: QpStatus, min_clearance: f64, iterations: u32, solver_time_s: f64) -> Tick {
+        Tick {
+            velocities: vec![0.0; 6],
+            status,
+            height_error: 0.0,
+            tilt: 0.0,
+            yaw_error: 0.0,
+            region_excess: 0.0,
+            min_clearance,
+            tightest: None,
+            joint_limit_margin: 1.0,
+            rows: 0,
+            iterations,
+            solver_time_s,
+        }
+    }
+
+    #[test]
+    fn the_qp_statistics_count_every_status_and_average_over_every_tick() {
+        let mut stats = Stats::new();
+        let empty = stats.qp();
+        assert_eq!((empty.ticks, empty.mean_iterations, empty.mean_solver_time_us), (0, 0.0, 0.0));
+        assert_eq!(stats.min_clearance, f64::INFINITY);
+        for t in [
+            tick(QpStatus::Solved, 0.04, 8, 0.000_25),
+            tick(QpStatus::Infeasible, 0.01, 20, 0.001),
+            tick(QpStatus::Solved, 0.03, 9, 0.000_5),
+            tick(QpStatus::Failed, 0.02, 3, 0.000_25),
+        ] {
+            stats.record(&t);
+        }
+        let qp = stats.qp();
+        assert_eq!((qp.ticks, qp.solved, qp.infeasible, qp.failed), (4, 2, 1, 1));
+        assert_eq!(qp.mean_iterations, 10.0);
+        assert!((qp.mean_solver_time_us - 500.0).abs() < 1e-9, "{qp:?}");
+        assert!((qp.max_solver_time_us - 1000.0).abs() < 1e-9, "{qp:?}");
+        assert_eq!(stats.min_clearance, 0.01);
     }
 
     #[test]
