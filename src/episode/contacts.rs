@@ -3,9 +3,9 @@
 //! moved (a knocked object), and how far a held cuboid slipped in the hand.
 //!
 //! **Which cuboids an action is about**: the one it grasps, carries or places, and for a move the one lying where
-//! the hand goes (the next grasp's). Each cuboid has a reference position: where it started, where a person put it
-//! (an interference), or where it came to rest after the last action about it (taken when the next action starts,
-//! so a placed cuboid's settling is not a knock). A cuboid that is not held and not about the current action is
+//! the hand goes (the next grasp's). Each cuboid has a reference position: where it started, or where it came to
+//! rest after the last action about it or after a person moved it (taken when the next action starts, so neither a
+//! placed cuboid's settling nor a lifted one's fall is a knock). A cuboid that is not held and not about the current action is
 //! knocked by its distance from that reference.
 
 use crate::scene::ObjectId;
@@ -68,8 +68,15 @@ impl ContactWatch {
         }
     }
 
-    /// A person (or a test) put `object` where it is in `now`.
-    pub fn rebase(&mut self, object: ObjectId, now: &Observation) {
+    /// A person (or a test) moved `object`: it is not watched for knocks until the next action starts, and its
+    /// reference is then where it came to rest (a cuboid set down or lifted starts at rest; it may still fall).
+    pub fn moved_by_person(&mut self, object: ObjectId) {
+        if !self.about.contains(&object) {
+            self.about.push(object);
+        }
+    }
+
+    fn rebase(&mut self, object: ObjectId, now: &Observation) {
         self.reference[object.index()] = now.objects[object.index()].position;
     }
 
@@ -245,10 +252,18 @@ mod tests {
         watch.start_action(vec![SALAD], &obs);
         watch.observe(&obs, name);
         assert_eq!((watch.knocked(), watch.current_knock()), (None, 0.0), "the meat rests where it was placed");
-        obs.objects[BOOK.index()].position[1] += 0.1; // a person moves the book
-        watch.rebase(BOOK, &obs);
+        obs.objects[BOOK.index()].position[1] += 0.1; // a person moves the book; it falls 1 cm
+        watch.moved_by_person(BOOK);
+        watch.moved_by_person(BOOK);
+        watch.observe(&obs, name);
+        obs.objects[BOOK.index()].position[2] -= 0.01;
         watch.observe(&obs, name);
         assert_eq!((watch.knocked(), watch.current_knock()), (None, 0.0));
+        watch.start_action(vec![PEN], &obs);
+        obs.objects[BOOK.index()].position[2] -= 0.005;
+        watch.observe(&obs, name);
+        assert!((watch.current_knock() - 0.005).abs() < 1e-12, "knocked from where it came to rest");
+        obs.objects[BOOK.index()].position[2] += 0.005;
         obs.objects[MEAT.index()].position[0] += 0.02;
         watch.observe(&obs, name);
         assert_eq!(watch.knocked().map(|(o, _)| o), Some(MEAT), "no longer about the action, the meat is knocked");

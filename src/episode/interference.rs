@@ -135,6 +135,35 @@ pub(crate) fn move_blocker(
     }
 }
 
+/// The move a `MoveAny { pick }` stands for when the world is `node`, `attached` is in the gripper and the tool is
+/// at `tool`: pair `pick % n` of the `n` (cuboid, region) pairs, cuboids outer and regions inner in id order, whose
+/// cuboid is out of the gripper and fits the region, and whose region is free and clear of the hand (its centre
+/// farther from the tool, horizontally, than half its diagonal plus `clearance`). `None` when there is no such pair.
+pub(crate) fn resolve_move_any(
+    scene: &Scene,
+    node: &AbstractNode,
+    attached: Option<ObjectId>,
+    tool: [f64; 3],
+    clearance: f64,
+    pick: u64,
+) -> Option<Interference> {
+    let near_hand = |r: RegionId| {
+        let region = scene.region(r);
+        let reach = region.size[0].hypot(region.size[1]) / 2.0 + clearance;
+        (region.centre[0] - tool[0]).hypot(region.centre[1] - tool[1]) < reach
+    };
+    let pairs: Vec<Interference> = scene
+        .object_ids()
+        .filter(|&o| Some(o) != attached)
+        .flat_map(|object| scene.region_ids().map(move |region| (object, region)))
+        .filter(|&(object, region)| {
+            node.object_at(region).is_none() && scene.object(object).fits(scene.region(region)) && !near_hand(region)
+        })
+        .map(|(object, region)| Interference::Move { object, region })
+        .collect();
+    (!pairs.is_empty()).then(|| pairs[(pick % pairs.len() as u64) as usize])
+}
+
 /// Checks every disturbance of an episode (see [`Disturbance::check`]), those of the first interfered action in
 /// order; the index of the first that fails, with why.
 pub fn check_all(scene: &Scene, plan: &Plan, disturbances: &[Disturbance]) -> Result<(), (usize, String)> {
@@ -160,6 +189,7 @@ pub fn check_all(scene: &Scene, plan: &Plan, disturbances: &[Disturbance]) -> Re
 mod tests {
     use super::*;
     use crate::episode::testkit::{BOOK, MEAT, SALAD, paper_scene, paper_scene_edited, region, task1};
+    use crate::scene::synthetic;
 
     fn nudge(action: usize, object: ObjectId, delta: [f64; 3]) -> Disturbance {
         Disturbance { action, interference: Interference::Nudge { object, delta } }
@@ -295,6 +325,56 @@ mod tests {
             t.replace("centre = [0.05, 0.50]\nsize = [0.12, 0.12]", "centre = [0.05, 0.50]\nsize = [0.12, 0.05]")
         });
         assert_eq!(move_blocker(&small, None, nobody, MEAT, cool), err("meat does not fit cool"));
+    }
+
+    #[test]
+    fn a_random_move_picks_among_the_free_regions_a_cuboid_out_of_the_gripper_fits_away_from_the_hand() {
+        let scene = paper_scene();
+        let start = Abstraction::new(&scene).start();
+        let name = |m: Option<Interference>| match m {
+            Some(Interference::Move { object, region }) => {
+                format!("{} to {}", scene.object(object).name, scene.region(region).name)
+            }
+            other => format!("{other:?}"),
+        };
+        let all = |attached, tool, clearance| {
+            (0..40)
+                .map(|pick| name(resolve_move_any(&scene, &start, attached, tool, clearance, pick)))
+                .collect::<Vec<_>>()
+        };
+        // At the transit point, every region is clear of the hand: the free ones are heat, cool, book and
+        // pers_left, and every cuboid fits each.
+        let transit = [0.3, 0.0, 0.95];
+        let free = ["heat", "cool", "book", "pers_left"];
+        let pairs: Vec<String> =
+            ["meat", "salad", "book", "pen"].iter().flat_map(|o| free.map(|r| format!("{o} to {r}"))).collect();
+        assert_eq!(all(None, transit, 0.1)[..16], pairs[..]);
+        assert_eq!(all(None, transit, 0.1)[16..32], pairs[..], "the pick wraps around");
+        assert_eq!(all(Some(MEAT), transit, 0.1)[..12], pairs[4..]);
+        // Over cool (centre 0.05, 0.50): cool is too near the hand, by any clearance; 0.25 m away more regions are.
+        let over_cool = all(None, [0.05, 0.5, 0.9], 0.0);
+        assert!(over_cool[..12].iter().all(|p| !p.ends_with("to cool")), "{over_cool:?}");
+        assert_eq!(over_cool[12], over_cool[0]);
+        // 0.227 m from book's centre and 0.25 m from cool's (both half diagonals 0.085 m): with 0.16 m of
+        // clearance book is too near the hand and cool is not; with 0.17 m both are.
+        assert_eq!(all(None, [0.05, 0.25, 0.9], 0.16)[..3], ["meat to heat", "meat to cool", "meat to pers_left"]);
+        assert_eq!(all(None, [0.05, 0.25, 0.9], 0.17)[..2], ["meat to heat", "meat to pers_left"]);
+        // A book region smaller than any cuboid takes none.
+        let small = paper_scene_edited(|t| {
+            t.replace("centre = [-0.12, 0.40]\nsize = [0.12, 0.12]", "centre = [-0.12, 0.40]\nsize = [0.05, 0.05]")
+        });
+        let start = Abstraction::new(&small).start();
+        let picks: Vec<_> = (0..12).map(|pick| resolve_move_any(&small, &start, None, transit, 0.1, pick)).collect();
+        assert!(
+            picks
+                .iter()
+                .all(|m| matches!(m, Some(Interference::Move { region, .. }) if small.region(*region).name != "book"))
+        );
+        // The only cuboid in the gripper: no move.
+        let one = synthetic::scene(1, 2).unwrap();
+        let first = Abstraction::new(&one).start();
+        assert_eq!(resolve_move_any(&one, &first, Some(ObjectId(0)), transit, 0.1, 3), None);
+        assert!(resolve_move_any(&one, &first, None, [0.0, 0.0, 1.0], 0.0, 3).is_some());
     }
 
     #[test]

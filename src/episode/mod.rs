@@ -411,6 +411,8 @@ pub struct Episode<'a, O: Observer> {
     interferences: Vec<InterferenceRecord>,
     /// Per disturbance of the options: applied or skipped already.
     disturbances_settled: Vec<bool>,
+    /// A person changed the world since the last tick: its speeds say nothing until physics has run.
+    edited: bool,
     watch: ContactWatch,
 }
 
@@ -429,6 +431,13 @@ fn about(scene: &Scene, action: &Action, now: &Observation) -> Vec<ObjectId> {
             .collect(),
         Action::Move { to: Location::Transit } => Vec::new(),
     }
+}
+
+/// How far `tool` is from `target`'s goal: the centre of its region at its height, or straight above or below the
+/// tool when it has no region (m).
+fn distance_to_goal(tool: [f64; 3], target: &Target) -> f64 {
+    let goal = target.region.map_or([tool[0], tool[1]], |a| [(a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0]);
+    ((tool[0] - goal[0]).powi(2) + (tool[1] - goal[1]).powi(2) + (tool[2] - target.height).powi(2)).sqrt()
 }
 
 /// The location an action leaves the hand at.
@@ -479,6 +488,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             actions: Vec::new(),
             interferences: Vec::new(),
             disturbances_settled: vec![false; options.disturbances.len()],
+            edited: false,
             watch,
         })
     }
@@ -572,6 +582,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             knock: self.watch.current_knock(),
         };
         self.observer.on_tick(&frame);
+        self.edited = false;
         (target, tick, after)
     }
 
@@ -599,10 +610,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                 return PhaseEnd::Lost(held.object);
             }
             if let Slip::Halfway(i) = slip {
-                let tool = self.tool();
-                let goal = target.region.map_or([tool[0], tool[1]], |a| [(a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0]);
-                let d = ((tool[0] - goal[0]).powi(2) + (tool[1] - goal[1]).powi(2) + (tool[2] - target.height).powi(2))
-                    .sqrt();
+                let d = distance_to_goal(self.tool(), &target);
                 let d0 = *initial_distance.get_or_insert(d);
                 if d <= d0 / 2.0 {
                     slip = Slip::Never;
@@ -637,16 +645,19 @@ impl<'a, O: Observer> Episode<'a, O> {
         skills::phase_needed(phase, action, &view, self.tool(), &self.options.skills)
     }
 
-    /// Lets the world come to rest, holding the arm still, for at most [`EpisodeOptions::settle_timeout`].
+    /// Lets the world come to rest, holding the arm still, for at most [`EpisodeOptions::settle_timeout`]. After an
+    /// interference it holds still for at least one control period: a cuboid a person set down (or lifted) starts
+    /// at rest, and only physics says whether it stays there.
     pub fn settle(&mut self, number: usize) {
         let until = self.sim.time() + self.options.settle_timeout;
         loop {
             let obs = self.sim.observe();
-            let moving = self
-                .setup
-                .scene
-                .object_ids()
-                .any(|o| obs.attached != Some(o) && obs.object_speeds[o.index()] >= self.options.rest.speed);
+            let moving = self.edited
+                || self
+                    .setup
+                    .scene
+                    .object_ids()
+                    .any(|o| obs.attached != Some(o) && obs.object_speeds[o.index()] >= self.options.rest.speed);
             if !moving || self.sim.time() >= until || self.stopped() {
                 return;
             }
@@ -654,31 +665,13 @@ impl<'a, O: Observer> Episode<'a, O> {
         }
     }
 
-    /// The move a `MoveAny { pick }` stands for in the world as observed now, if any pair is possible. A person
-    /// keeps clear of the hand: no cuboid is set down in a region the hand is over or beside.
+    /// The move a `MoveAny { pick }` stands for in the world as observed now ([`interference::resolve_move_any`]).
     fn resolve_move_any(&mut self, pick: u64) -> Option<Interference> {
-        let scene = self.setup.scene;
         let (observed, _) = self.observed_state();
         let obs = self.sim.observe();
         robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
-        let tool = self.tool();
-        let near_hand = |r: crate::scene::RegionId| {
-            let region = scene.region(r);
-            let reach = region.size[0].hypot(region.size[1]) / 2.0 + self.options.hand_clearance;
-            (region.centre[0] - tool[0]).hypot(region.centre[1] - tool[1]) < reach
-        };
-        let pairs: Vec<Interference> = scene
-            .object_ids()
-            .filter(|&o| Some(o) != obs.attached)
-            .flat_map(|object| scene.region_ids().map(move |region| Interference::Move { object, region }))
-            .filter(|m| {
-                let Interference::Move { object, region } = *m else { return false };
-                observed.node.object_at(region).is_none()
-                    && scene.object(object).fits(scene.region(region))
-                    && !near_hand(region)
-            })
-            .collect();
-        (!pairs.is_empty()).then(|| pairs[(pick % pairs.len() as u64) as usize])
+        let clearance = self.options.hand_clearance;
+        interference::resolve_move_any(self.setup.scene, &observed.node, obs.attached, self.tool(), clearance, pick)
     }
 
     /// Records disturbance `i` as applied (`None`) or skipped (with why), once, as an event and in the report.
@@ -719,7 +712,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             let skipped = match d.interference {
                 Interference::Nudge { object, delta } => {
                     self.sim.nudge(object, delta);
-                    self.watch.rebase(object, &self.sim.observe());
+                    self.watch.moved_by_person(object);
                     None
                 }
                 Interference::Move { object, region } => {
@@ -731,7 +724,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                             let c = scene.region(region).centre;
                             let pose = ObjectPose { position: [c[0], c[1], scene.resting_height(object)], yaw: 0.0 };
                             self.sim.set_object_pose(object, pose);
-                            self.watch.rebase(object, &self.sim.observe());
+                            self.watch.moved_by_person(object);
                             None
                         }
                         Err(reason) => Some(reason),
@@ -740,6 +733,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                 Interference::Drop | Interference::MoveAny { .. } => unreachable!("resolved above"),
             };
             changed |= skipped.is_none();
+            self.edited |= skipped.is_none();
             match (skipped, self.options.disturbances[i].interference) {
                 // The event names the concrete move a random one became.
                 (None, Interference::MoveAny { .. }) => {
@@ -1176,6 +1170,23 @@ mod tests {
         assert!((qp.mean_solver_time_us - 500.0).abs() < 1e-9, "{qp:?}");
         assert!((qp.max_solver_time_us - 1000.0).abs() < 1e-9, "{qp:?}");
         assert_eq!(stats.min_clearance, 0.01);
+    }
+
+    #[test]
+    fn the_distance_to_a_goal_is_to_its_region_centre_at_its_height_or_vertical_without_a_region() {
+        let target = |region| Target {
+            height: 0.9,
+            region,
+            closing_direction: None,
+            obstacles: Vec::new(),
+            held_radius: 0.0,
+            floor: None,
+        };
+        // Region centre (0.3, -0.2); the tool 0.3, 0.4 and 1.2 away from it along x, y and z: 1.3 m.
+        let boxed = target(Some([0.2, -0.3, 0.4, -0.1]));
+        assert!((distance_to_goal([0.6, 0.2, 2.1], &boxed) - 1.3).abs() < 1e-12);
+        assert!((distance_to_goal([0.0, -0.6, -0.3], &boxed) - 1.3).abs() < 1e-12);
+        assert!((distance_to_goal([0.6, 0.2, 0.5], &target(None)) - 0.4).abs() < 1e-12);
     }
 
     #[test]

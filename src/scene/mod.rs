@@ -546,7 +546,6 @@ impl Scene {
         self.labels.iter().position(|l| l == name).map(|i| LabelId(i as u8))
     }
 
-    /// The region whose footprint contains the point `[x, y]`, if any.
     /// Height of object `o`'s centre when it rests upright on the table top.
     pub fn resting_height(&self, o: ObjectId) -> f64 {
         self.table.top_height + self.object(o).size[2] / 2.0
@@ -565,6 +564,7 @@ impl Scene {
         (0..2).all(|i| (p[i] - t.centre[i]).abs() <= t.size[i] / 2.0)
     }
 
+    /// The region whose footprint contains the point `[x, y]`, if any.
     pub fn region_at(&self, p: [f64; 2]) -> Option<RegionId> {
         self.regions.iter().position(|r| r.contains_xy(p)).map(|i| RegionId(i as u8))
     }

@@ -1,15 +1,19 @@
 //! Both paper tasks end to end through the physics.
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
+use ltl_twin::control::skills::Phase;
 use ltl_twin::control::{QpStatus, Tick};
 use ltl_twin::episode::{
-    self, Disturbance, EpisodeOptions, EpisodeReport, Event, Failure, Frame, Golden, Interference, Observer, Outcome,
-    ReplanCause, Replanning,
+    self, Disturbance, Episode, EpisodeOptions, EpisodeReport, Event, Failure, Frame, Golden, Interference, Observer,
+    Outcome, ReplanCause, Replanning,
 };
 use ltl_twin::ltl::{Dfa, TranslateOptions, semantics};
-use ltl_twin::scene::{Scene, TaskSpec};
-use ltl_twin::task::{self, PlanOptions, Search};
+use ltl_twin::scene::{Scene, TaskBindings, TaskSpec};
+use ltl_twin::task::{self, Location, Plan, PlanOptions, Search};
 
 use super::control::{Rig, fk_clearance, speed_ratio};
 
@@ -18,17 +22,20 @@ pub fn run_task(file: &str, options: impl FnOnce(&Scene, &mut EpisodeOptions)) -
     run_task_watched(file, options, |_, _| {})
 }
 
-/// An observer calling a closure on every control tick.
+/// An observer calling a closure on every control tick and keeping every event with its time.
 struct Watch<'r, F> {
     rig: &'r Rig,
     watch: F,
+    events: Vec<(f64, Event)>,
 }
 
 impl<F: FnMut(&Rig, &Frame)> Observer for Watch<'_, F> {
     fn on_tick(&mut self, frame: &Frame) {
         (self.watch)(self.rig, frame);
     }
-    fn on_event(&mut self, _: f64, _: &Event) {}
+    fn on_event(&mut self, time: f64, event: &Event) {
+        self.events.push((time, event.clone()));
+    }
 }
 
 /// [`run_task`], with `watch` called on every control tick.
@@ -37,20 +44,27 @@ pub fn run_task_watched(
     options: impl FnOnce(&Scene, &mut EpisodeOptions),
     watch: impl FnMut(&Rig, &Frame),
 ) -> EpisodeReport {
+    run_task_logged(file, options, watch).0
+}
+
+/// [`run_task_watched`], returning the episode's events with their times too.
+fn run_task_logged(
+    file: &str,
+    options: impl FnOnce(&Scene, &mut EpisodeOptions),
+    watch: impl FnMut(&Rig, &Frame),
+) -> (EpisodeReport, Vec<(f64, Event)>) {
     let rig = Rig::paper();
-    let task = TaskSpec::load(&root().join(file)).unwrap();
     let scene: &Scene = &rig.scene;
-    let bindings = scene.bind(&task).unwrap();
-    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-    let plan = task::plan(scene, &bindings, &dfa, &PlanOptions::with(Search::AStar)).unwrap();
+    let (task, bindings, dfa, plan) = plan_task(scene, file);
     let mut opts = EpisodeOptions::for_scene(scene);
     options(scene, &mut opts);
     let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
-    let report = episode::run(&setup, &plan, &opts, &mut Watch { rig: &rig, watch }).unwrap();
+    let mut observer = Watch { rig: &rig, watch, events: Vec::new() };
+    let report = episode::run(&setup, &plan, &opts, &mut observer).unwrap();
     // Whatever happened, the monitor's verdict agrees with the reference semantics on the trace it observed.
     let holds = semantics::satisfied_by_some_prefix(task.formula.nnf(), &report.observed_trace);
     assert_eq!(report.accepted, holds, "{file}: the monitor and the oracle agree on {:?}", report.observed_trace);
-    report
+    (report, observer.events)
 }
 
 /// `object@action:region` (action 1-based, as the CLI counts).
@@ -91,13 +105,26 @@ fn check_golden(name: &str, report: &EpisodeReport) {
     }
 }
 
+/// Task `file` on `scene`, planned as the episodes plan it (A*): the task, its bindings, its DFA and the plan.
+fn plan_task(scene: &Scene, file: &str) -> (TaskSpec, TaskBindings, Dfa, Plan) {
+    let task = TaskSpec::load(&root().join(file)).unwrap();
+    let bindings = scene.bind(&task).unwrap();
+    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+    let plan = task::plan(scene, &bindings, &dfa, &PlanOptions::with(Search::AStar)).unwrap();
+    (task, bindings, dfa, plan)
+}
+
+/// A clock that advances one second each time it is read (`EpisodeOptions::clock`).
+fn ticking_clock() -> Instant {
+    static START: OnceLock<Instant> = OnceLock::new();
+    static READS: AtomicU64 = AtomicU64::new(0);
+    *START.get_or_init(Instant::now) + Duration::from_secs(READS.fetch_add(1, Ordering::Relaxed))
+}
+
 /// Where the plan leaves each object, by name.
 fn planned_regions(file: &str) -> Vec<(String, String)> {
     let rig = Rig::paper();
-    let task = TaskSpec::load(&root().join(file)).unwrap();
-    let bindings = rig.scene.bind(&task).unwrap();
-    let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-    let plan = task::plan(&rig.scene, &bindings, &dfa, &PlanOptions::with(Search::AStar)).unwrap();
+    let (_, _, _, plan) = plan_task(&rig.scene, file);
     rig.scene
         .object_ids()
         .map(|o| {
@@ -226,6 +253,41 @@ fn a_cuboid_shoved_against_the_open_hand_is_reported_knocked_and_fails_the_run_w
     assert_eq!(report.failure.as_ref().unwrap().kind(), "knocked");
 }
 
+/// Counts control ticks.
+struct TickCount(usize);
+
+impl Observer for TickCount {
+    fn on_tick(&mut self, _: &Frame) {
+        self.0 += 1;
+    }
+    fn on_event(&mut self, _: f64, _: &Event) {}
+}
+
+#[test]
+fn settling_returns_at_once_in_a_still_world_and_gives_up_after_its_timeout_in_a_moving_one() {
+    let rig = Rig::paper();
+    let scene = &rig.scene;
+    let (_, bindings, dfa, _) = plan_task(scene, "specs/task1.toml");
+    let mut options = EpisodeOptions::for_scene(scene);
+    options.settle_timeout = 0.1;
+    // Lifted 30 cm as the first action starts, the meat falls for about 0.25 s.
+    options.disturbances = vec![nudged(scene, "meat", 1, [0.0, 0.0, 0.3])];
+    let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
+    let mut ticks = TickCount(0);
+    let mut episode = Episode::new(setup, &options, &mut ticks).unwrap();
+    episode.settle(0);
+    assert!(episode.interfere(), "the nudge applies");
+    let meat = scene.find_object("meat").unwrap();
+    let falling = |episode: &Episode<TickCount>| episode.observed_state().0.node.object_location(meat);
+    assert_eq!(falling(&episode), Location::Spot(meat), "the meat is in the air");
+    episode.settle(0);
+    assert_eq!(falling(&episode), Location::Spot(meat), "still falling after the 0.1 s timeout");
+    drop(episode);
+    // None in the still world; after the nudge, the 0.1 s timeout in periods of 8 ms: 13 ticks.
+    let period = scene.simulation.control_period;
+    assert_eq!(ticks.0, (0.1 / period).ceil() as usize, "{} ticks of {period} s", ticks.0);
+}
+
 #[test]
 fn the_same_run_twice_in_one_process_ends_in_identical_poses() {
     let first = run_task("specs/task1.toml", |_, _| {});
@@ -237,8 +299,9 @@ fn the_same_run_twice_in_one_process_ends_in_identical_poses() {
 
 #[test]
 fn a_cuboid_nudged_inside_its_region_before_its_approach_is_followed_without_replanning() {
-    // Task 2's fifth action moves to the waiting area for the salad; the salad slides 3 cm just before.
-    let report = run_task("specs/task2.toml", |s, o| o.disturbances.push(nudged(s, "salad", 5, [0.03, 0.0, 0.0])));
+    // Task 2's fifth action moves to the waiting area for the salad; just before, the salad is lifted 5 cm and
+    // moved 3 cm: it falls back into its region (neither a knock nor a deviation) and the grasp follows it.
+    let report = run_task("specs/task2.toml", |s, o| o.disturbances.push(nudged(s, "salad", 5, [0.03, 0.0, 0.05])));
     assert!(report.success, "{:?}", report.failure);
     assert_eq!(report.interferences.len(), 1, "the nudge happened: {:?}", report.interferences);
     assert_eq!(report.interferences[0].skipped, None);
@@ -274,8 +337,17 @@ fn assert_repaired(what: &str, report: &EpisodeReport, causes: &[ReplanCause]) {
 fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
     // Task 1: the salad leaves the waiting area just as the hand, there, is about to close on it; Task 2: it is
     // moved to cool as the book is being placed.
-    let t1 = run_task("specs/task1.toml", |s, o| o.disturbances.push(moved(s, "salad", 2, "cool")));
+    let t1 = run_task("specs/task1.toml", |s, o| {
+        o.disturbances.push(moved(s, "salad", 2, "cool"));
+        o.clock = Some(ticking_clock);
+    });
     assert_repaired("task1 move", &t1, &[ReplanCause::Deviation]);
+    // The clock is read as the replan starts and as it ends; the old plan had left what it costs from the node
+    // before the grasp.
+    assert_eq!(t1.replans[0].planning_ms, Some(1000.0));
+    let (_, _, _, plan) = plan_task(&Rig::paper().scene, "specs/task1.toml");
+    let left = plan.cost - plan.costs[plan.actions[1].from];
+    assert!((t1.replans[0].old_remaining_cost - left).abs() < 1e-12, "{:?} against {left}", t1.replans[0]);
     assert_eq!((t1.interferences.len(), t1.interferences[0].action), (1, 2), "{:?}", t1.interferences);
     assert_eq!(t1.interferences[0].text, "salad moved to cool");
     assert_eq!(t1.replans[0].after_action, 1, "seen before the grasp, not after it missed");
@@ -290,7 +362,37 @@ fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
 #[test]
 fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
     for (file, action, object) in [("specs/task1.toml", 11, "meat"), ("specs/task2.toml", 7, "salad")] {
-        let report = run_task(file, |_, o| o.disturbances.push(dropped(action)));
+        // Every tick's time and the tool's distance from its goal: the centre of the target region, at its height.
+        let mut ticks: Vec<(f64, f64)> = Vec::new();
+        let (report, events) = run_task_logged(
+            file,
+            |_, o| o.disturbances.push(dropped(action)),
+            |rig, frame| {
+                let tool = frame.kinematics.world_from_link(rig.arm.tool).translation.vector;
+                let goal =
+                    frame.target.region.map_or([tool.x, tool.y], |[x0, y0, x1, y1]| [(x0 + x1) / 2.0, (y0 + y1) / 2.0]);
+                let dz = tool.z - frame.target.height;
+                let d = ((tool.x - goal[0]).powi(2) + (tool.y - goal[1]).powi(2) + dz.powi(2)).sqrt();
+                ticks.push((frame.time, d));
+            },
+        );
+        // It slips at the first tick of the carry's lateral travel that is no more than half as far from the goal
+        // as that phase's first tick was.
+        let index = action - 1;
+        let dropped_at = events
+            .iter()
+            .find_map(|(t, e)| matches!(e, Event::Interfered { index: i, .. } if *i == index).then_some(*t));
+        let entered = events.iter().rev().find_map(|(t, e)| {
+            matches!(e, Event::PhaseStarted { index: i, phase: Phase::Enter } if *i == index)
+                .then_some(*t)
+                .filter(|&t| Some(t) <= dropped_at)
+        });
+        let (Some(dropped_at), Some(entered)) = (dropped_at, entered) else { panic!("{file}: {events:?}") };
+        let phase: Vec<(f64, f64)> = ticks.iter().copied().filter(|&(t, _)| t > entered).collect();
+        let d0 = phase[0].1;
+        let halfway = phase.iter().find(|&&(_, d)| d <= d0 / 2.0).map(|&(t, _)| t);
+        assert!(d0 > 0.1, "{file}: the carry starts {d0} m from its goal");
+        assert_eq!(halfway, Some(dropped_at), "{file}: the cuboid slips halfway through the carry");
         assert_repaired(file, &report, &[ReplanCause::ObjectLost]);
         assert_eq!(report.actions[action - 1].outcome, Outcome::ObjectLost, "{file}");
         assert!(report.replans[0].differences.iter().any(|d| d.starts_with(object)), "{:?}", report.replans[0]);
