@@ -436,8 +436,8 @@ fn about(scene: &Scene, action: &Action, now: &Observation) -> Vec<ObjectId> {
 /// How far `tool` is from `target`'s goal: the centre of its region at its height, or straight above or below the
 /// tool when it has no region (m).
 fn distance_to_goal(tool: [f64; 3], target: &Target) -> f64 {
-    let goal = target.region.map_or([tool[0], tool[1]], |a| [(a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0]);
-    ((tool[0] - goal[0]).powi(2) + (tool[1] - goal[1]).powi(2) + (tool[2] - target.height).powi(2)).sqrt()
+    let [x, y] = target.region.map_or([tool[0], tool[1]], |a| [(a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0]);
+    contacts::distance(tool, [x, y, target.height])
 }
 
 /// The location an action leaves the hand at.
@@ -733,7 +733,6 @@ impl<'a, O: Observer> Episode<'a, O> {
                 Interference::Drop | Interference::MoveAny { .. } => unreachable!("resolved above"),
             };
             changed |= skipped.is_none();
-            self.edited |= skipped.is_none();
             match (skipped, self.options.disturbances[i].interference) {
                 // The event names the concrete move a random one became.
                 (None, Interference::MoveAny { .. }) => {
@@ -743,6 +742,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                 (skipped, _) => self.settle_disturbance(i, skipped),
             }
         }
+        self.edited |= changed;
         changed
     }
 
