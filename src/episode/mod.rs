@@ -50,7 +50,7 @@ use crate::ltl::{Dfa, StateId};
 use crate::robot::{self, Arm, FingerNames, GripperNames, KinematicsData, RobotModel, Sides};
 use crate::scene::{ObjectId, ObjectPose, Scene, TaskBindings};
 use crate::sim::{GraspOutcome, GripperCommand, Observation, SimOptions, SimWorld};
-use crate::task::{self, Action, Labeller, Location, Plan, PlanOptions, Search, Start};
+use crate::task::{self, AbstractNode, Action, Labeller, Location, Plan, PlanNode, PlanOptions, Search, Start};
 use contacts::ContactWatch;
 
 /// Errors of setting an episode up (bad input); what happens during the run is in the report.
@@ -930,12 +930,6 @@ impl<'a, O: Observer> Episode<'a, O> {
         Ok((plan, record))
     }
 
-    /// Is `object` still where `action` (a grasp) expects it?
-    fn still_where_planned(&self, action: &Action) -> bool {
-        let Action::Grasp { object, at } = *action else { return false };
-        self.observed_state().0.node.object_location(object) == at
-    }
-
     /// Ends the episode: the final world to the observers, and the report.
     fn finish(mut self, failure: Option<Failure>, replans: Vec<Replan>) -> EpisodeReport {
         let scene = self.setup.scene;
@@ -978,6 +972,25 @@ impl<'a, O: Observer> Episode<'a, O> {
             qp: self.stats.qp(),
             sim_time_s: self.sim.time(),
         }
+    }
+}
+
+/// Is the cuboid `action` (a grasp) is for still where it expects it, in the world observed as `now`?
+fn still_where_planned(now: &AbstractNode, action: &Action) -> bool {
+    let Action::Grasp { object, at } = *action else { return false };
+    now.object_location(object) == at
+}
+
+/// Why the episode replans after an action that ended in `outcome` (one it goes on from), with the world observed
+/// at node `now.0` and the monitor in state `now.1`, where the plan expected `expected`; `None`: it goes on with the
+/// plan.
+fn replan_cause(outcome: &ActionOutcome, now: (&AbstractNode, StateId), expected: &PlanNode) -> Option<ReplanCause> {
+    let on_plan = *now.0 == expected.node && now.1 == expected.dfa_state;
+    match outcome {
+        ActionOutcome::Finished if on_plan => None,
+        ActionOutcome::Finished => Some(ReplanCause::Deviation),
+        ActionOutcome::GraspMissed { .. } => Some(ReplanCause::GraspMissed),
+        _ => Some(ReplanCause::ObjectLost),
     }
 }
 
@@ -1076,7 +1089,7 @@ pub fn run<O: Observer>(
         let mut outcome = episode.execute(&planned.action);
         if matches!(outcome, ActionOutcome::GraspMissed { .. })
             && options.replanning != Replanning::Off
-            && episode.still_where_planned(&planned.action)
+            && still_where_planned(&episode.observed_state().0.node, &planned.action)
         {
             outcome = episode.retry_grasp(&planned.action);
         }
@@ -1096,12 +1109,7 @@ pub fn run<O: Observer>(
         episode.read(covered);
         let (observed, z) = episode.observed_state();
         let expected = &plan.nodes[planned.to];
-        pending = match outcome {
-            ActionOutcome::Finished if observed.node == expected.node && z == expected.dfa_state => None,
-            ActionOutcome::Finished => Some(ReplanCause::Deviation),
-            ActionOutcome::GraspMissed { .. } => Some(ReplanCause::GraspMissed),
-            _ => Some(ReplanCause::ObjectLost),
-        };
+        pending = replan_cause(&outcome, (&observed.node, z), expected);
         expected_node = planned.to;
         if pending.is_none() || options.replanning == Replanning::Off {
             pending = None;
@@ -1131,6 +1139,43 @@ mod tests {
         // Where they lie now, not where they started.
         now.objects[PEN.index()].position = now.objects[MEAT.index()].position;
         assert_eq!(about(&scene, &Action::Move { to: Location::Region(prep) }, &now), [MEAT, PEN]);
+    }
+
+    #[test]
+    fn a_missed_grasp_is_retried_only_while_its_cuboid_lies_where_the_grasp_expects_it() {
+        let scene = paper_scene();
+        let mut now = at_rest(&scene);
+        let observed =
+            |now: &Observation| observe::observed_state(&scene, now, Location::Transit, &RestOptions::default());
+        let (wait, cool) = (Location::Region(region(&scene, "wait")), Location::Region(region(&scene, "cool")));
+        let grasp = |at| Action::Grasp { object: SALAD, at };
+        assert!(still_where_planned(&observed(&now).node, &grasp(wait)));
+        assert!(!still_where_planned(&observed(&now).node, &grasp(cool)));
+        assert!(!still_where_planned(&observed(&now).node, &Action::Move { to: wait }));
+        let c = scene.region(region(&scene, "cool")).centre;
+        now.objects[SALAD.index()].position = [c[0], c[1], scene.resting_height(SALAD)];
+        assert!(!still_where_planned(&observed(&now).node, &grasp(wait)));
+        assert!(still_where_planned(&observed(&now).node, &grasp(cool)));
+    }
+
+    #[test]
+    fn an_action_is_replanned_from_when_it_missed_lost_its_cuboid_or_finished_off_the_plan() {
+        // Task 1's plan: nodes 1 and 2 (at wait, then grasping the salad there) in the same DFA state.
+        let scene = paper_scene();
+        let (_, plan) = testkit::task1(&scene);
+        let (expected, elsewhere) = (&plan.nodes[1], &plan.nodes[2].node);
+        assert!(expected.node != *elsewhere && expected.dfa_state == plan.nodes[2].dfa_state);
+        let z = expected.dfa_state;
+        let other_z = StateId(z.0 + 1);
+        let missed = ActionOutcome::GraspMissed { object: SALAD, untouched: Sides::default(), offset: [0.0; 3] };
+        let lost = ActionOutcome::ObjectLost { object: SALAD };
+        let finished = ActionOutcome::Finished;
+        for now in [(&expected.node, z), (&expected.node, other_z), (elsewhere, z), (elsewhere, other_z)] {
+            assert_eq!(replan_cause(&missed, now, expected), Some(ReplanCause::GraspMissed));
+            assert_eq!(replan_cause(&lost, now, expected), Some(ReplanCause::ObjectLost));
+            let on_plan = now == (&expected.node, z);
+            assert_eq!(replan_cause(&finished, now, expected), (!on_plan).then_some(ReplanCause::Deviation), "{now:?}");
+        }
     }
 
     fn tick(status: QpStatus, min_clearance: f64, iterations: u32, solver_time_s: f64) -> Tick {

@@ -1,8 +1,8 @@
 //! Both paper tasks end to end through the physics.
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use ltl_twin::control::skills::Phase;
@@ -54,13 +54,25 @@ fn run_task_logged(
     watch: impl FnMut(&Rig, &Frame),
 ) -> (EpisodeReport, Vec<(f64, Event)>) {
     let rig = Rig::paper();
+    let (_, _, _, plan) = plan_task(&rig.scene, file);
+    run_plan_logged(&rig, file, &plan, options, watch)
+}
+
+/// [`run_task_logged`], starting from `plan`.
+fn run_plan_logged(
+    rig: &Rig,
+    file: &str,
+    plan: &Plan,
+    options: impl FnOnce(&Scene, &mut EpisodeOptions),
+    watch: impl FnMut(&Rig, &Frame),
+) -> (EpisodeReport, Vec<(f64, Event)>) {
     let scene: &Scene = &rig.scene;
-    let (task, bindings, dfa, plan) = plan_task(scene, file);
+    let (task, bindings, dfa) = load_task(scene, file);
     let mut opts = EpisodeOptions::for_scene(scene);
     options(scene, &mut opts);
     let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
-    let mut observer = Watch { rig: &rig, watch, events: Vec::new() };
-    let report = episode::run(&setup, &plan, &opts, &mut observer).unwrap();
+    let mut observer = Watch { rig, watch, events: Vec::new() };
+    let report = episode::run(&setup, plan, &opts, &mut observer).unwrap();
     // Whatever happened, the monitor's verdict agrees with the reference semantics on the trace it observed.
     let holds = semantics::satisfied_by_some_prefix(task.formula.nnf(), &report.observed_trace);
     assert_eq!(report.accepted, holds, "{file}: the monitor and the oracle agree on {:?}", report.observed_trace);
@@ -105,11 +117,17 @@ fn check_golden(name: &str, report: &EpisodeReport) {
     }
 }
 
-/// Task `file` on `scene`, planned as the episodes plan it (A*): the task, its bindings, its DFA and the plan.
-fn plan_task(scene: &Scene, file: &str) -> (TaskSpec, TaskBindings, Dfa, Plan) {
+/// A task file bound to `scene`, and its DFA.
+fn load_task(scene: &Scene, file: &str) -> (TaskSpec, TaskBindings, Dfa) {
     let task = TaskSpec::load(&root().join(file)).unwrap();
     let bindings = scene.bind(&task).unwrap();
     let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+    (task, bindings, dfa)
+}
+
+/// Task `file` on `scene`, planned as the episodes plan it (A*): the task, its bindings, its DFA and the plan.
+fn plan_task(scene: &Scene, file: &str) -> (TaskSpec, TaskBindings, Dfa, Plan) {
+    let (task, bindings, dfa) = load_task(scene, file);
     let plan = task::plan(scene, &bindings, &dfa, &PlanOptions::with(Search::AStar)).unwrap();
     (task, bindings, dfa, plan)
 }
@@ -163,6 +181,11 @@ fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
         assert!(report.min_constraint_distance_m >= -0.001, "{name}: {}", report.min_constraint_distance_m);
         assert_eq!(report.qp.infeasible + report.qp.failed, 0);
         assert!(report.replans.is_empty(), "{name}: an undisturbed run follows its plan: {:?}", report.replans);
+        // The monitor read one letter for the start and one for each plan node an action covered.
+        let (_, _, _, plan) = plan_task(&Rig::paper().scene, file);
+        assert_eq!(report.observed_trace, plan.label_trace(), "{name}");
+        let planned_states: Vec<u32> = plan.nodes.iter().map(|n| n.dfa_state.0).collect();
+        assert_eq!(report.dfa_states, planned_states, "{name}");
         // What the solid hand touched: nothing it was not sent for, nothing knocked beyond settling noise, the
         // held cuboids fixed in the hand.
         let c = &report.contacts;
@@ -288,6 +311,52 @@ fn settling_returns_at_once_in_a_still_world_and_gives_up_after_its_timeout_in_a
     assert_eq!(ticks.0, (0.1 / period).ceil() as usize, "{} ticks of {period} s", ticks.0);
 }
 
+/// Sets its flag as action `after` (from 0) finishes, as a signal handler would.
+struct StopAfter {
+    after: usize,
+    flag: Arc<AtomicBool>,
+}
+
+impl Observer for StopAfter {
+    fn on_tick(&mut self, _: &Frame) {}
+    fn on_event(&mut self, _: f64, event: &Event) {
+        if matches!(event, Event::ActionFinished { index, .. } if *index == self.after) {
+            self.flag.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+#[test]
+fn a_stop_between_two_actions_ends_the_run_before_the_next_one_starts() {
+    let rig = Rig::paper();
+    let scene = &rig.scene;
+    let (_, bindings, dfa, plan) = plan_task(scene, "specs/task1.toml");
+    let flag = Arc::new(AtomicBool::new(false));
+    let mut options = EpisodeOptions::for_scene(scene);
+    options.stop = Some(flag.clone());
+    let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
+    let report = episode::run(&setup, &plan, &options, &mut StopAfter { after: 1, flag }).unwrap();
+    assert_eq!(report.failure, Some(Failure::Interrupted { action: 3 }));
+    assert_eq!(report.actions.len(), 2, "{:?}", report.actions);
+    assert!(report.actions.iter().all(|a| a.completed), "{:?}", report.actions);
+}
+
+#[test]
+fn a_plan_made_for_another_start_is_replanned_before_its_first_action() {
+    // Task 1 planned as if the salad lay at cool, run where it lies: in the waiting area.
+    let rig = Rig::paper();
+    let text = std::fs::read_to_string(root().join("scenes/assistive_table.toml")).unwrap();
+    let elsewhere = text.replace("start = \"wait\"", "start = \"cool\"");
+    let elsewhere = Scene::parse(&elsewhere, &root().join("scenes/assistive_table.toml")).unwrap();
+    let (_, _, _, plan) = plan_task(&elsewhere, "specs/task1.toml");
+    assert!(plan.actions.iter().any(|a| a.action.describe(&elsewhere) == "grasp salad at cool"));
+    let (report, _) = run_plan_logged(&rig, "specs/task1.toml", &plan, |_, _| {}, |_, _| {});
+    assert!(report.success, "{:?}", report.failure);
+    let causes: Vec<(ReplanCause, usize)> = report.replans.iter().map(|r| (r.cause, r.after_action)).collect();
+    assert_eq!(causes, [(ReplanCause::Deviation, 0)], "{:?}", report.replans);
+    assert_eq!(report.replans[0].differences, ["salad: planned at cool, observed at wait"]);
+}
+
 #[test]
 fn the_same_run_twice_in_one_process_ends_in_identical_poses() {
     let first = run_task("specs/task1.toml", |_, _| {});
@@ -395,6 +464,7 @@ fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
         assert_eq!(halfway, Some(dropped_at), "{file}: the cuboid slips halfway through the carry");
         assert_repaired(file, &report, &[ReplanCause::ObjectLost]);
         assert_eq!(report.actions[action - 1].outcome, Outcome::ObjectLost, "{file}");
+        assert_durations_timed(file, &report, &events);
         assert!(report.replans[0].differences.iter().any(|d| d.starts_with(object)), "{:?}", report.replans[0]);
         let regrasp = format!("grasp {object} at ");
         assert!(report.actions[action..].iter().any(|a| a.text.starts_with(&regrasp)), "{file}: {:?}", report.actions);
@@ -405,11 +475,68 @@ fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
 fn a_grasp_that_misses_is_retried_once_from_a_fresh_approach_on_both_paper_tasks() {
     // The cuboid slides 5 cm (still in its region) as the grasp starts: the closing hand misses it.
     for (file, object, action) in [("specs/task1.toml", "salad", 2), ("specs/task2.toml", "salad", 6)] {
-        let report = run_task(file, |s, o| o.disturbances.push(nudged(s, object, action, [0.05, 0.0, 0.0])));
+        let (report, events) =
+            run_task_logged(file, |s, o| o.disturbances.push(nudged(s, object, action, [0.05, 0.0, 0.0])), |_, _| {});
         assert_repaired(file, &report, &[]);
         let grasp = &report.actions[action - 1];
         assert!(grasp.retried && grasp.completed && grasp.outcome == Outcome::Finished, "{file}: {grasp:?}");
+        assert!(events.iter().any(|(_, e)| matches!(e, Event::GraspRetried { .. })), "{file}: {events:?}");
+        assert_durations_timed(file, &report, &events);
     }
+}
+
+/// Each finished action lasted from its start to its finish, as the events are timed; a retried grasp too, its
+/// retry included. A place lets its cuboid go and holds still for the settling time (0.3 s) before it finishes.
+fn assert_durations_timed(what: &str, report: &EpisodeReport, events: &[(f64, Event)]) {
+    let time_of = |wanted: &dyn Fn(&Event) -> bool| events.iter().find(|(_, e)| wanted(e)).map(|&(t, _)| t);
+    for (index, a) in report.actions.iter().enumerate().filter(|(_, a)| a.completed) {
+        let started = time_of(&|e| matches!(e, Event::ActionStarted { index: i, .. } if *i == index));
+        let finished = time_of(&|e| matches!(e, Event::ActionFinished { index: i, .. } if *i == index));
+        let (Some(started), Some(finished)) = (started, finished) else { panic!("{what}: action {index}: {events:?}") };
+        assert!((a.duration_s - (finished - started)).abs() < 1e-9, "{what}: {a:?} from {started} s to {finished} s");
+        if let Some(placed) = a.text.strip_prefix("place ").and_then(|t| t.split(' ').next()) {
+            let released = events.iter().find_map(|(t, e)| match e {
+                Event::Released { object } if (started..finished).contains(t) => Some((object.as_str(), *t)),
+                _ => None,
+            });
+            let Some((object, released)) = released else { panic!("{what}: {a:?} released nothing: {events:?}") };
+            assert_eq!(object, placed, "{what}: {a:?}");
+            // Whole control periods of 8 ms until 0.3 s have passed.
+            let held = finished - released;
+            assert!((0.3..0.3 + 0.008).contains(&held), "{what}: {a:?} held still {held} s after letting go");
+        }
+    }
+}
+
+#[test]
+fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_halfway_is_skipped_saying_why() {
+    // Task 1's third action carries the salad from the waiting area. Moved to cool as the grasp (the second)
+    // starts, it is fetched from there: the new plan's third action is the grasp at cool.
+    let replanned =
+        run_task("specs/task1.toml", |s, o| o.disturbances.extend([moved(s, "salad", 2, "cool"), dropped(3)]));
+    assert!(replanned.success, "{:?}", replanned.failure);
+    assert_eq!(replanned.actions[2].text, "grasp salad at cool");
+    let slip = replanned.interferences.iter().find(|i| i.action == 3);
+    let reason = slip.and_then(|i| i.skipped.as_deref());
+    assert_eq!(reason, Some("the action carries nothing (the plan changed)"), "{:?}", replanned.interferences);
+    // Stopped as the carry rises, before its lateral travel.
+    let stop = Arc::new(AtomicBool::new(false));
+    let stopped = run_task_watched(
+        "specs/task1.toml",
+        |_, o| {
+            o.disturbances.push(dropped(3));
+            o.stop = Some(stop.clone());
+        },
+        |_, frame| {
+            if (frame.action, frame.phase) == (2, Phase::Rise) {
+                stop.store(true, Ordering::Relaxed);
+            }
+        },
+    );
+    assert_eq!(stopped.failure, Some(Failure::Interrupted { action: 3 }));
+    assert_eq!(stopped.actions.len(), 3, "{:?}", stopped.actions);
+    let reason = stopped.interferences.iter().find(|i| i.action == 3).and_then(|i| i.skipped.as_deref());
+    assert_eq!(reason, Some("the carry ended before its halfway point"), "{:?}", stopped.interferences);
 }
 
 #[test]
