@@ -975,15 +975,16 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 }
 
-/// Is the cuboid `action` (a grasp) is for still where it expects it, in the world observed as `now`?
+/// Does the cuboid of `action`, a grasp, still lie where the grasp expects it in the world observed as `now`? (A
+/// missed grasp is retried only then.)
 fn still_where_planned(now: &AbstractNode, action: &Action) -> bool {
     let Action::Grasp { object, at } = *action else { return false };
     now.object_location(object) == at
 }
 
-/// Why the episode replans after an action that ended in `outcome` (one it goes on from), with the world observed
-/// at node `now.0` and the monitor in state `now.1`, where the plan expected `expected`; `None`: it goes on with the
-/// plan.
+/// Why the episode replans after an action that ended in `outcome`, with the world observed at node `now.0` and the
+/// monitor in state `now.1`, where the plan expected `expected`; `None`: it goes on with the plan. (A timed-out,
+/// interrupted or knocked action ends the episode before this is asked.)
 fn replan_cause(outcome: &ActionOutcome, now: (&AbstractNode, StateId), expected: &PlanNode) -> Option<ReplanCause> {
     let on_plan = *now.0 == expected.node && now.1 == expected.dfa_state;
     match outcome {

@@ -486,8 +486,10 @@ fn a_grasp_that_misses_is_retried_once_from_a_fresh_approach_on_both_paper_tasks
 }
 
 /// Each finished action lasted from its start to its finish, as the events are timed; a retried grasp too, its
-/// retry included. A place lets its cuboid go and holds still for the settling time (0.3 s) before it finishes.
+/// retry included. A place lets its cuboid go and holds still for the settling time before it finishes.
 fn assert_durations_timed(what: &str, report: &EpisodeReport, events: &[(f64, Event)]) {
+    let scene = Scene::load(&root().join("scenes/assistive_table.toml")).unwrap();
+    let (settle_time, period) = (EpisodeOptions::for_scene(&scene).settle_time, scene.simulation.control_period);
     let time_of = |wanted: &dyn Fn(&Event) -> bool| events.iter().find(|(_, e)| wanted(e)).map(|&(t, _)| t);
     for (index, a) in report.actions.iter().enumerate().filter(|(_, a)| a.completed) {
         let started = time_of(&|e| matches!(e, Event::ActionStarted { index: i, .. } if *i == index));
@@ -501,9 +503,12 @@ fn assert_durations_timed(what: &str, report: &EpisodeReport, events: &[(f64, Ev
             });
             let Some((object, released)) = released else { panic!("{what}: {a:?} released nothing: {events:?}") };
             assert_eq!(object, placed, "{what}: {a:?}");
-            // Whole control periods of 8 ms until 0.3 s have passed.
+            // Whole control periods until the settling time has passed.
             let held = finished - released;
-            assert!((0.3..0.3 + 0.008).contains(&held), "{what}: {a:?} held still {held} s after letting go");
+            assert!(
+                (settle_time..settle_time + period).contains(&held),
+                "{what}: {a:?} held {held} s after letting go"
+            );
         }
     }
 }
@@ -511,7 +516,7 @@ fn assert_durations_timed(what: &str, report: &EpisodeReport, events: &[(f64, Ev
 #[test]
 fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_halfway_is_skipped_saying_why() {
     // Task 1's third action carries the salad from the waiting area. Moved to cool as the grasp (the second)
-    // starts, it is fetched from there: the new plan's third action is the grasp at cool.
+    // starts, it is fetched from there: the episode's third action is now the grasp at cool.
     let replanned =
         run_task("specs/task1.toml", |s, o| o.disturbances.extend([moved(s, "salad", 2, "cool"), dropped(3)]));
     assert!(replanned.success, "{:?}", replanned.failure);
