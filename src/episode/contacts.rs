@@ -5,8 +5,8 @@
 //! **Which cuboids an action is about**: the one it grasps, carries or places, and for a move the one lying where
 //! the hand goes (the next grasp's). Each cuboid has a reference position: where it started, or where it came to
 //! rest after the last action about it or after a person moved it (taken when the next action starts, so neither a
-//! placed cuboid's settling nor a lifted one's fall is a knock). A cuboid that is not held and not about the current action is
-//! knocked by its distance from that reference.
+//! placed cuboid's settling nor a lifted one's fall is a knock). A cuboid that is not held and not about the
+//! current action is knocked by its distance from that reference.
 
 use crate::scene::ObjectId;
 use crate::sim::{Body, HandPart, Observation};

@@ -101,6 +101,13 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+const PAPER_SCENE: &str = "scenes/assistive_table.toml";
+
+/// The paper's scene alone, for planning (a [`Rig`] loads the robot too).
+fn paper_scene() -> Scene {
+    Scene::load(&root().join(PAPER_SCENE)).unwrap()
+}
+
 /// Final object placements of a run, compared with `tests/golden/<name>.json` within 5 mm, by the same code as
 /// `ltl-twin run --expect`. `LTL_TWIN_UPDATE_GOLDENS=1` (exactly) rewrites the goldens instead, as
 /// `ltl-twin run --write-golden` does.
@@ -141,13 +148,13 @@ fn ticking_clock() -> Instant {
 
 /// Where the plan leaves each object, by name.
 fn planned_regions(file: &str) -> Vec<(String, String)> {
-    let rig = Rig::paper();
-    let (_, _, _, plan) = plan_task(&rig.scene, file);
-    rig.scene
+    let scene = paper_scene();
+    let (_, _, _, plan) = plan_task(&scene, file);
+    scene
         .object_ids()
         .map(|o| {
             let region = plan.final_locations()[o.index()].region().expect("plans end with objects in regions");
-            (rig.scene.object(o).name.clone(), rig.scene.region(region).name.clone())
+            (scene.object(o).name.clone(), scene.region(region).name.clone())
         })
         .collect()
 }
@@ -182,7 +189,7 @@ fn both_paper_tasks_succeed_through_the_physics_and_match_their_goldens() {
         assert_eq!(report.qp.infeasible + report.qp.failed, 0);
         assert!(report.replans.is_empty(), "{name}: an undisturbed run follows its plan: {:?}", report.replans);
         // The monitor read one letter for the start and one for each plan node an action covered.
-        let (_, _, _, plan) = plan_task(&Rig::paper().scene, file);
+        let (_, _, _, plan) = plan_task(&paper_scene(), file);
         assert_eq!(report.observed_trace, plan.label_trace(), "{name}");
         let planned_states: Vec<u32> = plan.nodes.iter().map(|n| n.dfa_state.0).collect();
         assert_eq!(report.dfa_states, planned_states, "{name}");
@@ -345,9 +352,9 @@ fn a_stop_between_two_actions_ends_the_run_before_the_next_one_starts() {
 fn a_plan_made_for_another_start_is_replanned_before_its_first_action() {
     // Task 1 planned as if the salad lay at cool, run where it lies: in the waiting area.
     let rig = Rig::paper();
-    let text = std::fs::read_to_string(root().join("scenes/assistive_table.toml")).unwrap();
+    let text = std::fs::read_to_string(root().join(PAPER_SCENE)).unwrap();
     let elsewhere = text.replace("start = \"wait\"", "start = \"cool\"");
-    let elsewhere = Scene::parse(&elsewhere, &root().join("scenes/assistive_table.toml")).unwrap();
+    let elsewhere = Scene::parse(&elsewhere, &root().join(PAPER_SCENE)).unwrap();
     let (_, _, _, plan) = plan_task(&elsewhere, "specs/task1.toml");
     assert!(plan.actions.iter().any(|a| a.action.describe(&elsewhere) == "grasp salad at cool"));
     let (report, _) = run_plan_logged(&rig, "specs/task1.toml", &plan, |_, _| {}, |_, _| {});
@@ -414,7 +421,7 @@ fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
     // The clock is read as the replan starts and as it ends; the old plan had left what it costs from the node
     // before the grasp.
     assert_eq!(t1.replans[0].planning_ms, Some(1000.0));
-    let (_, _, _, plan) = plan_task(&Rig::paper().scene, "specs/task1.toml");
+    let (_, _, _, plan) = plan_task(&paper_scene(), "specs/task1.toml");
     let left = plan.cost - plan.costs[plan.actions[1].from];
     assert!((t1.replans[0].old_remaining_cost - left).abs() < 1e-12, "{:?} against {left}", t1.replans[0]);
     assert_eq!((t1.interferences.len(), t1.interferences[0].action), (1, 2), "{:?}", t1.interferences);
@@ -488,7 +495,7 @@ fn a_grasp_that_misses_is_retried_once_from_a_fresh_approach_on_both_paper_tasks
 /// Each finished action lasted from its start to its finish, as the events are timed; a retried grasp too, its
 /// retry included. A place lets its cuboid go and holds still for the settling time before it finishes.
 fn assert_durations_timed(what: &str, report: &EpisodeReport, events: &[(f64, Event)]) {
-    let scene = Scene::load(&root().join("scenes/assistive_table.toml")).unwrap();
+    let scene = paper_scene();
     let (settle_time, period) = (EpisodeOptions::for_scene(&scene).settle_time, scene.simulation.control_period);
     let time_of = |wanted: &dyn Fn(&Event) -> bool| events.iter().find(|(_, e)| wanted(e)).map(|&(t, _)| t);
     for (index, a) in report.actions.iter().enumerate().filter(|(_, a)| a.completed) {
@@ -901,7 +908,7 @@ fn an_unwritable_recording_path_is_refused_before_the_run() {
     let task = dir.join("unsat.toml");
     let text = "formula = \"F(a & b)\"\nscene = \"SCENE\"\n[propositions]\na = { object = \"meat\", label = \"heat\" }\n\
                 b = { object = \"salad\", label = \"heat\" }\n";
-    std::fs::write(&task, text.replace("SCENE", root().join("scenes/assistive_table.toml").to_str().unwrap())).unwrap();
+    std::fs::write(&task, text.replace("SCENE", root().join(PAPER_SCENE).to_str().unwrap())).unwrap();
     let run = ltl_twin(&["run", task.to_str().unwrap(), "--out", "/proc/no-such-dir/x.rrd"]);
     let err = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{err}");
