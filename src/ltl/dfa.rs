@@ -30,7 +30,9 @@
 //! its `X`, `F`, `U`, `M` subformulas), kept as a reduced ordered BDD over them: one node per Boolean function, so
 //! the finitely many functions over a finite set of subformulas bound the state count and the construction
 //! terminates. (Flattening and sorting `&`/`|` is not enough: `F d M !b M !b U F a` then progresses forever.)
-//! Progressing a residual replaces each variable by its progression (`ite(prog v, prog high, prog low)`).
+//! Progressing a residual replaces each variable by its progression (`ite(prog v, prog high, prog low)`). The
+//! subformulas are simplified as they are interned, by equivalences of the finite semantics (`Closure::simplified`):
+//! fewer subformulas, fewer variables and fewer residuals.
 //!
 //! **Symbolic letters.** The letter being read is itself a set of BDD variables, ordered before the residuals'
 //! (see `Closure`), so one progression per state — not one per letter of `2^AP` — gives a BDD whose sub-diagrams
@@ -43,7 +45,7 @@
 use std::collections::{HashMap, VecDeque};
 
 use super::Error;
-use super::bdd::{Bdd, BddId, IdMap, TRUE};
+use super::bdd::{Bdd, BddId, FALSE, IdMap, TRUE};
 use super::formula::{BinaryOp, CoSafe, Formula, UnaryOp};
 use super::semantics::Valuation;
 
@@ -354,6 +356,8 @@ struct Closure<'a> {
     propositions: &'a [String],
     subs: Vec<Sub>,
     ids: HashMap<Sub, SubId>,
+    /// The first subformula interned for each Boolean function.
+    by_function: IdMap<BddId, SubId>,
     /// The Boolean structure of each subformula as a BDD.
     boolean: Vec<BddId>,
     /// `temporal[i]` is variable `P + i`.
@@ -381,6 +385,7 @@ impl<'a> Closure<'a> {
             propositions,
             subs: Vec::new(),
             ids: HashMap::new(),
+            by_function: IdMap::default(),
             boolean: Vec::new(),
             temporal: Vec::new(),
             bdd: Bdd::new(),
@@ -410,6 +415,72 @@ impl<'a> Closure<'a> {
         if let Some(&id) = self.ids.get(&sub) {
             return id;
         }
+        let id = match self.simplified(sub) {
+            Ok(id) => id,
+            Err(sub) => self.intern_new(sub),
+        };
+        self.ids.insert(sub, id);
+        id
+    }
+
+    /// An equivalent subformula already interned (or simpler), if a rule below gives one; else `sub` itself.
+    ///
+    /// Junctions are equal when their Boolean functions are (over literals and temporal subformulas, so a
+    /// constant function is a constant formula). The temporal rules are equivalences of the finite semantics
+    /// (`X true` stays: it asks for a second letter):
+    ///
+    /// ```text
+    /// X false = F false = f U false = false U g = false     F true = f U true = true
+    /// f U g = F g where f | g is always true (true U g, !a U a, …)
+    /// f M g = false where f & g is never true (false M g, f M false, !a M a, …)
+    /// true M g = g    f M true = F f    f U f = f M f = f
+    /// F F g = F g    F(f U g) = F g    F(f M g) = F(f & g)    f U F g = F g
+    /// ```
+    fn simplified(&mut self, sub: Sub) -> Result<SubId, Sub> {
+        let constant = |b: bool| Sub::Bool(b);
+        let rewritten = match sub {
+            Sub::And(l, r) | Sub::Or(l, r) => {
+                let (l, r) = (self.boolean(l), self.boolean(r));
+                let function = if matches!(sub, Sub::And(..)) { self.bdd.and(l, r) } else { self.bdd.or(l, r) };
+                match function {
+                    TRUE => constant(true),
+                    FALSE => constant(false),
+                    _ => return self.by_function.get(&function).copied().ok_or(sub),
+                }
+            }
+            Sub::Next(g) => match self.sub(g) {
+                Sub::Bool(false) => constant(false),
+                _ => return Err(sub),
+            },
+            Sub::Finally(g) => match self.sub(g) {
+                Sub::Bool(_) | Sub::Finally(_) => return Ok(g),
+                Sub::Until(_, h) => Sub::Finally(h),
+                Sub::StrongRelease(f, h) => {
+                    let both = self.intern(Sub::And(f, h));
+                    Sub::Finally(both)
+                }
+                _ => return Err(sub),
+            },
+            Sub::Until(f, g) => match (self.sub(f), self.sub(g)) {
+                (_, Sub::Bool(_) | Sub::Finally(_)) => return Ok(g),
+                (Sub::Bool(false), _) => return Ok(g),
+                _ if f == g => return Ok(g),
+                _ if self.bdd.or(self.boolean(f), self.boolean(g)) == TRUE => Sub::Finally(g),
+                _ => return Err(sub),
+            },
+            Sub::StrongRelease(f, g) => match (self.sub(f), self.sub(g)) {
+                (Sub::Bool(true), _) => return Ok(g),
+                (_, Sub::Bool(true)) => Sub::Finally(f),
+                _ if f == g => return Ok(g),
+                _ if self.bdd.and(self.boolean(f), self.boolean(g)) == FALSE => constant(false),
+                _ => return Err(sub),
+            },
+            Sub::Bool(_) | Sub::Literal { .. } => return Err(sub),
+        };
+        Ok(self.intern(rewritten))
+    }
+
+    fn intern_new(&mut self, sub: Sub) -> SubId {
         let id = SubId(self.subs.len() as u32);
         let boolean = match sub {
             Sub::Bool(b) => Bdd::constant(b),
@@ -427,7 +498,7 @@ impl<'a> Closure<'a> {
         };
         self.subs.push(sub);
         self.boolean.push(boolean);
-        self.ids.insert(sub, id);
+        self.by_function.entry(boolean).or_insert(id);
         id
     }
 
@@ -937,6 +1008,106 @@ mod tests {
         let d = dfa("X true");
         assert!(!d.accepts(&[Letter(0)]));
         assert!(d.accepts(&[Letter(0), Letter(0)]));
+    }
+
+    /// Each rule of `Closure::simplified`, with `P = a & X b` and `Q = b U !a`: the two sides intern as one
+    /// subformula, and the left side's DFA agrees with the semantics of the formula as written on every trace of
+    /// up to four letters over `a`, `b`.
+    #[test]
+    fn each_simplification_fires_and_keeps_the_meaning() {
+        let (f, g) = ("(a & X b)", "(b U !a)");
+        let rules = [
+            ("X false", "false"),
+            ("F false", "false"),
+            ("F true", "true"),
+            ("P U false", "false"),
+            ("P U true", "true"),
+            ("false U Q", "Q"),
+            ("true U Q", "F Q"),
+            ("P M false", "false"),
+            ("false M Q", "false"),
+            ("true M Q", "Q"),
+            ("P M true", "F P"),
+            ("Q U Q", "Q"),
+            ("Q M Q", "Q"),
+            ("F F Q", "F Q"),
+            ("F (P U Q)", "F Q"),
+            ("F (P M Q)", "F (P & Q)"),
+            ("P U F Q", "F Q"),
+            ("(a & !a) U Q", "Q"),
+            ("(b | !b) M Q", "Q"),
+            ("!a U a", "F a"),
+            ("(!a | b) U (a & !b)", "F (a & !b)"),
+            ("!a M a", "false"),
+            ("P M (!a & Q)", "false"),
+            ("(P | b) & (b | P) & P", "P"),
+        ];
+        let expand = |text: &str| text.replace('P', f).replace('Q', g);
+        let letters: Vec<Vec<&str>> = vec![vec![], vec!["a"], vec!["b"], vec!["a", "b"]];
+        for (lhs, rhs) in rules {
+            let (lhs, rhs) = (parse_co_safe(&expand(lhs)).unwrap(), parse_co_safe(&expand(rhs)).unwrap());
+            let propositions = ["a".to_owned(), "b".to_owned()];
+            let mut closure = Closure::new(&propositions);
+            let (l, r) = (closure.intern_formula(lhs.nnf()), closure.intern_formula(rhs.nnf()));
+            assert_eq!(
+                closure.sub_formula(l),
+                closure.sub_formula(r),
+                "{} simplifies to {}",
+                lhs.formula(),
+                rhs.formula()
+            );
+            let d = Dfa::translate(&lhs, &TranslateOptions::default()).unwrap();
+            let mut traces: Vec<Vec<&[&str]>> = vec![vec![]];
+            for _ in 0..4 {
+                traces = traces
+                    .iter()
+                    .flat_map(|t| letters.iter().map(move |l| [t.as_slice(), &[l.as_slice()]].concat()))
+                    .collect();
+                for trace in &traces {
+                    let word: Vec<Letter> = trace.iter().map(|v| d.letter(*v)).collect();
+                    let meaning = crate::ltl::semantics::satisfied_by_some_prefix(lhs.formula(), trace);
+                    assert_eq!(d.accepts(&word), meaning, "{} on {trace:?}", lhs.formula());
+                }
+            }
+        }
+    }
+
+    /// The slowest formula of `examples/ltl_fuzz.rs` (seed 1) before the simplifications, refused at 4 M BDD nodes
+    /// after 2.3 s: `(F(a1 | a4) U (a3 & !a3))` is `false`, and with it a whole `M` below the root. It agrees with
+    /// the semantics of the formula as written on 3 000 pseudo-random traces of up to six letters.
+    #[test]
+    fn a_formula_with_a_false_until_in_it_translates_small() {
+        let text = "((((X(((a7 M !a4) U (!a5 M a6))) U ((a3 U a4) U ((a3 M !a4) M (a3 U !a3)))) U (((X(a2) | F(!a3)) M ((a7 U a7) & (!a6 M !a7))) M (((a1 | !a4) M X(a6)) M ((a2 U a3) M F(a1))))) U ((((X(!a7) U a0) U ((a0 U a4) U X(!a1))) & (F((a1 | a4)) U (a3 & !a3))) M (F(X((a3 M !a0))) U (((a2 M a7) & (a7 U !a6)) U X((a2 | a5)))))) U ((((a6 U ((!a1 & a1) U (a0 | a7))) U (!a3 U ((!a4 M a5) M (!a1 M !a7)))) U F(((X(a3) & (a2 | !a2)) M ((a1 M a4) M (a6 M a1))))) & (!a7 M !a0)))";
+        let formula = parse_co_safe(text).unwrap();
+        let d = Dfa::translate(&formula, &TranslateOptions::default()).unwrap();
+        assert_eq!(d.stats().states, 14);
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut accepted = 0;
+        for _ in 0..3000 {
+            let length = 1 + (next() % 6) as usize;
+            let trace: Vec<Vec<String>> = (0..length)
+                .map(|_| {
+                    let bits = next();
+                    d.propositions()
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| bits >> i & 1 == 1)
+                        .map(|(_, p)| p.clone())
+                        .collect()
+                })
+                .collect();
+            let word: Vec<Letter> = trace.iter().map(|v| d.letter(v)).collect();
+            let meaning = crate::ltl::semantics::satisfied_by_some_prefix(formula.formula(), &trace);
+            assert_eq!(d.accepts(&word), meaning, "{trace:?}");
+            accepted += usize::from(meaning);
+        }
+        assert!((100..2900).contains(&accepted), "both outcomes are tried: {accepted} of 3 000 accepted");
     }
 
     #[test]
