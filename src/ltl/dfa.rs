@@ -95,7 +95,7 @@ pub struct TranslateOptions {
     /// The translation stops with [`Error::TooManyBddNodes`] once the residuals' BDDs hold more nodes than this.
     /// Default 4 000 000 (about 300 MB with their tables). Nested `U`/`M` formulas whose automata outgrow the
     /// table budget reach it first (one grew to 30 M nodes over 47 s before the table budget stopped it), while
-    /// every accepted formula of `examples/ltl_fuzz.rs` stayed under 1.4 M.
+    /// the formulas of `examples/ltl_fuzz.rs` that translate (1 564 of 1 800 with seeds 1–3) peak at 3.4 M.
     pub max_bdd_nodes: usize,
 }
 
