@@ -1049,13 +1049,7 @@ mod tests {
             let propositions = ["a".to_owned(), "b".to_owned()];
             let mut closure = Closure::new(&propositions);
             let (l, r) = (closure.intern_formula(lhs.nnf()), closure.intern_formula(rhs.nnf()));
-            assert_eq!(
-                closure.sub_formula(l),
-                closure.sub_formula(r),
-                "{} simplifies to {}",
-                lhs.formula(),
-                rhs.formula()
-            );
+            assert_eq!(l, r, "{} simplifies to {}, not {}", lhs.formula(), rhs.formula(), closure.sub_formula(l));
             let d = Dfa::translate(&lhs, &TranslateOptions::default()).unwrap();
             let mut traces: Vec<Vec<&[&str]>> = vec![vec![]];
             for _ in 0..4 {
