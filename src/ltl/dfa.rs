@@ -1012,30 +1012,29 @@ mod tests {
 
     /// Each rule of `Closure::simplified`, with `P = a & X b` and `Q = b U !a`: the two sides intern as one
     /// subformula, and the left side's DFA agrees with the semantics of the formula as written on every trace of
-    /// up to four letters over `a`, `b`.
+    /// up to four letters over `a`, `b`. The constants are written `a & !a` and `b | !b`: the NNF already folds
+    /// `true` and `false` as written.
     #[test]
     fn each_simplification_fires_and_keeps_the_meaning() {
         let (f, g) = ("(a & X b)", "(b U !a)");
         let rules = [
-            ("X false", "false"),
-            ("F false", "false"),
-            ("F true", "true"),
-            ("P U false", "false"),
-            ("P U true", "true"),
-            ("false U Q", "Q"),
-            ("true U Q", "F Q"),
-            ("P M false", "false"),
-            ("false M Q", "false"),
-            ("true M Q", "Q"),
-            ("P M true", "F P"),
+            ("X (a & !a)", "false"),
+            ("F (a & !a)", "false"),
+            ("F (b | !b)", "true"),
+            ("P U (a & !a)", "false"),
+            ("P U (b | !b)", "true"),
+            ("(a & !a) U Q", "Q"),
+            ("(b | !b) U Q", "F Q"),
+            ("P M (a & !a)", "false"),
+            ("(a & !a) M Q", "false"),
+            ("(b | !b) M Q", "Q"),
+            ("P M (b | !b)", "F P"),
             ("Q U Q", "Q"),
             ("Q M Q", "Q"),
             ("F F Q", "F Q"),
             ("F (P U Q)", "F Q"),
             ("F (P M Q)", "F (P & Q)"),
             ("P U F Q", "F Q"),
-            ("(a & !a) U Q", "Q"),
-            ("(b | !b) M Q", "Q"),
             ("!a U a", "F a"),
             ("(!a | b) U (a & !b)", "F (a & !b)"),
             ("!a M a", "false"),
