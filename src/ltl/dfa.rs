@@ -27,9 +27,10 @@
 //! under an `X` the automaton is the one Spot builds for the good prefixes.
 //!
 //! **Canonical form.** A residual is a Boolean combination of the formula's elementary subformulas (its atoms and
-//! its `X`, `F`, `U`, `M` subformulas), kept as a reduced ordered BDD over them: one node per Boolean function, so
-//! the finitely many functions over a finite set of subformulas bound the state count and the construction
-//! terminates. (Flattening and sorting `&`/`|` is not enough: `F d M !b M !b U F a` then progresses forever.)
+//! its `X`, `F`, `U`, `M` subformulas, as simplified), kept as a reduced ordered BDD over them: one node per Boolean
+//! function, so the finitely many functions over a finite set of subformulas bound the state count and the
+//! construction terminates. (Flattening and sorting `&`/`|` is not enough: `F d M !b M !b U F a` then progresses
+//! forever.)
 //! Progressing a residual replaces each variable by its progression (`ite(prog v, prog high, prog low)`). The
 //! subformulas are simplified as they are interned, by equivalences of the finite semantics (`Closure::simplified`):
 //! fewer subformulas, fewer variables and fewer residuals.
@@ -331,7 +332,8 @@ impl Dfa {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 struct SubId(u32);
 
-/// A subformula of the co-safe NNF, hash-consed. Junctions stay as written: the BDD is the canonical form.
+/// A subformula of the co-safe NNF, hash-consed and simplified (`Closure::simplified`): junctions with one Boolean
+/// function are one subformula, as written first; the BDD is the canonical form of the residuals.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Sub {
     Bool(bool),
@@ -360,7 +362,7 @@ struct Closure<'a> {
     by_function: IdMap<BddId, SubId>,
     /// The Boolean structure of each subformula as a BDD.
     boolean: Vec<BddId>,
-    /// `temporal[i]` is variable `P + i`.
+    /// `temporal[i]` is variable `2P + i`.
     temporal: Vec<SubId>,
     bdd: Bdd,
     progressed_sub: IdMap<SubId, BddId>,
@@ -430,7 +432,7 @@ impl<'a> Closure<'a> {
     /// (`X true` stays: it asks for a second letter):
     ///
     /// ```text
-    /// X false = F false = f U false = false U g = false     F true = f U true = true
+    /// X false = F false = f U false = false    false U g = g    F true = f U true = true
     /// f U g = F g where f | g is always true (true U g, !a U a, …)
     /// f M g = false where f & g is never true (false M g, f M false, !a M a, …)
     /// true M g = g    f M true = F f    f U f = f M f = f
@@ -1011,8 +1013,8 @@ mod tests {
     }
 
     /// Each rule of `Closure::simplified`, with `P = a & X b` and `Q = b U !a`: the two sides intern as one
-    /// subformula, and the left side's DFA agrees with the semantics of the formula as written on every trace of
-    /// up to four letters over `a`, `b`. The constants are written `a & !a` and `b | !b`: the NNF already folds
+    /// subformula, and the DFA of the left side, alone and under `X` and `U`, agrees with the semantics of the
+    /// formula as written on every trace of up to four letters over `a`, `b`. The constants are written `a & !a` and `b | !b`: the NNF already folds
     /// `true` and `false` as written.
     #[test]
     fn each_simplification_fires_and_keeps_the_meaning() {
@@ -1049,17 +1051,21 @@ mod tests {
             let mut closure = Closure::new(&propositions);
             let (l, r) = (closure.intern_formula(lhs.nnf()), closure.intern_formula(rhs.nnf()));
             assert_eq!(l, r, "{} simplifies to {}, not {}", lhs.formula(), rhs.formula(), closure.sub_formula(l));
-            let d = Dfa::translate(&lhs, &TranslateOptions::default()).unwrap();
-            let mut traces: Vec<Vec<&[&str]>> = vec![vec![]];
-            for _ in 0..4 {
-                traces = traces
-                    .iter()
-                    .flat_map(|t| letters.iter().map(move |l| [t.as_slice(), &[l.as_slice()]].concat()))
-                    .collect();
-                for trace in &traces {
-                    let word: Vec<Letter> = trace.iter().map(|v| d.letter(*v)).collect();
-                    let meaning = crate::ltl::semantics::satisfied_by_some_prefix(lhs.formula(), trace);
-                    assert_eq!(d.accepts(&word), meaning, "{} on {trace:?}", lhs.formula());
+            // At the first position and at later ones: the rule applies under `X` and `U` too.
+            for context in ["{}", "X({})", "b U ({})"] {
+                let formula = parse_co_safe(&context.replace("{}", &lhs.formula().to_string())).unwrap();
+                let d = Dfa::translate(&formula, &TranslateOptions::default()).unwrap();
+                let mut traces: Vec<Vec<&[&str]>> = vec![vec![]];
+                for _ in 0..4 {
+                    traces = traces
+                        .iter()
+                        .flat_map(|t| letters.iter().map(move |l| [t.as_slice(), &[l.as_slice()]].concat()))
+                        .collect();
+                    for trace in &traces {
+                        let word: Vec<Letter> = trace.iter().map(|v| d.letter(*v)).collect();
+                        let meaning = crate::ltl::semantics::satisfied_by_some_prefix(formula.formula(), trace);
+                        assert_eq!(d.accepts(&word), meaning, "{} on {trace:?}", formula.formula());
+                    }
                 }
             }
         }
