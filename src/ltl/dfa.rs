@@ -439,19 +439,18 @@ impl<'a> Closure<'a> {
     /// F F g = F g    F(f U g) = F g    F(f M g) = F(f & g)    f U F g = F g
     /// ```
     fn simplified(&mut self, sub: Sub) -> Result<SubId, Sub> {
-        let constant = |b: bool| Sub::Bool(b);
         let rewritten = match sub {
             Sub::And(l, r) | Sub::Or(l, r) => {
                 let (l, r) = (self.boolean(l), self.boolean(r));
                 let function = if matches!(sub, Sub::And(..)) { self.bdd.and(l, r) } else { self.bdd.or(l, r) };
                 match function {
-                    TRUE => constant(true),
-                    FALSE => constant(false),
+                    TRUE => Sub::Bool(true),
+                    FALSE => Sub::Bool(false),
                     _ => return self.by_function.get(&function).copied().ok_or(sub),
                 }
             }
             Sub::Next(g) => match self.sub(g) {
-                Sub::Bool(false) => constant(false),
+                Sub::Bool(false) => Sub::Bool(false),
                 _ => return Err(sub),
             },
             Sub::Finally(g) => match self.sub(g) {
@@ -474,7 +473,7 @@ impl<'a> Closure<'a> {
                 (Sub::Bool(true), _) => return Ok(g),
                 (_, Sub::Bool(true)) => Sub::Finally(f),
                 _ if f == g => return Ok(g),
-                _ if self.bdd.and(self.boolean(f), self.boolean(g)) == FALSE => constant(false),
+                _ if self.bdd.and(self.boolean(f), self.boolean(g)) == FALSE => Sub::Bool(false),
                 _ => return Err(sub),
             },
             Sub::Bool(_) | Sub::Literal { .. } => return Err(sub),
@@ -1012,6 +1011,19 @@ mod tests {
         assert!(d.accepts(&[Letter(0), Letter(0)]));
     }
 
+    /// Asserts that `d`, the DFA of `formula`, accepts `trace` iff the semantics of `formula` as written does; returns
+    /// whether it does.
+    fn assert_agrees_with_the_semantics<V: Valuation + std::fmt::Debug>(
+        d: &Dfa,
+        formula: &CoSafe,
+        trace: &[V],
+    ) -> bool {
+        let word: Vec<Letter> = trace.iter().map(|v| d.letter(v)).collect();
+        let meaning = crate::ltl::semantics::satisfied_by_some_prefix(formula.formula(), trace);
+        assert_eq!(d.accepts(&word), meaning, "{} on {trace:?}", formula.formula());
+        meaning
+    }
+
     /// Each rule of `Closure::simplified`, with `P = a & X b` and `Q = b U !a`: the two sides intern as one
     /// subformula, and the DFA of the left side, alone and under `X` and `U`, agrees with the semantics of the
     /// formula as written on every trace of up to four letters over `a`, `b`. The constants are written `a & !a` and `b | !b`: the NNF already folds
@@ -1062,9 +1074,7 @@ mod tests {
                         .flat_map(|t| letters.iter().map(move |l| [t.as_slice(), &[l.as_slice()]].concat()))
                         .collect();
                     for trace in &traces {
-                        let word: Vec<Letter> = trace.iter().map(|v| d.letter(*v)).collect();
-                        let meaning = crate::ltl::semantics::satisfied_by_some_prefix(formula.formula(), trace);
-                        assert_eq!(d.accepts(&word), meaning, "{} on {trace:?}", formula.formula());
+                        assert_agrees_with_the_semantics(&d, &formula, trace);
                     }
                 }
             }
@@ -1101,10 +1111,7 @@ mod tests {
                         .collect()
                 })
                 .collect();
-            let word: Vec<Letter> = trace.iter().map(|v| d.letter(v)).collect();
-            let meaning = crate::ltl::semantics::satisfied_by_some_prefix(formula.formula(), &trace);
-            assert_eq!(d.accepts(&word), meaning, "{trace:?}");
-            accepted += usize::from(meaning);
+            accepted += usize::from(assert_agrees_with_the_semantics(&d, &formula, &trace));
         }
         assert!((100..2900).contains(&accepted), "both outcomes are tried: {accepted} of 3 000 accepted");
     }
