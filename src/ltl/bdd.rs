@@ -22,6 +22,10 @@ impl Hasher for IdHasher {
         self.write_u64(u64::from(value));
     }
 
+    fn write_usize(&mut self, value: usize) {
+        self.write_u64(value as u64);
+    }
+
     fn write_u64(&mut self, value: u64) {
         self.0 = (self.0.rotate_left(5) ^ value).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
     }
@@ -175,15 +179,27 @@ impl Bdd {
 
     /// If-then-else: `(f & g) | (!f & h)`.
     pub(crate) fn ite(&mut self, f: BddId, g: BddId, h: BddId) -> BddId {
-        if f == TRUE || g == h {
+        if f == TRUE {
             return g;
         }
         if f == FALSE {
             return h;
         }
+        // `ite(f, f, h)` is `ite(f, true, h)` and `ite(f, g, f)` is `ite(f, g, false)`.
+        let g = if g == f { TRUE } else { g };
+        let h = if h == f { FALSE } else { h };
+        if g == h {
+            return g;
+        }
         if g == TRUE && h == FALSE {
             return f;
         }
+        // The operands of `&` and `|` in increasing order, so that `a & b` and `b & a` share a cache slot.
+        let (f, g, h) = match (g, h) {
+            (_, FALSE) if g < f => (g, f, FALSE),
+            (TRUE, _) if h < f => (h, TRUE, f),
+            _ => (f, g, h),
+        };
         if let Some(r) = self.cache.get(f, g, h) {
             return r;
         }

@@ -777,7 +777,7 @@ impl Diagrams {
         node: u32,
         leaf: &impl Fn(usize) -> usize,
         into: &mut Diagrams,
-        memo: &mut HashMap<u32, u32>,
+        memo: &mut IdMap<u32, u32>,
     ) -> u32 {
         if let Some(&done) = memo.get(&node) {
             return done;
@@ -832,7 +832,7 @@ fn build_progression_automaton(
 ) -> Result<SymbolicDfa, Error> {
     let mut automaton =
         SymbolicDfa { states: vec![RawState::Residual(root)], successors: Vec::new(), diagrams: Diagrams::default() };
-    let mut index: HashMap<RawState, usize> = HashMap::from([(RawState::Residual(root), 0)]);
+    let mut index: IdMap<RawState, usize> = IdMap::from_iter([(RawState::Residual(root), 0)]);
     let mut memo: IdMap<(BddId, BddId), u32> = IdMap::default();
     let mut current = 0;
     while current < automaton.states.len() {
@@ -871,7 +871,7 @@ fn build_progression_automaton(
 fn successors(
     closure: &Closure,
     automaton: &mut SymbolicDfa,
-    index: &mut HashMap<RawState, usize>,
+    index: &mut IdMap<RawState, usize>,
     memo: &mut IdMap<(BddId, BddId), u32>,
     now: BddId,
     next: BddId,
@@ -912,8 +912,8 @@ fn minimise(raw: &SymbolicDfa) -> SymbolicDfa {
     let mut class_count = class.iter().copied().max().map_or(0, |m| m + 1);
     loop {
         let mut arena = Diagrams::default();
-        let mut memo = HashMap::new();
-        let mut signatures: HashMap<(usize, u32), usize> = HashMap::new();
+        let mut memo = IdMap::default();
+        let mut signatures: IdMap<(usize, u32), usize> = IdMap::default();
         let mut refined = Vec::with_capacity(count);
         for s in 0..count {
             let diagram = raw.diagrams.relabel(raw.successors[s], &|t| class[t], &mut arena, &mut memo);
@@ -941,7 +941,7 @@ fn minimise(raw: &SymbolicDfa) -> SymbolicDfa {
         renumber[old] = new;
     }
     let mut diagrams = Diagrams::default();
-    let mut memo = HashMap::new();
+    let mut memo = IdMap::default();
     let leaf = |t: usize| renumber[class[t]];
     let successors = order
         .iter()
