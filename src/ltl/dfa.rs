@@ -810,6 +810,7 @@ impl SymbolicDfa {
             letters: letter_count,
             max_states: options.max_states,
             max_table: options.max_table,
+            minimal: options.minimisation == Minimisation::Minimal,
         };
         let entries = self.states.len().checked_mul(letter_count).ok_or_else(too_large)?;
         if entries > options.max_table {
@@ -853,6 +854,7 @@ fn build_progression_automaton(
                 letters,
                 max_states: options.max_states,
                 max_table: options.max_table,
+                minimal: false,
             });
         }
         let (now, next) = match automaton.states[current] {

@@ -252,6 +252,18 @@ fn too_many_propositions_are_refused_with_the_limit() {
     assert_eq!(err, Error::TooManyPropositions { count: ltl::MAX_PROPOSITIONS + 1, max: ltl::MAX_PROPOSITIONS });
 }
 
+#[test]
+fn eventually_each_of_twelve_propositions_needs_a_state_per_subset_of_them_seen() {
+    // Issue 12's scaling case: with symbolic letters one progression per state, not per letter of 2^12.
+    let text: Vec<String> = (0..12).map(|i| format!("F q{i}")).collect();
+    let formula = ltl::parse_co_safe(&text.join(" & ")).unwrap();
+    let stats = Dfa::translate(&formula, &TranslateOptions::default()).unwrap().stats();
+    assert_eq!((stats.states, stats.accepting_states, stats.propositions), (4096, 1, 12));
+    // From the state that has seen the set S, a letter leads to the state of S ∪ letter: one edge per subset of the
+    // rest, 3^12 in all.
+    assert_eq!(stats.edges, 531_441);
+}
+
 fn task_error(text: &str) -> scene::Error {
     TaskSpec::parse(text, Path::new("specs/bad.toml")).expect_err("the task file is bad")
 }
