@@ -35,7 +35,7 @@ impl Hasher for IdHasher {
     }
 }
 
-/// A hash map keyed by node ids.
+/// A hash map keyed by node ids and other small integers.
 pub(crate) type IdMap<K, V> = HashMap<K, V, BuildHasherDefault<IdHasher>>;
 
 /// A BDD node; [`FALSE`] and [`TRUE`] are the terminals.
@@ -246,6 +246,31 @@ impl Bdd {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn calls_of_one_function_in_other_forms_give_its_node() {
+        let mut bdd = Bdd::new();
+        let (a, b, c) = (bdd.variable(0), bdd.variable(1), bdd.variable(2));
+        let b_or_c = bdd.or(b, c);
+        // (call, the function it computes over a, b, c)
+        type Function = fn(bool, bool, bool) -> bool;
+        let cases: [(BddId, Function); 4] = [
+            (bdd.ite(a, a, b_or_c), |a, b, c| a || b || c),
+            (bdd.ite(b_or_c, b, b_or_c), |_, b, _| b),
+            (bdd.ite(a, a, a), |a, _, _| a),
+            (bdd.ite(a, b, a), |a, b, _| a && b),
+        ];
+        for (node, function) in cases {
+            for bits in 0..8u32 {
+                let value = |v: u32| bits >> v & 1 == 1;
+                assert_eq!(bdd.eval(node, value), function(value(0), value(1), value(2)), "{node:?} at {bits:03b}");
+            }
+        }
+        assert_eq!(bdd.ite(a, a, b_or_c), bdd.or(b_or_c, a));
+        assert_eq!(bdd.ite(a, b, a), bdd.and(b, a));
+        assert_eq!(bdd.and(a, b_or_c), bdd.and(b_or_c, a));
+        assert_eq!(bdd.or(c, a), bdd.or(a, c));
+    }
 
     #[test]
     fn equal_functions_are_one_node() {

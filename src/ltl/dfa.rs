@@ -43,7 +43,7 @@
 //! giving the minimal complete DFA, whose rejecting sink (if any) is kept as a state but left out of
 //! [`Dfa::stats`], as Spot counts. Only the minimal DFA gets an explicit transition table.
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::VecDeque;
 
 use super::Error;
 use super::bdd::{Bdd, BddId, FALSE, IdMap, TRUE};
@@ -156,7 +156,7 @@ impl Dfa {
             Minimisation::Minimal => minimise(&raw),
             Minimisation::Raw => raw,
         };
-        Ok(Dfa::from_raw(raw.explicit(closure.proposition_count(), options)?, &mut closure))
+        Ok(Dfa::from_raw(raw.explicit(closure.proposition_count()), &mut closure))
     }
 
     fn from_raw(raw: RawDfa, closure: &mut Closure) -> Dfa {
@@ -357,7 +357,7 @@ enum Sub {
 struct Closure<'a> {
     propositions: &'a [String],
     subs: Vec<Sub>,
-    ids: HashMap<Sub, SubId>,
+    ids: IdMap<Sub, SubId>,
     /// The first subformula interned for each Boolean function.
     by_function: IdMap<BddId, SubId>,
     /// The Boolean structure of each subformula as a BDD.
@@ -386,7 +386,7 @@ impl<'a> Closure<'a> {
         Closure {
             propositions,
             subs: Vec::new(),
-            ids: HashMap::new(),
+            ids: IdMap::default(),
             by_function: IdMap::default(),
             boolean: Vec::new(),
             temporal: Vec::new(),
@@ -802,25 +802,15 @@ struct SymbolicDfa {
 }
 
 impl SymbolicDfa {
-    /// The explicit transition table, if it fits the budget.
-    fn explicit(&self, propositions: u32, options: &TranslateOptions) -> Result<RawDfa, Error> {
+    /// The explicit transition table. It fits the table budget: `build_progression_automaton` checked the budget
+    /// on every state it found, at least as many as these.
+    fn explicit(&self, propositions: u32) -> RawDfa {
         let letter_count = 1usize << propositions;
-        let too_large = || Error::TooLarge {
-            states: self.states.len(),
-            letters: letter_count,
-            max_states: options.max_states,
-            max_table: options.max_table,
-            minimal: options.minimisation == Minimisation::Minimal,
-        };
-        let entries = self.states.len().checked_mul(letter_count).ok_or_else(too_large)?;
-        if entries > options.max_table {
-            return Err(too_large());
-        }
-        let mut next = vec![0; entries];
+        let mut next = vec![0; self.states.len() * letter_count];
         for (s, row) in next.chunks_mut(letter_count).enumerate() {
             self.diagrams.fill(self.successors[s], 0, 0, propositions, row);
         }
-        Ok(RawDfa { states: self.states.clone(), letter_count, next })
+        RawDfa { states: self.states.clone(), letter_count, next }
     }
 }
 
@@ -854,7 +844,6 @@ fn build_progression_automaton(
                 letters,
                 max_states: options.max_states,
                 max_table: options.max_table,
-                minimal: false,
             });
         }
         let (now, next) = match automaton.states[current] {

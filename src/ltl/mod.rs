@@ -109,29 +109,26 @@ pub enum Error {
     NotCoSafe { subformula: String, reason: &'static str, span: Option<Span> },
     #[error("the formula uses {count} propositions; at most {max} are supported")]
     TooManyPropositions { count: usize, max: usize },
-    /// `minimal`: whether `states` counts the minimal DFA's states, or those the construction found before
-    /// minimising (which can be many times more).
+    /// `states` counts the states found before minimisation, which can be many times the minimal DFA's.
     #[error(
-        "the DFA grows past its budget ({states} states {} × {letters} letters; at most {max_states} states and {max_table} table entries): {}",
-        if *.minimal { "in its minimal form" } else { "found before minimisation" },
-        too_large_hint(*.states, *.max_states, *.minimal)
+        "the DFA grows past its budget ({states} states found before minimisation × {letters} letters; at most {max_states} states and {max_table} table entries): {}",
+        too_large_hint(*.states, *.letters, *.max_table)
     )]
-    TooLarge { states: usize, letters: usize, max_states: usize, max_table: usize, minimal: bool },
+    TooLarge { states: usize, letters: usize, max_states: usize, max_table: usize },
     #[error(
         "the formula's residuals grow past their budget ({nodes} BDD nodes after {states} DFA states found; at most {max}, about 300 MB): the automaton of this formula is very large; write it with fewer nested U/M"
     )]
     TooManyBddNodes { nodes: usize, states: usize, max: usize },
 }
 
-/// What to try when the DFA is past its budget: the limit that was reached decides.
-fn too_large_hint(states: usize, max_states: usize, minimal: bool) -> &'static str {
-    match (states > max_states, minimal) {
-        (true, _) => "raise --max-states, or write a simpler formula (nested U/M grow fastest)",
-        (false, true) => "write the task with fewer propositions (each one doubles the letters)",
-        (false, false) => {
-            "write the task with fewer propositions (each one doubles the letters), or a simpler formula (nested U/M \
-             grow fastest before minimisation)"
-        }
+/// What to try when the DFA is past its budget: the table budget, when it is reached, cannot be raised (raising
+/// `--max-states` would not help); else it is the state budget.
+fn too_large_hint(states: usize, letters: usize, max_table: usize) -> &'static str {
+    if states.saturating_mul(letters) > max_table {
+        "write the task with fewer propositions (each one doubles the letters), or a simpler formula (nested U/M grow \
+         fastest before minimisation)"
+    } else {
+        "raise --max-states, or write a simpler formula (nested U/M grow fastest)"
     }
 }
 
@@ -184,18 +181,18 @@ mod tests {
 
     #[test]
     fn a_dfa_past_its_budget_is_told_what_to_try_by_the_limit_it_reached() {
-        let too_large = |states, minimal| {
-            Error::TooLarge { states, letters: 256, max_states: 1000, max_table: 200_000, minimal }.to_string()
-        };
-        let states = too_large(1001, false);
-        assert!(states.contains("1001 states found before minimisation × 256 letters"), "{states}");
+        let too_large =
+            |states, letters| Error::TooLarge { states, letters, max_states: 1000, max_table: 200_000 }.to_string();
+        // The state budget only: 1001 × 2 entries fit the table.
+        let states = too_large(1001, 2);
+        assert!(states.contains("1001 states found before minimisation × 2 letters"), "{states}");
         assert!(states.contains("raise --max-states") && !states.contains("fewer propositions"), "{states}");
-        let raw_table = too_large(800, false);
-        assert!(raw_table.contains("fewer propositions") && raw_table.contains("simpler formula"), "{raw_table}");
-        assert!(!raw_table.contains("--max-states,"), "{raw_table}");
-        let minimal_table = too_large(800, true);
-        assert!(minimal_table.contains("800 states in its minimal form"), "{minimal_table}");
-        assert!(minimal_table.contains("fewer propositions") && !minimal_table.contains("simpler"), "{minimal_table}");
+        // The table budget (800 × 256 > 200 000), alone or with the state budget: --max-states would not help.
+        for (count, letters) in [(800, 256), (1001, 256)] {
+            let table = too_large(count, letters);
+            assert!(table.contains("fewer propositions") && table.contains("simpler formula"), "{table}");
+            assert!(!table.contains("raise --max-states"), "{table}");
+        }
     }
 
     #[test]
