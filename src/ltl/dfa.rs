@@ -1002,23 +1002,10 @@ mod tests {
         assert!(d.accepts(&[Letter(0), Letter(0)]));
     }
 
-    /// Asserts that `d`, the DFA of `formula`, accepts `trace` iff the semantics of `formula` as written does; returns
-    /// whether it does.
-    fn assert_agrees_with_the_semantics<V: Valuation + std::fmt::Debug>(
-        d: &Dfa,
-        formula: &CoSafe,
-        trace: &[V],
-    ) -> bool {
-        let word: Vec<Letter> = trace.iter().map(|v| d.letter(v)).collect();
-        let meaning = crate::ltl::semantics::satisfied_by_some_prefix(formula.formula(), trace);
-        assert_eq!(d.accepts(&word), meaning, "{} on {trace:?}", formula.formula());
-        meaning
-    }
-
     /// Each rule of `Closure::simplified`, with `P = a & X b` and `Q = b U !a`: the two sides intern as one
     /// subformula, and the DFA of the left side, alone and under `X` and `U`, agrees with the semantics of the
-    /// formula as written on every trace of up to four letters over `a`, `b`. The constants are written `a & !a` and `b | !b`: the NNF already folds
-    /// `true` and `false` as written.
+    /// formula as written on every trace of up to four letters over `a`, `b`. The constants are written `a & !a` and
+    /// `b | !b`: the NNF already folds `true` and `false` as written.
     #[test]
     fn each_simplification_fires_and_keeps_the_meaning() {
         let (f, g) = ("(a & X b)", "(b U !a)");
@@ -1065,46 +1052,13 @@ mod tests {
                         .flat_map(|t| letters.iter().map(move |l| [t.as_slice(), &[l.as_slice()]].concat()))
                         .collect();
                     for trace in &traces {
-                        assert_agrees_with_the_semantics(&d, &formula, trace);
+                        let word: Vec<Letter> = trace.iter().map(|v| d.letter(*v)).collect();
+                        let meaning = crate::ltl::semantics::satisfied_by_some_prefix(formula.formula(), trace);
+                        assert_eq!(d.accepts(&word), meaning, "{} on {trace:?}", formula.formula());
                     }
                 }
             }
         }
-    }
-
-    /// The slowest formula of `examples/ltl_fuzz.rs` (seed 1) before the simplifications, refused at 4 M BDD nodes
-    /// after 2.3 s: `(F(a1 | a4) U (a3 & !a3))` is `false`, and with it a whole `M` below the root. It agrees with
-    /// the semantics of the formula as written on 3 000 pseudo-random traces of up to six letters.
-    #[test]
-    fn a_formula_with_a_false_until_in_it_translates_small() {
-        let text = "((((X(((a7 M !a4) U (!a5 M a6))) U ((a3 U a4) U ((a3 M !a4) M (a3 U !a3)))) U (((X(a2) | F(!a3)) M ((a7 U a7) & (!a6 M !a7))) M (((a1 | !a4) M X(a6)) M ((a2 U a3) M F(a1))))) U ((((X(!a7) U a0) U ((a0 U a4) U X(!a1))) & (F((a1 | a4)) U (a3 & !a3))) M (F(X((a3 M !a0))) U (((a2 M a7) & (a7 U !a6)) U X((a2 | a5)))))) U ((((a6 U ((!a1 & a1) U (a0 | a7))) U (!a3 U ((!a4 M a5) M (!a1 M !a7)))) U F(((X(a3) & (a2 | !a2)) M ((a1 M a4) M (a6 M a1))))) & (!a7 M !a0)))";
-        let formula = parse_co_safe(text).unwrap();
-        let d = Dfa::translate(&formula, &TranslateOptions::default()).unwrap();
-        assert_eq!(d.stats().states, 14);
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
-        let mut accepted = 0;
-        for _ in 0..3000 {
-            let length = 1 + (next() % 6) as usize;
-            let trace: Vec<Vec<String>> = (0..length)
-                .map(|_| {
-                    let bits = next();
-                    d.propositions()
-                        .iter()
-                        .enumerate()
-                        .filter(|(i, _)| bits >> i & 1 == 1)
-                        .map(|(_, p)| p.clone())
-                        .collect()
-                })
-                .collect();
-            accepted += usize::from(assert_agrees_with_the_semantics(&d, &formula, &trace));
-        }
-        assert!((100..2900).contains(&accepted), "both outcomes are tried: {accepted} of 3 000 accepted");
     }
 
     #[test]

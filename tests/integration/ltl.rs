@@ -10,6 +10,8 @@ use ltl_twin::ltl::{
 };
 use ltl_twin::scene::{self, TaskSpec};
 use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -250,6 +252,29 @@ fn too_many_propositions_are_refused_with_the_limit() {
     let formula = ltl::parse_co_safe(&format!("F({})", many.join(" & "))).unwrap();
     let err = Dfa::translate(&formula, &TranslateOptions::default()).unwrap_err();
     assert_eq!(err, Error::TooManyPropositions { count: ltl::MAX_PROPOSITIONS + 1, max: ltl::MAX_PROPOSITIONS });
+}
+
+/// The slowest formula of `examples/ltl_fuzz.rs` (seed 1) before the subformula simplifications, refused at 4 M BDD
+/// nodes after 2.3 s: `(F(a1 | a4) U (a3 & !a3))` is `false`, and with it a whole `M` below the root. It agrees with
+/// the semantics of the formula as written on 3 000 pseudo-random traces of up to six letters.
+#[test]
+fn a_formula_with_a_false_until_in_it_translates_small() {
+    let text = "((((X(((a7 M !a4) U (!a5 M a6))) U ((a3 U a4) U ((a3 M !a4) M (a3 U !a3)))) U (((X(a2) | F(!a3)) M ((a7 U a7) & (!a6 M !a7))) M (((a1 | !a4) M X(a6)) M ((a2 U a3) M F(a1))))) U ((((X(!a7) U a0) U ((a0 U a4) U X(!a1))) & (F((a1 | a4)) U (a3 & !a3))) M (F(X((a3 M !a0))) U (((a2 M a7) & (a7 U !a6)) U X((a2 | a5)))))) U ((((a6 U ((!a1 & a1) U (a0 | a7))) U (!a3 U ((!a4 M a5) M (!a1 M !a7)))) U F(((X(a3) & (a2 | !a2)) M ((a1 M a4) M (a6 M a1))))) & (!a7 M !a0)))";
+    let formula = ltl::parse_co_safe(text).unwrap();
+    let dfa = Dfa::translate(&formula, &TranslateOptions::default()).unwrap();
+    assert_eq!(dfa.stats().states, 14);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut accepted = 0;
+    for _ in 0..3000 {
+        let length = rng.random_range(1..=6);
+        let trace: Vec<BTreeSet<String>> = (0..length)
+            .map(|_| dfa.propositions().iter().filter(|_| rng.random_bool(0.5)).cloned().collect())
+            .collect();
+        let meaning = semantics::satisfied_by_some_prefix(formula.formula(), &trace);
+        assert_eq!(dfa.accepts(&letters(&dfa, &trace)), meaning, "{trace:?}");
+        accepted += usize::from(meaning);
+    }
+    assert!((100..2900).contains(&accepted), "both outcomes are tried: {accepted} of 3 000 accepted");
 }
 
 #[test]
