@@ -96,7 +96,7 @@ pub struct TranslateOptions {
     /// The translation stops with [`Error::TooManyBddNodes`] once the residuals' BDDs hold more nodes than this.
     /// Default 4 000 000 (about 300 MB with their tables). Nested `U`/`M` formulas whose automata outgrow the
     /// table budget reach it first (one grew to 30 M nodes over 47 s before the table budget stopped it), while
-    /// the formulas of `examples/ltl_fuzz.rs` that translate (1 564 of 1 800 with seeds 1–3) peak at 3.4 M.
+    /// the formulas of `examples/ltl_fuzz.rs` that translate (1 564 of 1 800 with seeds 1–3) peak at 2.9 M.
     pub max_bdd_nodes: usize,
 }
 
@@ -349,11 +349,14 @@ enum Sub {
 /// The formula's subformulas, the BDD variables they stand for, and memoised symbolic progression.
 ///
 /// BDD variables, in this order: `0..P` are the propositions *of the letter being read* (the symbolic letter);
-/// `P..2P` the propositions as a residual mentions them (`!a` is the negation of variable `P + a`); `2P + i` is the
-/// `i`-th temporal subformula (`X`, `F`, `U`, `M`) met while interning. A residual is a BDD over the variables from
-/// `P` on, i.e. a Boolean combination of literals and temporal subformulas to be read from the next letter on. Its
-/// progression and its "holds now" are BDDs over the letter's variables too; with those first in the order, the
-/// distinct successors of a state are the distinct sub-diagrams where the letter's variables end.
+/// from `P` on, the residual variables, one per proposition as a residual mentions it (`!a` is its negation) and
+/// one per temporal subformula (`X`, `F`, `U`, `M`), numbered as interning meets them, so that a proposition's
+/// variable comes just before the first temporal subformula over it (with all the propositions above all the
+/// temporal subformulas instead, the residuals' diagrams carry every proposition's value down to the temporal
+/// variables that use it: the 6 063-state fuzz formula took 2.3 times as long). A residual is a BDD over the
+/// residual variables, i.e. a Boolean combination of literals and temporal subformulas to be read from the next
+/// letter on. Its progression and its "holds now" are BDDs over the letter's variables too; with those first in the
+/// order, the distinct successors of a state are the distinct sub-diagrams where the letter's variables end.
 struct Closure<'a> {
     propositions: &'a [String],
     subs: Vec<Sub>,
@@ -362,8 +365,10 @@ struct Closure<'a> {
     by_function: IdMap<BddId, SubId>,
     /// The Boolean structure of each subformula as a BDD.
     boolean: Vec<BddId>,
-    /// `temporal[i]` is variable `2P + i`.
-    temporal: Vec<SubId>,
+    /// What residual variable `P + i` stands for.
+    residual_vars: Vec<Var>,
+    /// The residual variable of each proposition, once a literal has asked for it.
+    proposition_vars: Vec<Option<u32>>,
     bdd: Bdd,
     progressed_sub: IdMap<SubId, BddId>,
     now_sub: IdMap<SubId, BddId>,
@@ -372,13 +377,14 @@ struct Closure<'a> {
 }
 
 /// What a BDD variable of the [`Closure`] stands for.
+#[derive(Clone, Copy)]
 enum Var {
     /// A proposition of the letter being read.
     Letter,
     /// A proposition as a residual mentions it.
     Proposition(u32),
-    /// A temporal subformula, by its index in `Closure::temporal`.
-    Temporal(u32),
+    /// A temporal subformula.
+    Temporal(SubId),
 }
 
 impl<'a> Closure<'a> {
@@ -389,7 +395,8 @@ impl<'a> Closure<'a> {
             ids: IdMap::default(),
             by_function: IdMap::default(),
             boolean: Vec::new(),
-            temporal: Vec::new(),
+            residual_vars: Vec::new(),
+            proposition_vars: vec![None; propositions.len()],
             bdd: Bdd::new(),
             progressed_sub: IdMap::default(),
             now_sub: IdMap::default(),
@@ -400,13 +407,19 @@ impl<'a> Closure<'a> {
 
     fn classify(&self, var: u32) -> Var {
         let p = self.proposition_count();
-        if var < p {
-            Var::Letter
-        } else if var < 2 * p {
-            Var::Proposition(var - p)
-        } else {
-            Var::Temporal(var - 2 * p)
+        if var < p { Var::Letter } else { self.residual_vars[(var - p) as usize] }
+    }
+
+    /// The residual variable of a proposition, made when first asked for.
+    fn proposition_var(&mut self, proposition: u32) -> u32 {
+        let p = self.proposition_count();
+        if let Some(v) = self.proposition_vars[proposition as usize] {
+            return v;
         }
+        let v = p + self.residual_vars.len() as u32;
+        self.residual_vars.push(Var::Proposition(proposition));
+        self.proposition_vars[proposition as usize] = Some(v);
+        v
     }
 
     fn proposition_count(&self) -> u32 {
@@ -486,14 +499,15 @@ impl<'a> Closure<'a> {
         let boolean = match sub {
             Sub::Bool(b) => Bdd::constant(b),
             Sub::Literal { proposition, positive } => {
-                let v = self.bdd.variable(self.proposition_count() + proposition);
+                let var = self.proposition_var(proposition);
+                let v = self.bdd.variable(var);
                 if positive { v } else { self.bdd.not(v) }
             }
             Sub::And(l, r) => self.bdd.and(self.boolean(l), self.boolean(r)),
             Sub::Or(l, r) => self.bdd.or(self.boolean(l), self.boolean(r)),
             Sub::Next(_) | Sub::Finally(_) | Sub::Until(..) | Sub::StrongRelease(..) => {
-                let var = 2 * self.proposition_count() + self.temporal.len() as u32;
-                self.temporal.push(id);
+                let var = self.proposition_count() + self.residual_vars.len() as u32;
+                self.residual_vars.push(Var::Temporal(id));
                 self.bdd.variable(var)
             }
         };
@@ -625,8 +639,8 @@ impl<'a> Closure<'a> {
         let (low, high) = (self.bdd.low(id), self.bdd.high(id));
         let replacement = match self.classify(var) {
             Var::Proposition(p) => self.letter_literal(p, true),
-            Var::Temporal(t) if now => self.sub_now(self.temporal[t as usize]),
-            Var::Temporal(t) => self.progress_sub(self.temporal[t as usize]),
+            Var::Temporal(t) if now => self.sub_now(t),
+            Var::Temporal(t) => self.progress_sub(t),
             Var::Letter => unreachable!("residuals do not mention the letter being read"),
         };
         let (l, h) = (self.substitute(low, now), self.substitute(high, now));
@@ -659,7 +673,15 @@ impl<'a> Closure<'a> {
             bdd: std::mem::take(&mut self.bdd).into_nodes(),
             roots,
             propositions: self.propositions.to_vec(),
-            temporal: self.temporal.iter().map(|&t| self.sub_formula(t)).collect(),
+            vars: self
+                .residual_vars
+                .iter()
+                .map(|&v| match v {
+                    Var::Proposition(p) => (Formula::atom(self.propositions[p as usize].clone()), true),
+                    Var::Temporal(t) => (self.sub_formula(t), false),
+                    Var::Letter => unreachable!("a residual variable is not the letter's"),
+                })
+                .collect(),
         }
     }
 }
@@ -671,8 +693,8 @@ struct Residuals {
     bdd: Bdd,
     roots: Vec<Option<BddId>>,
     propositions: Vec<String>,
-    /// The formula of temporal variable `2P + t`.
-    temporal: Vec<Formula>,
+    /// The formula of variable `P + i`, and whether it is a proposition.
+    vars: Vec<(Formula, bool)>,
 }
 
 impl Residuals {
@@ -695,13 +717,11 @@ impl Residuals {
         };
         let (h, l) = (self.formula(high), self.formula(low));
         let p = self.propositions.len() as u32;
-        match var.checked_sub(2 * p) {
-            Some(t) => or(and(self.temporal[t as usize].clone(), h), l),
-            None => {
-                let name = var.checked_sub(p).expect("residuals do not mention the letter being read");
-                let atom = Formula::atom(self.propositions[name as usize].clone());
-                or(and(atom.clone(), h), and(Formula::negation(atom), l))
-            }
+        let (formula, proposition) = &self.vars[(var - p) as usize];
+        if *proposition {
+            or(and(formula.clone(), h), and(Formula::negation(formula.clone()), l))
+        } else {
+            or(and(formula.clone(), h), l)
         }
     }
 }
@@ -1059,6 +1079,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_propositions_variable_comes_just_before_the_first_temporal_subformula_over_it() {
+        let propositions = ["a".to_owned(), "b".to_owned()];
+        let mut closure = Closure::new(&propositions);
+        closure.intern_formula(parse_co_safe("F a & X (b U a)").unwrap().nnf());
+        let p = closure.proposition_count();
+        let names: Vec<String> = (p..p + closure.residual_vars.len() as u32)
+            .map(|var| match closure.classify(var) {
+                Var::Proposition(a) => propositions[a as usize].clone(),
+                Var::Temporal(t) => closure.sub_formula(t).to_string(),
+                Var::Letter => unreachable!("{var} is a residual variable"),
+            })
+            .collect();
+        assert_eq!(names, ["a", "F a", "b", "b U a", "X(b U a)"]);
     }
 
     #[test]
