@@ -350,10 +350,9 @@ enum Sub {
 ///
 /// BDD variables, in this order: `0..P` are the propositions *of the letter being read* (the symbolic letter);
 /// from `P` on, the residual variables, one per proposition as a residual mentions it (`!a` is its negation) and
-/// one per temporal subformula (`X`, `F`, `U`, `M`), numbered as interning meets them, so that a proposition's
-/// variable comes just before the first temporal subformula over it (with all the propositions above all the
-/// temporal subformulas instead, the residuals' diagrams carry every proposition's value down to the temporal
-/// variables that use it: the 6 063-state fuzz formula took 2.3 times as long). A residual is a BDD over the
+/// one per temporal subformula (`X`, `F`, `U`, `M`), numbered as interning meets them (bottom-up), so that a
+/// proposition's variable comes shortly before the first temporal subformula over it, not above every temporal
+/// variable (why: ARCHITECTURE.md). A residual is a BDD over the
 /// residual variables, i.e. a Boolean combination of literals and temporal subformulas to be read from the next
 /// letter on. Its progression and its "holds now" are BDDs over the letter's variables too; with those first in the
 /// order, the distinct successors of a state are the distinct sub-diagrams where the letter's variables end.
@@ -366,7 +365,7 @@ struct Closure<'a> {
     /// The Boolean structure of each subformula as a BDD.
     boolean: Vec<BddId>,
     /// What residual variable `P + i` stands for.
-    residual_vars: Vec<Var>,
+    residual_vars: Vec<ResidualVar>,
     /// The residual variable of each proposition, once a literal has asked for it.
     proposition_vars: Vec<Option<u32>>,
     bdd: Bdd,
@@ -376,11 +375,9 @@ struct Closure<'a> {
     now: IdMap<BddId, BddId>,
 }
 
-/// What a BDD variable of the [`Closure`] stands for.
+/// What a residual variable of the [`Closure`] (one from `P` on) stands for.
 #[derive(Clone, Copy)]
-enum Var {
-    /// A proposition of the letter being read.
-    Letter,
+enum ResidualVar {
     /// A proposition as a residual mentions it.
     Proposition(u32),
     /// A temporal subformula.
@@ -405,21 +402,28 @@ impl<'a> Closure<'a> {
         }
     }
 
-    fn classify(&self, var: u32) -> Var {
-        let p = self.proposition_count();
-        if var < p { Var::Letter } else { self.residual_vars[(var - p) as usize] }
+    /// What a variable stands for; `None` for the letter's own.
+    fn classify(&self, var: u32) -> Option<ResidualVar> {
+        let residual = var.checked_sub(self.proposition_count())?;
+        Some(self.residual_vars[residual as usize])
     }
 
-    /// The residual variable of a proposition, made when first asked for.
+    /// A new residual variable, after all those made so far.
+    fn new_residual_var(&mut self, meaning: ResidualVar) -> u32 {
+        self.residual_vars.push(meaning);
+        self.proposition_count() + self.residual_vars.len() as u32 - 1
+    }
+
+    /// The residual variable of a proposition, made when a literal first asks for it.
     fn proposition_var(&mut self, proposition: u32) -> u32 {
-        let p = self.proposition_count();
-        if let Some(v) = self.proposition_vars[proposition as usize] {
-            return v;
+        match self.proposition_vars[proposition as usize] {
+            Some(var) => var,
+            None => {
+                let var = self.new_residual_var(ResidualVar::Proposition(proposition));
+                self.proposition_vars[proposition as usize] = Some(var);
+                var
+            }
         }
-        let v = p + self.residual_vars.len() as u32;
-        self.residual_vars.push(Var::Proposition(proposition));
-        self.proposition_vars[proposition as usize] = Some(v);
-        v
     }
 
     fn proposition_count(&self) -> u32 {
@@ -506,8 +510,7 @@ impl<'a> Closure<'a> {
             Sub::And(l, r) => self.bdd.and(self.boolean(l), self.boolean(r)),
             Sub::Or(l, r) => self.bdd.or(self.boolean(l), self.boolean(r)),
             Sub::Next(_) | Sub::Finally(_) | Sub::Until(..) | Sub::StrongRelease(..) => {
-                let var = self.proposition_count() + self.residual_vars.len() as u32;
-                self.residual_vars.push(Var::Temporal(id));
+                let var = self.new_residual_var(ResidualVar::Temporal(id));
                 self.bdd.variable(var)
             }
         };
@@ -638,10 +641,10 @@ impl<'a> Closure<'a> {
         }
         let (low, high) = (self.bdd.low(id), self.bdd.high(id));
         let replacement = match self.classify(var) {
-            Var::Proposition(p) => self.letter_literal(p, true),
-            Var::Temporal(t) if now => self.sub_now(t),
-            Var::Temporal(t) => self.progress_sub(t),
-            Var::Letter => unreachable!("residuals do not mention the letter being read"),
+            Some(ResidualVar::Proposition(p)) => self.letter_literal(p, true),
+            Some(ResidualVar::Temporal(t)) if now => self.sub_now(t),
+            Some(ResidualVar::Temporal(t)) => self.progress_sub(t),
+            None => unreachable!("residuals do not mention the letter being read"),
         };
         let (l, h) = (self.substitute(low, now), self.substitute(high, now));
         let result = self.bdd.ite(replacement, h, l);
@@ -672,14 +675,13 @@ impl<'a> Closure<'a> {
         Residuals {
             bdd: std::mem::take(&mut self.bdd).into_nodes(),
             roots,
-            propositions: self.propositions.to_vec(),
+            letter_vars: self.proposition_count(),
             vars: self
                 .residual_vars
                 .iter()
                 .map(|&v| match v {
-                    Var::Proposition(p) => (Formula::atom(self.propositions[p as usize].clone()), true),
-                    Var::Temporal(t) => (self.sub_formula(t), false),
-                    Var::Letter => unreachable!("a residual variable is not the letter's"),
+                    ResidualVar::Proposition(p) => Formula::atom(self.propositions[p as usize].clone()),
+                    ResidualVar::Temporal(t) => self.sub_formula(t),
                 })
                 .collect(),
         }
@@ -692,14 +694,15 @@ impl<'a> Closure<'a> {
 struct Residuals {
     bdd: Bdd,
     roots: Vec<Option<BddId>>,
-    propositions: Vec<String>,
-    /// The formula of variable `P + i`, and whether it is a proposition.
-    vars: Vec<(Formula, bool)>,
+    /// `P`, the number of the letter's variables.
+    letter_vars: u32,
+    /// The formula of residual variable `P + i`: an atom, or a temporal subformula.
+    vars: Vec<Formula>,
 }
 
 impl Residuals {
     /// A residual as a formula. Residuals are monotone in the temporal variables, so `ite(v, H, L)` is written
-    /// `(v & H) | L` for them.
+    /// `(v & H) | L` for them (and `(a & H) | (!a & L)` for an atom).
     fn formula(&self, id: BddId) -> Formula {
         let Some(var) = self.bdd.var(id) else {
             return Formula::Bool(id == TRUE);
@@ -716,12 +719,11 @@ impl Residuals {
             _ => Formula::binary(BinaryOp::Or, a, b),
         };
         let (h, l) = (self.formula(high), self.formula(low));
-        let p = self.propositions.len() as u32;
-        let (formula, proposition) = &self.vars[(var - p) as usize];
-        if *proposition {
-            or(and(formula.clone(), h), and(Formula::negation(formula.clone()), l))
-        } else {
-            or(and(formula.clone(), h), l)
+        let residual = var.checked_sub(self.letter_vars).expect("residuals do not mention the letter being read");
+        let formula = self.vars[residual as usize].clone();
+        match formula {
+            Formula::Atom(_) => or(and(formula.clone(), h), and(Formula::negation(formula), l)),
+            _ => or(and(formula, h), l),
         }
     }
 }
@@ -1082,19 +1084,20 @@ mod tests {
     }
 
     #[test]
-    fn a_propositions_variable_comes_just_before_the_first_temporal_subformula_over_it() {
-        let propositions = ["a".to_owned(), "b".to_owned()];
+    fn a_propositions_variable_comes_shortly_before_the_first_temporal_subformula_over_it() {
+        let propositions = ["a".to_owned(), "b".to_owned(), "c".to_owned()];
         let mut closure = Closure::new(&propositions);
-        closure.intern_formula(parse_co_safe("F a & X (b U a)").unwrap().nnf());
+        closure.intern_formula(parse_co_safe("F a & X (b U !a) & F (c & b)").unwrap().nnf());
         let p = closure.proposition_count();
         let names: Vec<String> = (p..p + closure.residual_vars.len() as u32)
             .map(|var| match closure.classify(var) {
-                Var::Proposition(a) => propositions[a as usize].clone(),
-                Var::Temporal(t) => closure.sub_formula(t).to_string(),
-                Var::Letter => unreachable!("{var} is a residual variable"),
+                Some(ResidualVar::Proposition(a)) => propositions[a as usize].clone(),
+                Some(ResidualVar::Temporal(t)) => closure.sub_formula(t).to_string(),
+                None => unreachable!("{var} is a residual variable"),
             })
             .collect();
-        assert_eq!(names, ["a", "F a", "b", "b U a", "X(b U a)"]);
+        // `!a` is the negation of `a`'s variable, not a variable of its own.
+        assert_eq!(names, ["a", "F a", "b", "b U !a", "X(b U !a)", "c", "F(c & b)"]);
     }
 
     #[test]
