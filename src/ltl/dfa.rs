@@ -352,10 +352,10 @@ enum Sub {
 /// from `P` on, the residual variables, one per proposition as a residual mentions it (`!a` is its negation) and
 /// one per temporal subformula (`X`, `F`, `U`, `M`), numbered as interning meets them (bottom-up), so that a
 /// proposition's variable comes shortly before the first temporal subformula over it, not above every temporal
-/// variable (why: ARCHITECTURE.md). A residual is a BDD over the
-/// residual variables, i.e. a Boolean combination of literals and temporal subformulas to be read from the next
-/// letter on. Its progression and its "holds now" are BDDs over the letter's variables too; with those first in the
-/// order, the distinct successors of a state are the distinct sub-diagrams where the letter's variables end.
+/// variable (why: ARCHITECTURE.md). A residual is a BDD over the residual variables, i.e. a Boolean combination of
+/// literals and temporal subformulas to be read from the next letter on. Its progression and its "holds now" are
+/// BDDs over the letter's variables too; with those first in the order, the distinct successors of a state are the
+/// distinct sub-diagrams where the letter's variables end.
 struct Closure<'a> {
     propositions: &'a [String],
     subs: Vec<Sub>,
