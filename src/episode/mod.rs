@@ -991,7 +991,10 @@ fn replan_cause(outcome: &ActionOutcome, now: (&AbstractNode, StateId), expected
         ActionOutcome::Finished if on_plan => None,
         ActionOutcome::Finished => Some(ReplanCause::Deviation),
         ActionOutcome::GraspMissed { .. } => Some(ReplanCause::GraspMissed),
-        _ => Some(ReplanCause::ObjectLost),
+        ActionOutcome::ObjectLost { .. } => Some(ReplanCause::ObjectLost),
+        ActionOutcome::TimedOut { .. } | ActionOutcome::Interrupted | ActionOutcome::Knocked { .. } => {
+            unreachable!("{outcome:?} ends the episode before a replan is considered")
+        }
     }
 }
 
@@ -1097,7 +1100,9 @@ pub fn run<O: Observer>(
         let stop = match outcome {
             ActionOutcome::TimedOut { .. } | ActionOutcome::Interrupted | ActionOutcome::Knocked { .. } => true,
             ActionOutcome::Finished => false,
-            _ => options.replanning == Replanning::Off,
+            ActionOutcome::GraspMissed { .. } | ActionOutcome::ObjectLost { .. } => {
+                options.replanning == Replanning::Off
+            }
         };
         if stop {
             break failure_of(scene, number, &planned.action, outcome);
