@@ -211,26 +211,55 @@ struct PlanArgs {
     json: bool,
 }
 
+/// How much the translation of a formula may build before it stops with a clear error.
+#[derive(clap::Args, Clone, Copy, Debug)]
+struct TranslateBudgets {
+    /// Stop translating the formula past this many DFA states (exit 2).
+    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N")]
+    max_states: usize,
+    /// Stop translating once the DFA states found × letters (2^propositions) pass this many transition-table
+    /// entries (exit 2); 20 million take about 240 MB.
+    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N")]
+    max_table: usize,
+    /// Stop translating once the formula's residuals hold this many BDD nodes (exit 2); 4 million take about
+    /// 320 MB.
+    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N")]
+    max_bdd_nodes: usize,
+}
+
+impl Default for TranslateBudgets {
+    fn default() -> Self {
+        let TranslateOptions { max_states, max_table, max_bdd_nodes, .. } = TranslateOptions::default();
+        TranslateBudgets { max_states, max_table, max_bdd_nodes }
+    }
+}
+
+impl TranslateBudgets {
+    fn options(&self) -> TranslateOptions {
+        let TranslateBudgets { max_states, max_table, max_bdd_nodes } = *self;
+        TranslateOptions { max_states, max_table, max_bdd_nodes, ..TranslateOptions::default() }
+    }
+}
+
 /// How much work translation and search may do before they stop with a clear error.
 #[derive(clap::Args, Clone, Copy, Debug)]
 struct Budgets {
-    /// Stop translating the formula past this many DFA states (exit 2).
-    #[arg(long, default_value_t = 1_000_000, value_name = "N")]
-    max_states: usize,
+    #[command(flatten)]
+    translate: TranslateBudgets,
     /// Stop the product search past this many product nodes (exit 2); 50 million take about 3 GB.
-    #[arg(long, default_value_t = 50_000_000, value_name = "N")]
+    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N")]
     max_nodes: usize,
 }
 
 impl Default for Budgets {
     fn default() -> Self {
-        Budgets { max_states: 1_000_000, max_nodes: 50_000_000 }
+        Budgets { translate: TranslateBudgets::default(), max_nodes: PlanOptions::default().max_nodes }
     }
 }
 
 impl Budgets {
     fn translate(&self) -> TranslateOptions {
-        TranslateOptions { max_states: self.max_states, ..TranslateOptions::default() }
+        self.translate.options()
     }
 
     fn plan(&self, search: SearchArg) -> PlanOptions {
@@ -268,9 +297,8 @@ struct DfaArgs {
     /// Print one JSON object: the statistics, plus the DOT or HOA text when --format asks for it.
     #[arg(long)]
     json: bool,
-    /// Stop translating past this many DFA states (exit 2).
-    #[arg(long, default_value_t = 1_000_000, value_name = "N")]
-    max_states: usize,
+    #[command(flatten)]
+    budgets: TranslateBudgets,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -370,8 +398,7 @@ fn dfa(args: &DfaArgs) -> Result<ExitCode> {
         (None, None) => unreachable!("clap requires a task or --formula"),
     };
     let started = Instant::now();
-    let options = TranslateOptions { max_states: args.max_states, ..TranslateOptions::default() };
-    let dfa = Dfa::translate(&formula, &options).context("translating the formula")?;
+    let dfa = Dfa::translate(&formula, &args.budgets.options()).context("translating the formula")?;
     let translate_us = started.elapsed().as_secs_f64() * 1e6;
     let stats = dfa.stats();
     let rendered = match args.format {

@@ -89,12 +89,14 @@ pub struct TranslateOptions {
     /// Default: [`Minimisation::Minimal`].
     pub minimisation: Minimisation,
     /// The translation stops with [`Error::TooLarge`] once it has found more states of the progression automaton
-    /// than this, or once the states found × 2^propositions exceed this many transition-table entries. Defaults
-    /// 1 000 000 states and 20 000 000 entries (about 160 MB; `F q0 & … & F q11`, 4 096 states × 4 096 letters, fits).
+    /// than this, or once the states found × 2^propositions exceed this many transition-table entries (the
+    /// minimal DFA's table is explicit, and has at most as many states as were found). Defaults 1 000 000 states
+    /// and 20 000 000 entries (about 240 MB while the table is built; `F q0 & … & F q11`, 4 096 states × 4 096
+    /// letters, fits).
     pub max_states: usize,
     pub max_table: usize,
     /// The translation stops with [`Error::TooManyBddNodes`] once the residuals' BDDs hold more nodes than this.
-    /// Default 4 000 000 (about 300 MB with their tables). Nested `U`/`M` formulas whose automata outgrow the
+    /// Default 4 000 000 (about 320 MB with their tables). Nested `U`/`M` formulas whose automata outgrow the
     /// table budget reach it first (one grew to 30 M nodes over 47 s before the table budget stopped it), while
     /// the formulas of `examples/ltl_fuzz.rs` that translate (1 564 of 1 800 with seeds 1–3) peak at 2.9 M.
     pub max_bdd_nodes: usize,

@@ -116,19 +116,39 @@ pub enum Error {
     )]
     TooLarge { states: usize, letters: usize, max_states: usize, max_table: usize },
     #[error(
-        "the formula's residuals grow past their budget ({nodes} BDD nodes after {states} DFA states found; at most {max}, about 300 MB): the automaton of this formula is very large; write it with fewer nested U/M"
+        "the formula's residuals grow past their budget ({nodes} BDD nodes after {states} DFA states found; at most {max}, {}): the automaton of this formula is very large; raise --max-bdd-nodes, or write it with fewer nested U/M",
+        memory(*.max, BYTES_PER_BDD_NODE)
     )]
     TooManyBddNodes { nodes: usize, states: usize, max: usize },
 }
 
-/// What to try when the DFA is past its budget: the table budget, when it is reached, cannot be raised (raising
-/// `--max-states` would not help); else it is the state budget.
-fn too_large_hint(states: usize, letters: usize, max_table: usize) -> &'static str {
+/// Memory per node of the residuals' BDDs, with their tables and memos (a translation stopped at 4 M nodes peaked at
+/// 332 MB resident).
+const BYTES_PER_BDD_NODE: usize = 80;
+
+/// Memory per transition-table entry while the table is built (`F q0 & … & F q11`, 16.8 M entries, peaked at 210 MB
+/// resident).
+const BYTES_PER_TABLE_ENTRY: usize = 12;
+
+/// The memory `count` things of `size` bytes take, for a message: "about 240 MB", "under 1 MB".
+fn memory(count: usize, size: usize) -> String {
+    match count.saturating_mul(size) / 1_000_000 {
+        0 => "under 1 MB".to_owned(),
+        mb => format!("about {mb} MB"),
+    }
+}
+
+/// What to try when the DFA is past its budget: the table budget, when it is reached (raising `--max-states`
+/// would not help then), else the state budget.
+fn too_large_hint(states: usize, letters: usize, max_table: usize) -> String {
     if states.saturating_mul(letters) > max_table {
-        "write the task with fewer propositions (each one doubles the letters), or a simpler formula (nested U/M grow \
-         fastest before minimisation)"
+        format!(
+            "raise --max-table (now {}), or write the task with fewer propositions (each one doubles the \
+             letters) or a simpler formula (nested U/M grow fastest before minimisation)",
+            memory(max_table, BYTES_PER_TABLE_ENTRY)
+        )
     } else {
-        "raise --max-states, or write a simpler formula (nested U/M grow fastest)"
+        "raise --max-states, or write a simpler formula (nested U/M grow fastest)".to_owned()
     }
 }
 
@@ -190,6 +210,7 @@ mod tests {
         // The table budget (800 × 256 > 200 000), alone or with the state budget: --max-states would not help.
         for (count, letters) in [(800, 256), (1001, 256)] {
             let table = too_large(count, letters);
+            assert!(table.contains("raise --max-table (now about 2 MB)"), "{table}");
             assert!(table.contains("fewer propositions") && table.contains("simpler formula"), "{table}");
             assert!(!table.contains("raise --max-states"), "{table}");
         }
