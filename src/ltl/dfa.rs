@@ -795,15 +795,16 @@ impl Diagrams {
         }
     }
 
-    /// The diagram under `node` with every leaf `t` replaced by `leaf(t)`, built in `into` (memoised in `memo`).
-    fn relabel(
-        &self,
-        node: u32,
-        leaf: &impl Fn(usize) -> usize,
-        into: &mut Diagrams,
-        memo: &mut IdMap<u32, u32>,
-    ) -> u32 {
-        if let Some(&done) = memo.get(&node) {
+    /// A memo for [`Diagrams::relabel`]: one slot per node of these diagrams (they are numbered densely).
+    fn relabel_memo(&self) -> Vec<u32> {
+        vec![u32::MAX; self.nodes.len()]
+    }
+
+    /// The diagram under `node` with every leaf `t` replaced by `leaf(t)`, built in `into` (memoised in `memo`, made
+    /// by [`Diagrams::relabel_memo`]; `u32::MAX` is "not yet").
+    fn relabel(&self, node: u32, leaf: &impl Fn(usize) -> usize, into: &mut Diagrams, memo: &mut [u32]) -> u32 {
+        let done = memo[node as usize];
+        if done != u32::MAX {
             return done;
         }
         let result = match self.nodes[node as usize] {
@@ -813,7 +814,7 @@ impl Diagrams {
                 into.make(Node::Branch { var, low, high })
             }
         };
-        memo.insert(node, result);
+        memo[node as usize] = result;
         result
     }
 }
@@ -927,7 +928,7 @@ fn minimise(raw: &SymbolicDfa) -> SymbolicDfa {
     let mut class_count = class.iter().copied().max().map_or(0, |m| m + 1);
     loop {
         let mut arena = Diagrams::default();
-        let mut memo = IdMap::default();
+        let mut memo = raw.diagrams.relabel_memo();
         let mut signatures: IdMap<(usize, u32), usize> = IdMap::default();
         let mut refined = Vec::with_capacity(count);
         for s in 0..count {
@@ -956,7 +957,7 @@ fn minimise(raw: &SymbolicDfa) -> SymbolicDfa {
         renumber[old] = new;
     }
     let mut diagrams = Diagrams::default();
-    let mut memo = IdMap::default();
+    let mut memo = raw.diagrams.relabel_memo();
     let leaf = |t: usize| renumber[class[t]];
     let successors = order
         .iter()
