@@ -1,6 +1,6 @@
 //! The commands of the binary. Only this layer prints, measures wall-clock time and uses `anyhow`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -316,9 +316,13 @@ struct FormulaArgError {
     source: ltl::Error,
 }
 
-/// SIGINT and SIGTERM as flags: the first stops a run at its next control tick (its recording closed whole, exit
-/// 130 or 143); a second one of the same ends the process at once.
+/// SIGINT and SIGTERM. Until [`Signals::arm`], either ends the process at once with 130 or 143 (translation and
+/// search do not poll, and nothing has been written yet). Once armed, they are flags: the first stops a run at its
+/// next control tick (its recording closed whole, exit 130 or 143); a second one of the same ends the process at
+/// once.
 pub struct Signals {
+    /// True until the run polls `stop`.
+    idle: std::sync::Arc<std::sync::atomic::AtomicBool>,
     /// Set by either signal.
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
     /// Set by SIGTERM (to tell the exit codes apart).
@@ -328,16 +332,25 @@ pub struct Signals {
 impl Signals {
     pub fn install() -> Signals {
         use signal_hook::consts::{SIGINT, SIGTERM};
-        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-        let term = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        use std::sync::{Arc, atomic::AtomicBool};
+        let idle = Arc::new(AtomicBool::new(true));
+        let stop = Arc::new(AtomicBool::new(false));
+        let term = Arc::new(AtomicBool::new(false));
         // Registration fails only for signals that may not be handled; these two may. If it failed, the default
-        // actions would simply stay.
+        // actions would simply stay. A signal's actions run in the order they were registered.
         for (signal, code) in [(SIGINT, 130), (SIGTERM, 143)] {
-            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, std::sync::Arc::clone(&stop));
-            let _ = signal_hook::flag::register(signal, std::sync::Arc::clone(&stop));
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&idle));
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&stop));
+            let _ = signal_hook::flag::register(signal, Arc::clone(&stop));
         }
-        let _ = signal_hook::flag::register(SIGTERM, std::sync::Arc::clone(&term));
-        Signals { stop, term }
+        let _ = signal_hook::flag::register(SIGTERM, Arc::clone(&term));
+        Signals { idle, stop, term }
+    }
+
+    /// From now on a signal stops the run at its next control tick instead of ending the process: call it just
+    /// before the run creates its outputs.
+    fn arm(&self) {
+        self.idle.store(false, std::sync::atomic::Ordering::Relaxed);
     }
 
     fn stopped(&self) -> bool {
@@ -750,6 +763,14 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
         anyhow::bail!("--tolerance {}: expected a distance in metres ≥ 0", args.tolerance);
     }
+    let outputs = [("--out", out.as_deref()), ("--write-golden", args.write_golden.as_deref())];
+    let inputs = [
+        ("the task file", Some(task.path.as_path())),
+        ("the scene file", Some(scene.path.as_path())),
+        ("the robot's URDF", Some(scene.robot.urdf.as_path())),
+        ("the --expect golden", args.expect.as_deref()),
+    ];
+    refuse_overwriting_inputs(&outputs, &inputs)?;
     let (model, arm) = if builtin_scene {
         episode::robot_for(&scene, ltl_twin::robot::RobotModel::from_urdf_str(BUILTIN_URDF, &scene.robot.urdf)?)?
     } else {
@@ -768,6 +789,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     options.stop = Some(std::sync::Arc::clone(&signals.stop));
 
     let info = run_info(&task, &scene, &dfa, None);
+    signals.arm();
     let recorder = match &out {
         Some(out) => {
             let mut recorder =
@@ -971,8 +993,8 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     let episodes = args.episodes.expect("clap requires --episodes");
     let (task, scene, bindings) = load_problem(&task_path, args.scene.as_deref())?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?.unwrap_or(Shard::ALL);
-    if args.threads == Some(0) {
-        anyhow::bail!("--threads 0: expected at least one worker thread");
+    if let Some(threads) = args.threads.filter(|t| !(1..=batch::MAX_THREADS).contains(t)) {
+        anyhow::bail!("--threads {threads}: expected 1 to {} worker threads", batch::MAX_THREADS);
     }
     let mut randomize = scene.randomize.clone();
     if let Some(v) = args.start_offset {
@@ -1012,6 +1034,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     base.knock_limit = knock_limit(args.knock_limit)?;
     base.clock = Some(Instant::now);
     base.stop = Some(std::sync::Arc::clone(&signals.stop));
+    signals.arm();
     let config = BatchConfig {
         task: task.name.clone(),
         scene: scene.name.clone(),
@@ -1155,6 +1178,21 @@ fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool
         );
     }
     println!("output:    {}/episodes.jsonl, {}/summary.json", out.display(), out.display());
+    Ok(())
+}
+
+/// Refuses an output path that names one of the run's input files (which it would replace). Paths that do not
+/// exist yet name no input; the built-in files are not on disk.
+fn refuse_overwriting_inputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&str, Option<&Path>)]) -> Result<()> {
+    let inputs: Vec<(&str, &Path, PathBuf)> =
+        inputs.iter().filter_map(|&(what, path)| Some((what, path?, std::fs::canonicalize(path?).ok()?))).collect();
+    for &(flag, output) in outputs {
+        let Some(target) = output.and_then(|p| std::fs::canonicalize(p).ok()) else { continue };
+        if let Some((what, input, _)) = inputs.iter().find(|(_, _, canonical)| *canonical == target) {
+            let output = output.map_or_else(String::new, |p| p.display().to_string());
+            anyhow::bail!("{flag} {output}: that is {what} ({}); give another path", input.display());
+        }
+    }
     Ok(())
 }
 

@@ -1,5 +1,5 @@
 //! Files written whole or not at all: the text goes to `<name>.partial` beside the target, which is then renamed
-//! into place, so a file at the target's name is never half-written.
+//! into place, so a file at the target's name is never half-written. And input files read with a size bound.
 
 use std::path::{Path, PathBuf};
 
@@ -16,4 +16,20 @@ pub(crate) fn write_whole(path: &Path, text: &str) -> std::io::Result<()> {
     std::fs::write(&partial, text).and_then(|()| std::fs::rename(&partial, path)).inspect_err(|_| {
         let _ = std::fs::remove_file(&partial);
     })
+}
+
+/// The largest input file (scene, task, URDF, golden) read: far above any real one, far below the memory.
+pub(crate) const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// Reads a text input file of at most [`MAX_INPUT_BYTES`] (so that `/dev/zero` or a huge file named by mistake is
+/// refused, not read until the memory runs out).
+pub(crate) fn read_input(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    std::fs::File::open(path)?.take(MAX_INPUT_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_INPUT_BYTES {
+        let message = format!("larger than {} MiB, the most an input file may be", MAX_INPUT_BYTES >> 20);
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, message));
+    }
+    Ok(text)
 }

@@ -107,6 +107,9 @@ pub struct BatchConfig {
 /// The most episodes one batch may have.
 pub const MAX_EPISODES: usize = 10_000_000;
 
+/// The most worker threads one batch may start (more than any machine's cores; each holds a physics world).
+pub const MAX_THREADS: usize = 1024;
+
 impl BatchConfig {
     /// The episodes of this config's shard, in order.
     pub fn shard_episodes(&self) -> impl Iterator<Item = usize> + use<> {

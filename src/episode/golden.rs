@@ -64,7 +64,7 @@ impl Golden {
     }
 
     pub fn load(path: &Path) -> Result<Golden, Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
+        let text = crate::files::read_input(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
         serde_json::from_str(&text).map_err(|e| Error::Parse { path: path.to_owned(), message: e.to_string() })
     }
 

@@ -97,10 +97,26 @@ impl Default for RecorderOptions {
     }
 }
 
+/// `<out>.partial` while a recording is written: removed when dropped, unless [`Recorder::finish`] renamed it into
+/// place, so that no error path (nor a run that ends before `finish`) leaves a partial file behind.
+struct PartialFile {
+    path: PathBuf,
+    renamed: bool,
+}
+
+impl Drop for PartialFile {
+    fn drop(&mut self) {
+        if !self.renamed {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
 /// Writes one episode to an `.rrd` file.
 pub struct Recorder {
+    /// Declared before `partial`, so that the stream is closed before the file is removed.
     stream: RecordingStream,
-    partial: PathBuf,
+    partial: PartialFile,
     out: PathBuf,
     options: RecorderOptions,
     links: Vec<(crate::robot::LinkId, String)>,
@@ -228,12 +244,12 @@ impl Recorder {
         options: RecorderOptions,
     ) -> Result<Recorder, Error> {
         check_writable(out)?;
-        let partial = partial_path(out);
+        let partial = PartialFile { path: partial_path(out), renamed: false };
         let rerun_error = |e: &dyn std::fmt::Display| Error::Rerun { path: out.to_owned(), message: e.to_string() };
         let application_id = re_sdk::ApplicationId::new_or_unknown(run.application_id());
         let stream = RecordingStreamBuilder::new(application_id)
             .recording_name(run.recording_name())
-            .save(&partial)
+            .save(&partial.path)
             .map_err(|e| rerun_error(&e))?;
         let mut recorder = Recorder {
             stream,
@@ -461,21 +477,22 @@ impl Recorder {
     }
 
     /// Records the outcome, flushes the recording and moves it to its final name.
-    pub fn finish(self) -> Result<PathBuf, Error> {
+    /// Closes the recording and renames it into place. On any error the partial file is removed (dropped with
+    /// the recorder): nothing half-written is left pretending to be a recording.
+    pub fn finish(mut self) -> Result<PathBuf, Error> {
         let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
         if let Some(e) = self.error.clone() {
-            // Nothing half-written is left pretending to be a recording.
-            drop(self.stream);
-            let _ = std::fs::remove_file(&self.partial);
             return Err(rerun_error(e));
         }
         let outcome = self.outcome.clone().unwrap_or_else(|| "success".into());
         self.log_properties(&outcome).map_err(|e| rerun_error(e.to_string()))?;
         self.stream.flush_blocking().map_err(|e| rerun_error(e.to_string()))?;
-        drop(self.stream);
-        std::fs::rename(&self.partial, &self.out)
+        // The file is closed before it is renamed.
+        drop(std::mem::replace(&mut self.stream, RecordingStream::disabled()));
+        std::fs::rename(&self.partial.path, &self.out)
             .map_err(|source| Error::Unwritable { path: self.out.clone(), source })?;
-        Ok(self.out)
+        self.partial.renamed = true;
+        Ok(std::mem::take(&mut self.out))
     }
 }
 

@@ -27,8 +27,6 @@ pub enum Error {
     Urdf { path: PathBuf, message: String },
     #[error("{}: {message}", path.display())]
     Invalid { path: PathBuf, message: String },
-    #[error("the robot has no link `{name}` (needed as {role})")]
-    UnknownFrame { name: String, role: &'static str },
     #[error(transparent)]
     Arm(ArmError),
 }
@@ -165,10 +163,12 @@ impl Arm {
     /// positions outside a joint's limits, a closing speed above a finger joint's velocity limit, and a gripper
     /// without a finger on each side of the closing axis.
     pub fn new(model: &RobotModel, tool: &str, gripper: &GripperNames) -> Result<Arm, Error> {
-        let find = |name: &str, role| model.link_id(name).ok_or(Error::UnknownFrame { name: name.into(), role });
-        let tool_link = find(tool, "the tool frame")?;
-        let joints = model.chain(tool_link);
         let bad = |key, message: String| Error::Arm(ArmError { key, message });
+        let find = |name: &str, key, lead: String| {
+            model.link_id(name).ok_or_else(|| bad(key, format!("{lead}the model has no link `{name}`")))
+        };
+        let tool_link = find(tool, "robot.tool_frame", String::new())?;
+        let joints = model.chain(tool_link);
         if joints.is_empty() {
             return Err(bad("robot.tool_frame", format!("`{tool}` has no moving joint above it")));
         }
@@ -176,7 +176,7 @@ impl Arm {
         let mut fingers = Vec::new();
         let mut claimed: Vec<JointId> = Vec::new();
         for (i, names) in gripper.fingers.iter().enumerate() {
-            let tip = find(names.tip, "a fingertip frame")?;
+            let tip = find(names.tip, key, format!("finger {}: its tip: ", i + 1))?;
             let mut finger_joints = Vec::new();
             for name in names.joints {
                 let j = model

@@ -125,7 +125,7 @@ impl RobotModel {
     }
 
     pub fn from_urdf(path: &Path) -> Result<RobotModel, Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
+        let text = crate::files::read_input(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
         RobotModel::from_urdf_str(&text, path)
     }
 
@@ -165,7 +165,10 @@ impl RobotModel {
                 .chain(l.collision.iter().map(|c| (&c.origin, &c.geometry)));
             for (origin, geometry) in shapes {
                 if !finite_pose(origin) || !sizes(geometry).iter().all(|v| v.is_finite() && *v >= 0.0) {
-                    return Err(invalid(format!("link `{}`: every shape's origin and size must be finite", l.name)));
+                    return Err(invalid(format!(
+                        "link `{}`: every shape's origin must be finite and its sizes finite and at least 0",
+                        l.name
+                    )));
                 }
             }
         }
@@ -236,7 +239,14 @@ impl RobotModel {
                 coordinates += 1;
                 coordinates - 1
             });
-            let velocity = if j.limit.velocity > 0.0 { j.limit.velocity } else { f64::INFINITY };
+            let positive = |v: f64| v.is_finite() && v > 0.0;
+            if kind != JointKind::Fixed && !(positive(j.limit.velocity) && positive(j.limit.effort)) {
+                return Err(invalid(format!(
+                    "joint `{}`: a moving joint needs velocity and effort limits that are finite and above 0 (found \
+                     velocity {}, effort {})",
+                    j.name, j.limit.velocity, j.limit.effort
+                )));
+            }
             joints.push(Joint {
                 name: j.name.clone(),
                 kind,
@@ -244,7 +254,7 @@ impl RobotModel {
                 child: link_id(&j.child.link)?,
                 parent_from_joint: pose(&j.origin),
                 axis,
-                max_velocity: velocity,
+                max_velocity: j.limit.velocity,
                 max_effort: j.limit.effort,
                 coordinate,
             });

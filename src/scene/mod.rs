@@ -121,7 +121,7 @@ pub struct Colour(pub [u8; 3]);
 
 impl Colour {
     fn parse(text: &str) -> Option<Colour> {
-        let hex = text.strip_prefix('#').filter(|h| h.len() == 6 && h.is_ascii())?;
+        let hex = text.strip_prefix('#').filter(|h| h.len() == 6 && h.bytes().all(|b| b.is_ascii_hexdigit()))?;
         let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
         Some(Colour([byte(0)?, byte(2)?, byte(4)?]))
     }
@@ -239,7 +239,7 @@ impl TaskBindings {
 
 impl Scene {
     pub fn load(path: &Path) -> Result<Scene, Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
+        let text = crate::files::read_input(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
         Scene::parse(&text, path)
     }
 
@@ -329,6 +329,24 @@ impl Scene {
             return Err(v.bad("robot.reach", "must exceed robot.min_reach, which must not be negative"));
         }
         let base = [file.robot.base[0], file.robot.base[1], file.table.top_height];
+        let t = &file.table;
+        let on_table = |axis: usize| (base[axis] - t.centre[axis]).abs() <= t.size[axis] / 2.0;
+        if !(on_table(0) && on_table(1)) {
+            return Err(v.bad(
+                "robot.base",
+                "the base must stand on the table top (its footprint `table.size` about `table.centre`)",
+            ));
+        }
+        let transit = file.planner.transit;
+        let from_base = ((transit[0] - base[0]).powi(2) + (transit[1] - base[1]).powi(2)).sqrt();
+        if !(file.robot.min_reach..=file.robot.reach).contains(&from_base) {
+            let message = format!(
+                "[x, y] lies {from_base:.3} m from the robot base, outside the arm's working band {:.3}..{:.3} m (the \
+                 hand passes through it between two locations)",
+                file.robot.min_reach, file.robot.reach
+            );
+            return Err(v.bad("planner.transit", &message));
+        }
 
         let mut labels: Vec<String> = Vec::new();
         let mut regions = Vec::with_capacity(file.regions.len());
@@ -604,24 +622,34 @@ struct Validator<'a> {
     path: &'a Path,
 }
 
+/// The largest magnitude a scene's number may have: far beyond any length (m), mass (kg), speed or gain of a
+/// tabletop scene, far below where arithmetic on it overflows.
+const MAX_MAGNITUDE: f64 = 1e6;
+
+/// The smallest a positive number of a scene may be (a subnormal size or step is no physical value).
+const MIN_POSITIVE: f64 = 1e-6;
+
 impl Validator<'_> {
     fn bad(&self, key: &str, message: &str) -> Error {
         Error::BadValue { path: self.path.into(), key: key.into(), message: message.into() }
     }
 
+    /// Every value finite and at most [`MAX_MAGNITUDE`] either way (a NaN silently turns comparisons off; 1e308
+    /// overflows the first computation with it).
     fn finite(&self, key: &str, values: &[f64]) -> Result<(), Error> {
-        if values.iter().all(|v| v.is_finite()) {
+        if values.iter().all(|v| v.abs() <= MAX_MAGNITUDE) {
             Ok(())
         } else {
-            Err(self.bad(key, "every value must be a finite number (no NaN or infinity)"))
+            Err(self.bad(key, "every value must be a finite number from -1e6 to 1e6 (no NaN or infinity)"))
         }
     }
 
+    /// Every value from [`MIN_POSITIVE`] to [`MAX_MAGNITUDE`].
     fn positive(&self, key: &str, values: &[f64]) -> Result<(), Error> {
-        if values.iter().all(|v| *v > 0.0 && v.is_finite()) {
+        if values.iter().all(|v| (MIN_POSITIVE..=MAX_MAGNITUDE).contains(v)) {
             Ok(())
         } else {
-            Err(self.bad(key, "every value must be a positive, finite number"))
+            Err(self.bad(key, "every value must be a positive number from 1e-6 to 1e6"))
         }
     }
 

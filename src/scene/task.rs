@@ -67,7 +67,7 @@ impl TaskSpec {
     }
 
     pub fn load(path: &Path) -> Result<TaskSpec, Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
+        let text = crate::files::read_input(path).map_err(|source| Error::Io { path: path.to_owned(), source })?;
         TaskSpec::parse(&text, path)
     }
 
