@@ -451,15 +451,16 @@ fn load_problem(
     scene_path: Option<&std::path::Path>,
 ) -> Result<(TaskSpec, Scene, TaskBindings)> {
     let task = TaskSpec::load(task_path)?;
-    let scene_path = match (scene_path, &task.scene) {
-        (Some(path), _) => path.to_owned(),
-        (None, Some(path)) => path.clone(),
+    let scene = match (scene_path, &task.scene) {
+        (Some(path), _) => Scene::load(path)?,
+        (None, Some(path)) => {
+            Scene::load(path).with_context(|| format!("{}: `scene`: the scene the task names", task_path.display()))?
+        }
         (None, None) => anyhow::bail!(
             "{}: the task names no scene; give one with --scene or set `scene = \"…\"` in the task file",
             task_path.display()
         ),
     };
-    let scene = Scene::load(&scene_path)?;
     let bindings = scene.bind(&task)?;
     Ok((task, scene, bindings))
 }
@@ -537,7 +538,16 @@ fn plan(args: &PlanArgs) -> Result<ExitCode> {
     let plan = plan_task(&task, &scene, &bindings, &dfa, &options)?;
     let search_us = searched.elapsed().as_secs_f64() * 1e6;
     task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
-    let abstraction_nodes = args.full_abstraction.then(|| task::Abstraction::new(&scene).reachable_node_count());
+    let abstraction_nodes = match args.full_abstraction {
+        false => None,
+        true => Some(task::Abstraction::new(&scene).reachable_node_count(options.max_nodes).ok_or_else(|| {
+            anyhow::anyhow!(
+                "--full-abstraction: the reachable abstraction has more than {} nodes, the --max-nodes budget; raise \
+                 --max-nodes, or count it on a scene with fewer objects or regions",
+                options.max_nodes
+            )
+        })?),
+    };
     let dfa_stats = dfa.stats();
     let accepted = plan.nodes.last().is_some_and(|n| dfa.is_accepting(n.dfa_state));
     if args.json {
@@ -690,7 +700,7 @@ fn parse_disturbances(args: &RunArgs, scene: &Scene, plan: &Plan) -> Result<Vec<
     const NUDGE: &str = "OBJECT@ACTION:DX,DY,DZ, e.g. salad@5:0.03,0,0";
     for text in &args.nudge {
         let bad = || anyhow::anyhow!("--nudge `{text}`: expected {NUDGE}");
-        let (object, rest) = text.split_once('@').ok_or_else(bad)?;
+        let (object, rest) = text.rsplit_once('@').ok_or_else(bad)?;
         let (action, delta) = rest.split_once(':').ok_or_else(bad)?;
         let object = parse_object("--nudge", text, scene, object)?;
         let action = parse_action("--nudge", text, action, NUDGE)?;
@@ -706,7 +716,7 @@ fn parse_disturbances(args: &RunArgs, scene: &Scene, plan: &Plan) -> Result<Vec<
     const MOVE: &str = "OBJECT@ACTION:REGION, e.g. salad@4:cool";
     for text in &args.moves {
         let bad = || anyhow::anyhow!("--move `{text}`: expected {MOVE}");
-        let (object, rest) = text.split_once('@').ok_or_else(bad)?;
+        let (object, rest) = text.rsplit_once('@').ok_or_else(bad)?;
         let (action, region) = rest.split_once(':').ok_or_else(bad)?;
         let object = parse_object("--move", text, scene, object)?;
         let action = parse_action("--move", text, action, MOVE)?;
@@ -755,7 +765,14 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     if let Some(out) = &out {
         ltl_twin::record::check_writable(out)?;
     }
-    let golden = args.expect.as_deref().map(episode::Golden::load).transpose()?;
+    let golden = match args.expect.as_deref() {
+        Some(path) => {
+            let golden = episode::Golden::load(path)?;
+            golden.check_scene(path, &scene)?;
+            Some(golden)
+        }
+        None => None,
+    };
     if let Some(path) = &args.write_golden {
         // Refused now rather than after the run, and never a directory or a special file.
         ltl_twin::record::check_writable(path).with_context(|| "--write-golden".to_string())?;
@@ -1015,6 +1032,13 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     randomize.check().map_err(|(key, why)| anyhow::anyhow!("--{}: {why}", key.replace('_', "-")))?;
     if episodes == 0 || episodes > batch::MAX_EPISODES {
         anyhow::bail!("--episodes {episodes}: expected 1 to {}", batch::MAX_EPISODES);
+    }
+    if args.seed.checked_add(episodes as u64 - 1).is_none() {
+        anyhow::bail!(
+            "--seed {}: episode i has seed S + i, and the last of {episodes} episodes would pass 2^64 - 1; give a smaller \
+             --seed",
+            args.seed
+        );
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", file_name(&task.name))));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output directory", out.display()))?;

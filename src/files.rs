@@ -22,7 +22,8 @@ pub(crate) fn write_whole(path: &Path, text: &str) -> std::io::Result<()> {
 pub(crate) const MAX_INPUT_BYTES: u64 = 64 << 20;
 
 /// Reads a text input file of at most [`MAX_INPUT_BYTES`] (so that `/dev/zero` or a huge file named by mistake is
-/// refused, not read until the memory runs out).
+/// refused, not read until the memory runs out), without a leading byte-order mark (which would shift every column
+/// of the first line in messages).
 pub(crate) fn read_input(path: &Path) -> std::io::Result<String> {
     use std::io::Read;
     let mut text = String::new();
@@ -31,5 +32,8 @@ pub(crate) fn read_input(path: &Path) -> std::io::Result<String> {
         let message = format!("larger than {} MiB, the most an input file may be", MAX_INPUT_BYTES >> 20);
         return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, message));
     }
-    Ok(text)
+    match text.strip_prefix('\u{feff}') {
+        Some(rest) => Ok(rest.to_owned()),
+        None => Ok(text),
+    }
 }

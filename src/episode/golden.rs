@@ -21,6 +21,8 @@ pub enum Error {
     Parse { path: PathBuf, message: String },
     #[error("{}: cannot write the golden file", path.display())]
     Write { path: PathBuf, source: std::io::Error },
+    #[error("{}: `final_objects.{object}`: {message}", path.display())]
+    NotOfScene { path: PathBuf, object: String, message: String },
 }
 
 /// One object's golden placement.
@@ -66,6 +68,24 @@ impl Golden {
     pub fn load(path: &Path) -> Result<Golden, Error> {
         let text = crate::files::read_input(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
         serde_json::from_str(&text).map_err(|e| Error::Parse { path: path.to_owned(), message: e.to_string() })
+    }
+
+    /// Checks, before a run, that the golden (read from `path`) is one of `scene`: every object and region it
+    /// names is the scene's, every position finite. A golden of another scene is bad input, not a failed run.
+    pub fn check_scene(&self, path: &Path, scene: &crate::scene::Scene) -> Result<(), Error> {
+        for (name, object) in &self.final_objects {
+            let bad = |message: String| Error::NotOfScene { path: path.to_owned(), object: name.clone(), message };
+            if scene.find_object(name).is_none() {
+                return Err(bad(format!("the scene `{}` has no object `{name}`", scene.name)));
+            }
+            if let Some(region) = object.region.as_deref().filter(|r| scene.find_region(r).is_none()) {
+                return Err(bad(format!("the scene `{}` has no region `{region}`", scene.name)));
+            }
+            if !object.position.iter().all(|v| v.is_finite()) {
+                return Err(bad("the position must be finite".to_owned()));
+            }
+        }
+        Ok(())
     }
 
     /// Writes the golden as pretty JSON, whole or not at all (a temporary file renamed into place).

@@ -352,6 +352,9 @@ impl Scene {
         let mut regions = Vec::with_capacity(file.regions.len());
         for r in &file.regions {
             let key = format!("region.{}", r.name);
+            if r.label.trim().is_empty() {
+                return Err(v.bad(&format!("{key}.label"), "must not be empty"));
+            }
             v.positive(&format!("{key}.size"), &r.size)?;
             let label = match labels.iter().position(|l| *l == r.label) {
                 Some(i) => i,
@@ -656,6 +659,9 @@ impl Validator<'_> {
     fn unique<'n>(&self, what: &'static str, names: impl Iterator<Item = &'n String>) -> Result<(), Error> {
         let mut seen = std::collections::HashSet::new();
         for name in names {
+            if name.trim().is_empty() {
+                return Err(self.bad(what, &format!("every {what} needs a name (found an empty one)")));
+            }
             if !seen.insert(name) {
                 return Err(Error::DuplicateName {
                     path: self.path.into(),

@@ -316,8 +316,9 @@ impl<'a> Abstraction<'a> {
         node
     }
 
-    /// Size of the whole reachable abstraction (a breadth-first search from the start node).
-    pub fn reachable_node_count(&self) -> usize {
+    /// Size of the whole reachable abstraction (a search from the start node); `None` once it passes `max`
+    /// nodes (each held as 16 bytes and more, like the product search's).
+    pub fn reachable_node_count(&self, max: usize) -> Option<usize> {
         let start = self.start();
         let mut seen = std::collections::HashSet::from([self.encode(&start)]);
         let mut queue = vec![start];
@@ -327,11 +328,14 @@ impl<'a> Abstraction<'a> {
             self.successors(&node, &mut successors);
             for (next, _) in &successors {
                 if seen.insert(self.encode(next)) {
+                    if seen.len() > max {
+                        return None;
+                    }
                     queue.push(*next);
                 }
             }
         }
-        seen.len()
+        Some(seen.len())
     }
 }
 

@@ -29,9 +29,10 @@ pub enum Error {
     #[error("cannot plan from this start: {reason}")]
     InvalidStart { reason: String },
     #[error(
-        "the search explored {explored} product nodes, its budget (--max-nodes {max}), without finding a plan: try --search astar, a scene with fewer objects or regions, or a larger --max-nodes"
+        "the search explored {explored} product nodes, its budget (--max-nodes {max}), without finding a plan: try {}a scene with fewer objects or regions, or a larger --max-nodes",
+        if *.search == Search::Dijkstra { "--search astar, " } else { "" }
     )]
-    Budget { explored: usize, max: usize },
+    Budget { explored: usize, max: usize, search: Search },
     #[error("the task's DFA has {states} states; the product search packs at most {max}")]
     DfaTooLarge { states: usize, max: usize },
 }

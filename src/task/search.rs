@@ -260,7 +260,7 @@ fn search(
             let next_key = product_key(abstraction.encode(next), z_next);
             let next_cost = cost + edge_cost;
             if records.len() >= options.max_nodes {
-                return Err(Error::Budget { explored: records.len(), max: options.max_nodes });
+                return Err(Error::Budget { explored: records.len(), max: options.max_nodes, search: options.search });
             }
             let id = *index.entry(next_key).or_insert_with(|| {
                 records.push(Record { key: next_key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });

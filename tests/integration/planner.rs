@@ -78,7 +78,8 @@ fn actions_read_as_the_paper_describes_them() {
 #[test]
 fn the_paper_abstraction_has_the_40_656_nodes_the_readme_states() {
     let (_, scene, ..) = paper("specs/task1.toml");
-    assert_eq!(Abstraction::new(&scene).reachable_node_count(), 40_656);
+    assert_eq!(Abstraction::new(&scene).reachable_node_count(usize::MAX), Some(40_656));
+    assert_eq!(Abstraction::new(&scene).reachable_node_count(40_655), None, "one node past the budget");
 }
 
 #[test]
