@@ -927,7 +927,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
             "recording: {} ({:.1} KiB); view it with `rerun {}`",
             r.display(),
             recording_bytes.unwrap_or(0) as f64 / 1024.0,
-            r.display()
+            shell_quoted(r)
         );
     }
     match &report.failure {
@@ -1251,13 +1251,24 @@ fn run_info(task: &TaskSpec, scene: &Scene, dfa: &Dfa, seed: Option<u64>) -> ltl
 }
 
 /// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it), or says how to get one.
+/// `path` as a POSIX shell word, for a command the user may paste: as it is when every character is safe, else in
+/// single quotes (a quote inside written `'\''`).
+fn shell_quoted(path: &Path) -> String {
+    let text = path.display().to_string();
+    let safe = |c: char| c.is_ascii_alphanumeric() || "_./-+,:@%".contains(c);
+    if !text.is_empty() && text.chars().all(safe) {
+        return text;
+    }
+    format!("'{}'", text.replace('\'', r"'\''"))
+}
+
 fn open_viewer(recording: &std::path::Path) {
     let found =
         std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join("rerun").is_file()));
     if !found {
         eprintln!(
             "--view: no `rerun` viewer on PATH; install it with `pip install rerun-sdk==0.36.3`, then `rerun {}`",
-            recording.display()
+            shell_quoted(recording)
         );
         return;
     }
@@ -1279,4 +1290,17 @@ fn file_name(name: &str) -> String {
         name.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect();
     let safe = safe.trim_start_matches('.');
     if safe.is_empty() { "task".to_string() } else { safe.to_string() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_path_in_a_command_to_paste_is_quoted_only_when_the_shell_would_split_or_expand_it() {
+        assert_eq!(shell_quoted(Path::new("recordings/task2.rrd")), "recordings/task2.rrd");
+        assert_eq!(shell_quoted(Path::new("sp ace/o u t.rrd")), "'sp ace/o u t.rrd'");
+        assert_eq!(shell_quoted(Path::new("it's $HOME.rrd")), r"'it'\''s $HOME.rrd'");
+        assert_eq!(shell_quoted(Path::new("")), "''");
+    }
 }

@@ -107,7 +107,7 @@ impl<'a> Lexer<'a> {
             self.word(trimmed)
         } else {
             let end = start + c.len_utf8();
-            return Err(self.error(ParseErrorKind::UnexpectedCharacter { found: c.to_string() }, start, end));
+            return Err(self.error(ParseErrorKind::UnexpectedCharacter { found: printable(c) }, start, end));
         };
         Ok((tok, Span { start, end: self.pos }))
     }
@@ -311,6 +311,11 @@ pub(crate) fn parse_spanned(input: &str) -> Result<(Formula, SpanTree), ParseErr
 /// Parses a formula in Spot's syntax.
 pub fn parse(input: &str) -> Result<Formula, ParseError> {
     parse_spanned(input).map(|(f, _)| f)
+}
+
+/// A character as an error message shows it: control characters (a NUL, a tab) escaped, so that they are seen.
+fn printable(c: char) -> String {
+    if c.is_control() { c.escape_debug().to_string() } else { c.to_string() }
 }
 
 #[cfg(test)]
