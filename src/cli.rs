@@ -1040,24 +1040,26 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
             args.seed
         );
     }
+    let knock = knock_limit(args.knock_limit)?;
+    let (model, arm) = episode::load_robot(&scene)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", file_name(&task.name))));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output directory", out.display()))?;
     ltl_twin::record::check_writable(&out.join("failed").join("probe.rrd"))?;
-    // Recordings of an earlier batch in the same folder would pass for this one's.
+
+    let dfa = translate_task(&task, &args.budgets)?;
+    let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
+    let mut base = EpisodeOptions::for_scene(&scene);
+    base.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
+    base.knock_limit = knock;
+    base.clock = Some(Instant::now);
+    base.stop = Some(std::sync::Arc::clone(&signals.stop));
+    // Recordings of an earlier batch in the same folder would pass for this one's. Removed only now that this
+    // batch runs: a batch refused for its input or its plan leaves the folder as it was.
     for entry in std::fs::read_dir(out.join("failed"))?.flatten() {
         if entry.path().extension().is_some_and(|x| x == "rrd") {
             std::fs::remove_file(entry.path())?;
         }
     }
-
-    let (model, arm) = episode::load_robot(&scene)?;
-    let dfa = translate_task(&task, &args.budgets)?;
-    let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
-    let mut base = EpisodeOptions::for_scene(&scene);
-    base.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
-    base.knock_limit = knock_limit(args.knock_limit)?;
-    base.clock = Some(Instant::now);
-    base.stop = Some(std::sync::Arc::clone(&signals.stop));
     signals.arm();
     let config = BatchConfig {
         task: task.name.clone(),

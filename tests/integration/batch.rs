@@ -275,3 +275,15 @@ fn expect_passes_on_its_own_golden_and_fails_with_exit_3_on_one_moved_two_centim
     assert!(!table.lines().any(|l| l.trim_start().starts_with("salad") && l.contains("differs")), "{table}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_batch_refused_for_its_plan_leaves_an_earlier_batchs_recordings_in_its_folder() {
+    let out = temp("refused-batch");
+    std::fs::create_dir_all(out.join("failed")).unwrap();
+    std::fs::write(out.join("failed/episode-3.rrd"), "an earlier batch's recording").unwrap();
+    let args = ["batch", "specs/task2.toml", "--episodes", "2", "--max-nodes", "10", "--out", out.to_str().unwrap()];
+    let refused = ltl_twin(&args);
+    assert_eq!(refused.status.code(), Some(2), "{}", String::from_utf8_lossy(&refused.stderr));
+    assert!(out.join("failed/episode-3.rrd").exists(), "the earlier recording was removed");
+    std::fs::remove_dir_all(&out).ok();
+}
