@@ -788,6 +788,9 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
         ("the --expect golden", args.expect.as_deref()),
     ];
     refuse_overwriting_inputs(&outputs, &inputs)?;
+    if out.is_some() && out.as_deref() == args.write_golden.as_deref() {
+        anyhow::bail!("--write-golden: the same path as --out (the golden would replace the recording)");
+    }
     let (model, arm) = if builtin_scene {
         episode::robot_for(&scene, ltl_twin::robot::RobotModel::from_urdf_str(BUILTIN_URDF, &scene.robot.urdf)?)?
     } else {
@@ -1110,12 +1113,20 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     // Episodes are deterministic: a failed one runs again, the same, with the recorder.
     let mut recordings = Vec::new();
     for line in lines.iter().filter(|l| !l.success) {
+        if signals.stopped() {
+            break;
+        }
         let path = out.join("failed").join(format!("episode-{}.rrd", line.index));
         let info = run_info(&task, &scene, &dfa, Some(line.seed));
         let mut recorder = ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, &info, Default::default())?;
         recorder.set_plan(&scene, &plan);
         let again =
             batch::run_episode(&setup, &plan, &base, &config.randomize, line.index, config.seed, &mut recorder)?;
+        if signals.stopped() {
+            // An interrupted re-run does not show the failure: its recording is dropped (and its partial file with
+            // it), not kept under the failed episode's name.
+            break;
+        }
         recordings.push(recorder.finish()?);
         let timeless = |l: &batch::EpisodeLine| batch::EpisodeLine { wall_time_s: None, ..l.clone() };
         if timeless(&again) != timeless(line) {
@@ -1130,6 +1141,10 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         if !args.json {
             println!("recorded:  {} (a failed episode, run again)", r.display());
         }
+    }
+    if signals.stopped() {
+        eprintln!("interrupted: the batch's results are written; the failed episodes not yet recorded were not");
+        return Ok(signals.exit_code());
     }
     Ok(if summary.successes == summary.episodes { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) })
 }
@@ -1252,11 +1267,12 @@ fn run_info(task: &TaskSpec, scene: &Scene, dfa: &Dfa, seed: Option<u64>) -> ltl
     }
 }
 
-/// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it), or says how to get one.
 /// `path` as a POSIX shell word, for a command the user may paste: as it is when every character is safe, else in
-/// single quotes (a quote inside written `'\''`).
+/// single quotes (a quote inside written `'\''`); a path that starts with `-` is prefixed with `./` so that it is no
+/// option.
 fn shell_quoted(path: &Path) -> String {
     let text = path.display().to_string();
+    let text = if text.starts_with('-') { format!("./{text}") } else { text };
     let safe = |c: char| c.is_ascii_alphanumeric() || "_./-+,:@%".contains(c);
     if !text.is_empty() && text.chars().all(safe) {
         return text;
@@ -1264,6 +1280,7 @@ fn shell_quoted(path: &Path) -> String {
     format!("'{}'", text.replace('\'', r"'\''"))
 }
 
+/// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it), or says how to get one.
 fn open_viewer(recording: &std::path::Path) {
     let found =
         std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join("rerun").is_file()));
@@ -1304,5 +1321,6 @@ mod tests {
         assert_eq!(shell_quoted(Path::new("sp ace/o u t.rrd")), "'sp ace/o u t.rrd'");
         assert_eq!(shell_quoted(Path::new("it's $HOME.rrd")), r"'it'\''s $HOME.rrd'");
         assert_eq!(shell_quoted(Path::new("")), "''");
+        assert_eq!(shell_quoted(Path::new("-x.rrd")), "./-x.rrd");
     }
 }

@@ -32,8 +32,8 @@ pub(crate) fn read_input(path: &Path) -> std::io::Result<String> {
         let message = format!("larger than {} MiB, the most an input file may be", MAX_INPUT_BYTES >> 20);
         return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, message));
     }
-    match text.strip_prefix('\u{feff}') {
-        Some(rest) => Ok(rest.to_owned()),
-        None => Ok(text),
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
     }
+    Ok(text)
 }

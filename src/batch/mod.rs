@@ -1,13 +1,13 @@
 //! Monte Carlo batches: many episodes of one task on one scene, each varied from its own seed, run in parallel,
 //! shardable across machines, summarised with a confidence interval.
 //!
-//! **Seeds.** Episode `i` of a batch with seed `S` has seed `S + i` (wrapping) and draws everything from
-//! `ChaCha8Rng::seed_from_u64(S + i)`, in this order: per object (by id) the start yaw, the start offset in x
-//! and y, the mass and friction factors (each uniform in the scene's `[randomize]` ranges, the offset narrowed so
-//! that the footprint at that yaw stays inside the start region); then, for each action number `2 … 2·L` (`L` the
-//! first plan's length), whether a person moves a cuboid as it starts (probability `interference_rate`) and which
-//! (cuboid, free region) pair. An episode is thus fully determined by (task, scene, seed): the same line comes out
-//! whatever the thread count or shard.
+//! **Seeds.** Episode `i` of a batch with seed `S` has seed `S + i` (the CLI refuses a batch whose last seed would pass
+//! `u64::MAX`) and draws everything from `ChaCha8Rng::seed_from_u64(S + i)`, in this order: per object (by id) the
+//! start yaw, the start offset in x and y, the mass and friction factors (each uniform in the scene's `[randomize]`
+//! ranges, the offset narrowed so that the footprint at that yaw stays inside the start region); then, for each action
+//! number `2 … 2·L` (`L` the first plan's length), whether a person moves a cuboid as it starts (probability
+//! `interference_rate`) and which (cuboid, free region) pair. An episode is thus fully determined by (task, scene,
+//! seed): the same line comes out whatever the thread count or shard.
 //!
 //! **Shards.** Shard `K/M` runs the episodes `i` with `i mod M = K`: `M` machines together run exactly the
 //! episodes one machine would; [`merge`] puts their outputs back together (refusing overlapping or mismatched

@@ -476,9 +476,8 @@ impl Recorder {
         Ok(())
     }
 
-    /// Records the outcome, flushes the recording and moves it to its final name.
-    /// Closes the recording and renames it into place. On any error the partial file is removed (dropped with
-    /// the recorder): nothing half-written is left pretending to be a recording.
+    /// Records the outcome, flushes the recording and moves it to its final name. On any error the partial file is
+    /// removed (dropped with the recorder): nothing half-written is left pretending to be a recording.
     pub fn finish(mut self) -> Result<PathBuf, Error> {
         let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
         if let Some(e) = self.error.clone() {

@@ -48,7 +48,7 @@ pub struct Joint {
     pub parent_from_joint: Isometry3<f64>,
     /// Rotation axis in the joint frame (unit).
     pub axis: Unit<Vector3<f64>>,
-    /// Maximum speed (rad/s); `f64::INFINITY` when the URDF gives none.
+    /// Maximum speed (rad/s): the URDF's, above 0 for a moving joint (loading refuses one without).
     pub max_velocity: f64,
     /// Maximum effort (N·m).
     pub max_effort: f64,

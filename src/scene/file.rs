@@ -304,8 +304,8 @@ impl RandomizeParams {
             return Err(("start_yaw", format!("must be at most π rad, not {}", self.start_yaw)));
         }
         for (key, [low, high]) in [("mass_scale", self.mass_scale), ("friction_scale", self.friction_scale)] {
-            if !(low.is_finite() && high.is_finite() && low > 0.0 && low <= high && high <= 100.0) {
-                return Err((key, format!("must be [low, high] with 0 < low ≤ high ≤ 100, not [{low}, {high}]")));
+            if !(low.is_finite() && high.is_finite() && low >= 0.01 && low <= high && high <= 100.0) {
+                return Err((key, format!("must be [low, high] with 0.01 ≤ low ≤ high ≤ 100, not [{low}, {high}]")));
             }
         }
         if !(0.0..=1.0).contains(&self.interference_rate) {

@@ -406,8 +406,8 @@ impl Scene {
             let key = format!("object.{}", o.name);
             v.positive(&format!("{key}.size"), &o.size)?;
             v.positive(&format!("{key}.mass"), &[o.mass])?;
-            if !(o.friction >= 0.0 && o.friction.is_finite()) {
-                return Err(v.bad(&format!("{key}.friction"), "must be a finite number ≥ 0"));
+            if !(0.0..=MAX_MAGNITUDE).contains(&o.friction) {
+                return Err(v.bad(&format!("{key}.friction"), "must be a number from 0 to 1e6"));
             }
             let start = region_names.iter().position(|n| *n == o.start).ok_or_else(|| Error::UnknownRegion {
                 path: path.into(),
@@ -458,8 +458,8 @@ impl Scene {
             );
         }
         let p = &file.planner;
-        if p.grasp_cost > 1e6 || p.place_cost > 1e6 || p.transit[2] > 10.0 {
-            return Err(v.bad("planner", "costs must stay below 1e6 m and the transit height below 10 m"));
+        if p.transit[2] > 10.0 {
+            return Err(v.bad("planner.transit", "the transit height must stay below 10 m"));
         }
         let c = &file.controller;
         v.positive(
