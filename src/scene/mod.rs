@@ -329,16 +329,14 @@ impl Scene {
             return Err(v.bad("robot.reach", "must exceed robot.min_reach, which must not be negative"));
         }
         let base = [file.robot.base[0], file.robot.base[1], file.table.top_height];
-        let t = &file.table;
-        let on_table = |axis: usize| (base[axis] - t.centre[axis]).abs() <= t.size[axis] / 2.0;
-        if !(on_table(0) && on_table(1)) {
+        if !in_footprint(file.table.centre, file.table.size, [base[0], base[1]]) {
             return Err(v.bad(
                 "robot.base",
                 "the base must stand on the table top (its footprint `table.size` about `table.centre`)",
             ));
         }
         let transit = file.planner.transit;
-        let from_base = ((transit[0] - base[0]).powi(2) + (transit[1] - base[1]).powi(2)).sqrt();
+        let from_base = horizontal_distance([transit[0], transit[1]], [base[0], base[1]]);
         if !(file.robot.min_reach..=file.robot.reach).contains(&from_base) {
             let message = format!(
                 "[x, y] lies {from_base:.3} m from the robot base, outside the arm's working band {:.3}..{:.3} m (the \
@@ -375,7 +373,7 @@ impl Scene {
             if !on_table {
                 return Err(v.bad(&key, "the footprint does not lie on the table top"));
             }
-            let distance = |x: f64, y: f64| ((x - base[0]).powi(2) + (y - base[1]).powi(2)).sqrt();
+            let distance = |x: f64, y: f64| horizontal_distance([x, y], [base[0], base[1]]);
             let far = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)].iter().map(|&(x, y)| distance(x, y)).fold(0.0, f64::max);
             let near = distance(base[0].clamp(x0, x1), base[1].clamp(y0, y1));
             if far > file.robot.reach || near < file.robot.min_reach {
@@ -575,14 +573,13 @@ impl Scene {
     /// Horizontal distance of `p` from the robot's base is within the arm's working band.
     pub fn within_reach(&self, p: [f64; 2]) -> bool {
         let b = self.robot.base;
-        let d = (p[0] - b[0]).hypot(p[1] - b[1]);
+        let d = horizontal_distance(p, [b[0], b[1]]);
         self.robot.min_reach <= d && d <= self.robot.reach
     }
 
     /// `p` lies on the table top's footprint.
     pub fn on_table(&self, p: [f64; 2]) -> bool {
-        let t = &self.table;
-        (0..2).all(|i| (p[i] - t.centre[i]).abs() <= t.size[i] / 2.0)
+        in_footprint(self.table.centre, self.table.size, p)
     }
 
     /// The region whose footprint contains the point `[x, y]`, if any.
@@ -611,6 +608,16 @@ impl Scene {
         }
         Ok(TaskBindings { propositions })
     }
+}
+
+/// `p` lies in the axis-aligned rectangle of `size` about `centre` (edges included).
+fn in_footprint(centre: [f64; 2], size: [f64; 2], p: [f64; 2]) -> bool {
+    (0..2).all(|i| (p[i] - centre[i]).abs() <= size[i] / 2.0)
+}
+
+/// Distance between two points of the plane.
+fn horizontal_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
