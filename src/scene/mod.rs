@@ -254,22 +254,22 @@ impl Scene {
         let v = Validator { path };
         // Every number is finite before anything computes with it (a NaN silently turns comparisons off).
         let t = &file.table;
-        v.finite("table.top_height", &[t.top_height])?;
-        v.finite("table.centre", &t.centre)?;
+        v.bounded("table.top_height", &[t.top_height])?;
+        v.bounded("table.centre", &t.centre)?;
         for w in &file.walls {
-            v.finite(&format!("wall.{}.centre", w.name), &w.centre)?;
+            v.bounded(&format!("wall.{}.centre", w.name), &w.centre)?;
         }
         let r = &file.robot;
-        v.finite("robot.base", &r.base)?;
-        v.finite("robot.yaw", &[r.yaw])?;
-        v.finite("robot.home", &r.home)?;
-        v.finite("robot.reach", &[r.reach])?;
-        v.finite("robot.min_reach", &[r.min_reach])?;
+        v.bounded("robot.base", &r.base)?;
+        v.bounded("robot.yaw", &[r.yaw])?;
+        v.bounded("robot.home", &r.home)?;
+        v.bounded("robot.reach", &[r.reach])?;
+        v.bounded("robot.min_reach", &[r.min_reach])?;
         v.positive("robot.link_radius", &[r.link_radius])?;
         v.positive("robot.fingertip_radius", &[r.fingertip_radius])?;
         let g = &r.gripper;
-        v.finite("robot.gripper.open", &g.open)?;
-        v.finite("robot.gripper.closed", &g.closed)?;
+        v.bounded("robot.gripper.open", &g.open)?;
+        v.bounded("robot.gripper.closed", &g.closed)?;
         v.positive("robot.gripper.speed", &[g.speed])?;
         v.positive("robot.gripper.approach_axis", &[norm(&g.approach_axis)])?;
         v.positive("robot.gripper.closing_axis", &[norm(&g.closing_axis)])?;
@@ -294,10 +294,10 @@ impl Scene {
             }
         }
         for region in &file.regions {
-            v.finite(&format!("region.{}.centre", region.name), &region.centre)?;
+            v.bounded(&format!("region.{}.centre", region.name), &region.centre)?;
         }
-        v.finite("planner.transit", &file.planner.transit)?;
-        v.finite("controller.damping", &[file.controller.damping])?;
+        v.bounded("planner.transit", &file.planner.transit)?;
+        v.bounded("controller.damping", &[file.controller.damping])?;
         if file.robot.home.is_empty() {
             return Err(v.bad("robot.home", "needs one joint position per arm joint (rad)"));
         }
@@ -329,14 +329,14 @@ impl Scene {
             return Err(v.bad("robot.reach", "must exceed robot.min_reach, which must not be negative"));
         }
         let base = [file.robot.base[0], file.robot.base[1], file.table.top_height];
-        if !in_footprint(file.table.centre, file.table.size, [base[0], base[1]]) {
+        if !in_footprint(file.table.centre, file.table.size, file.robot.base) {
             return Err(v.bad(
                 "robot.base",
                 "the base must stand on the table top (its footprint `table.size` about `table.centre`)",
             ));
         }
         let transit = file.planner.transit;
-        let from_base = horizontal_distance([transit[0], transit[1]], [base[0], base[1]]);
+        let from_base = horizontal_distance([transit[0], transit[1]], file.robot.base);
         if !(file.robot.min_reach..=file.robot.reach).contains(&from_base) {
             let message = format!(
                 "[x, y] lies {from_base:.3} m from the robot base, outside the arm's working band {:.3}..{:.3} m (the \
@@ -365,15 +365,11 @@ impl Scene {
             let region =
                 Region { name: r.name.clone(), label: LabelId(label as u8), centre: r.centre, size: r.size, colour };
             let [x0, y0, x1, y1] = region.bounds();
-            let table = &file.table;
-            let on_table = x0 >= table.centre[0] - table.size[0] / 2.0
-                && x1 <= table.centre[0] + table.size[0] / 2.0
-                && y0 >= table.centre[1] - table.size[1] / 2.0
-                && y1 <= table.centre[1] + table.size[1] / 2.0;
-            if !on_table {
+            let on_table = |p| in_footprint(file.table.centre, file.table.size, p);
+            if !(on_table([x0, y0]) && on_table([x1, y1])) {
                 return Err(v.bad(&key, "the footprint does not lie on the table top"));
             }
-            let distance = |x: f64, y: f64| horizontal_distance([x, y], [base[0], base[1]]);
+            let distance = |x: f64, y: f64| horizontal_distance([x, y], file.robot.base);
             let far = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)].iter().map(|&(x, y)| distance(x, y)).fold(0.0, f64::max);
             let near = distance(base[0].clamp(x0, x1), base[1].clamp(y0, y1));
             if far > file.robot.reach || near < file.robot.min_reach {
@@ -646,7 +642,7 @@ impl Validator<'_> {
 
     /// Every value finite and at most [`MAX_MAGNITUDE`] either way (a NaN silently turns comparisons off; 1e308
     /// overflows the first computation with it).
-    fn finite(&self, key: &str, values: &[f64]) -> Result<(), Error> {
+    fn bounded(&self, key: &str, values: &[f64]) -> Result<(), Error> {
         if values.iter().all(|v| v.abs() <= MAX_MAGNITUDE) {
             Ok(())
         } else {
