@@ -1,7 +1,15 @@
 //! Files written whole or not at all: the text goes to `<name>.partial` beside the target, which is then renamed
-//! into place, so a file at the target's name is never half-written. And input files read with a size bound.
+//! into place, so a file at the target's name is never half-written. And input files read with a size bound, and
+//! the bounds of the numbers in them.
 
 use std::path::{Path, PathBuf};
+
+/// The largest magnitude a number of a scene or URDF may have: far beyond any length (m), mass (kg), speed, effort or
+/// gain of a tabletop arm and scene, far below where arithmetic on it overflows.
+pub(crate) const MAX_MAGNITUDE: f64 = 1e6;
+
+/// The smallest a positive number of a scene or URDF may be (a subnormal size, step or limit is no physical value).
+pub(crate) const MIN_POSITIVE: f64 = 1e-6;
 
 /// `<path>.partial`, beside `path`.
 pub(crate) fn partial_path(path: &Path) -> PathBuf {

@@ -5,6 +5,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::Error;
+use crate::files::{MAX_MAGNITUDE, MIN_POSITIVE};
 
 /// A link of the model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -48,7 +49,7 @@ pub struct Joint {
     pub parent_from_joint: Isometry3<f64>,
     /// Rotation axis in the joint frame (unit).
     pub axis: Unit<Vector3<f64>>,
-    /// Maximum speed (rad/s): the URDF's, above 0 for a moving joint (loading refuses one without).
+    /// Maximum speed (rad/s): the URDF's, from 1e-6 to 1e6 for a moving joint (loading refuses others).
     pub max_velocity: f64,
     /// Maximum effort (N·m).
     pub max_effort: f64,
@@ -139,16 +140,22 @@ impl RobotModel {
             .iter()
             .filter_map(|m| m.color.as_ref().map(|c| (m.name.clone(), c.rgba.0.map(|v| v as f32))))
             .collect();
-        // Every number reaches the physics engine: refuse what it cannot simulate, naming where it is.
-        let finite_pose = |p: &urdf_rs::Pose| p.xyz.0.iter().chain(&p.rpy.0).all(|v| v.is_finite());
+        // Every number reaches the physics engine: refuse what it cannot simulate, naming where it is. The bounds
+        // are the scene's: a NaN turns comparisons off, and 1e300 overflows the first product with it.
+        let bounded = |v: &f64| v.abs() <= MAX_MAGNITUDE;
+        let size = |v: &f64| (0.0..=MAX_MAGNITUDE).contains(v);
+        let bounded_pose = |p: &urdf_rs::Pose| p.xyz.0.iter().chain(&p.rpy.0).all(bounded);
         for l in &urdf.links {
             let i = &l.inertial;
             let inertia = [i.inertia.ixx, i.inertia.ixy, i.inertia.ixz, i.inertia.iyy, i.inertia.iyz, i.inertia.izz];
-            if !(i.mass.value.is_finite() && i.mass.value >= 0.0) {
-                return Err(invalid(format!("link `{}`: the mass must be a finite number ≥ 0", l.name)));
+            if !size(&i.mass.value) {
+                return Err(invalid(format!("link `{}`: the mass must be a number from 0 to 1e6 (kg)", l.name)));
             }
-            if !inertia.iter().all(|v| v.is_finite()) || !finite_pose(&i.origin) {
-                return Err(invalid(format!("link `{}`: the inertia and its origin must be finite", l.name)));
+            if !inertia.iter().all(bounded) || !bounded_pose(&i.origin) {
+                return Err(invalid(format!(
+                    "link `{}`: the inertia and its origin must be finite numbers from -1e6 to 1e6",
+                    l.name
+                )));
             }
             let sizes = |g: &urdf_rs::Geometry| match g {
                 urdf_rs::Geometry::Box { size } => size.0.to_vec(),
@@ -164,17 +171,21 @@ impl RobotModel {
                 .map(|v| (&v.origin, &v.geometry))
                 .chain(l.collision.iter().map(|c| (&c.origin, &c.geometry)));
             for (origin, geometry) in shapes {
-                if !finite_pose(origin) || !sizes(geometry).iter().all(|v| v.is_finite() && *v >= 0.0) {
+                if !bounded_pose(origin) || !sizes(geometry).iter().all(size) {
                     return Err(invalid(format!(
-                        "link `{}`: every shape's origin must be finite and its sizes finite and at least 0",
+                        "link `{}`: every shape's origin must be a finite number from -1e6 to 1e6, and its sizes \
+                         from 0 to 1e6",
                         l.name
                     )));
                 }
             }
         }
         for j in &urdf.joints {
-            if !finite_pose(&j.origin) || !j.axis.xyz.0.iter().all(|v| v.is_finite()) {
-                return Err(invalid(format!("joint `{}`: the origin and axis must be finite", j.name)));
+            if !bounded_pose(&j.origin) || !j.axis.xyz.0.iter().all(bounded) {
+                return Err(invalid(format!(
+                    "joint `{}`: the origin and axis must be finite numbers from -1e6 to 1e6",
+                    j.name
+                )));
             }
         }
         let mut links: Vec<Link> = Vec::with_capacity(urdf.links.len());
@@ -221,10 +232,12 @@ impl RobotModel {
         for j in &urdf.joints {
             let kind = match j.joint_type {
                 urdf_rs::JointType::Revolute => {
-                    let ordered =
-                        j.limit.lower.is_finite() && j.limit.upper.is_finite() && j.limit.lower <= j.limit.upper;
+                    let ordered = bounded(&j.limit.lower) && bounded(&j.limit.upper) && j.limit.lower <= j.limit.upper;
                     if !ordered {
-                        return Err(invalid(format!("joint `{}`: limits must be finite with lower ≤ upper", j.name)));
+                        return Err(invalid(format!(
+                            "joint `{}`: limits must be finite numbers from -1e6 to 1e6 with lower ≤ upper",
+                            j.name
+                        )));
                     }
                     JointKind::Revolute { lower: j.limit.lower, upper: j.limit.upper }
                 }
@@ -239,11 +252,11 @@ impl RobotModel {
                 coordinates += 1;
                 coordinates - 1
             });
-            let positive = |v: f64| v.is_finite() && v > 0.0;
+            let positive = |v: f64| (MIN_POSITIVE..=MAX_MAGNITUDE).contains(&v);
             if kind != JointKind::Fixed && !(positive(j.limit.velocity) && positive(j.limit.effort)) {
                 return Err(invalid(format!(
-                    "joint `{}`: a moving joint needs velocity and effort limits that are finite and above 0 (found \
-                     velocity {}, effort {})",
+                    "joint `{}`: a moving joint needs velocity and effort limits from 1e-6 to 1e6 (found velocity {}, \
+                     effort {})",
                     j.name, j.limit.velocity, j.limit.effort
                 )));
             }

@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 pub use file::{ControllerParams, FingerFile, GripperFile, PlannerParams, RandomizeParams, SimulationParams};
 pub use task::{Binding, TaskSpec};
 
+use crate::files::{MAX_MAGNITUDE, MIN_POSITIVE};
 use crate::ltl;
 
 /// At most this many objects (ids are small and the planner packs object locations into one key).
@@ -627,13 +628,6 @@ fn norm(a: &[f64; 3]) -> f64 {
 struct Validator<'a> {
     path: &'a Path,
 }
-
-/// The largest magnitude a scene's number may have: far beyond any length (m), mass (kg), speed or gain of a
-/// tabletop scene, far below where arithmetic on it overflows.
-const MAX_MAGNITUDE: f64 = 1e6;
-
-/// The smallest a positive number of a scene may be (a subnormal size or step is no physical value).
-const MIN_POSITIVE: f64 = 1e-6;
 
 impl Validator<'_> {
     fn bad(&self, key: &str, message: &str) -> Error {
