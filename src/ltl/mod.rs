@@ -169,30 +169,33 @@ pub fn parse_co_safe(input: &str) -> Result<CoSafe, Error> {
     CoSafe::checked(formula, Some(&spans))
 }
 
-/// Two lines for a terminal: `input`, then a caret line under `span` (at least one caret, columns in characters).
+/// Two lines for a terminal: `input`, then a caret line under `span` (at least one caret, columns in characters as
+/// shown). What would not be seen, or would move the caret (a tab, a zero-width space, a direction override), is
+/// shown escaped, as the error message names it.
 pub fn caret_lines(input: &str, span: Span) -> String {
     // The line the span starts on (a formula may span several lines of a task file).
     let start = span.start.min(input.len());
     let line_start = input[..start].rfind('\n').map_or(0, |i| i + 1);
     let line_end = input[start..].find('\n').map_or(input.len(), |i| start + i);
-    let line: Vec<char> = input[line_start..line_end].chars().collect();
+    let shown: Vec<String> = input[line_start..line_end].chars().map(parse::printable).collect();
+    let cells = |range: std::ops::Range<usize>| shown[range].iter().map(|s| s.chars().count()).sum::<usize>();
+    // Positions and lengths below count characters of the input line; `cells` turns them into columns.
     let column = input[line_start..start].chars().count();
     let end = span.end.clamp(start, line_end);
-    let width = input[start..end].chars().count().max(1);
+    let width = input[start..end].chars().count();
     // A long line is shown as a window around the span, so that a huge formula does not flood the terminal.
     const CONTEXT: usize = 40;
     const LONGEST: usize = 100;
-    if line.len() <= LONGEST {
-        let text: String = line.iter().collect();
-        return format!("{text}\n{}{}", " ".repeat(column), "^".repeat(width));
-    }
-    let width = width.min(LONGEST - 2 * CONTEXT);
-    let from = column.saturating_sub(CONTEXT);
-    let to = (column + width + CONTEXT).min(line.len());
-    let (lead, tail) = (if from > 0 { "…" } else { "" }, if to < line.len() { "…" } else { "" });
-    let text: String = line[from..to].iter().collect();
-    let offset = column - from + lead.chars().count();
-    format!("{lead}{text}{tail}\n{}{}", " ".repeat(offset), "^".repeat(width))
+    let (from, to, width) = if shown.len() <= LONGEST {
+        (0, shown.len(), width)
+    } else {
+        let width = width.min(LONGEST - 2 * CONTEXT);
+        (column.saturating_sub(CONTEXT), (column + width + CONTEXT).min(shown.len()), width)
+    };
+    let (lead, tail) = (if from > 0 { "…" } else { "" }, if to < shown.len() { "…" } else { "" });
+    let text = shown[from..to].concat();
+    let offset = cells(from..column) + lead.chars().count();
+    format!("{lead}{text}{tail}\n{}{}", " ".repeat(offset), "^".repeat(cells(column..column + width).max(1)))
 }
 
 #[cfg(test)]
@@ -235,5 +238,24 @@ mod tests {
         let (text, caret) = lines.split_once('\n').unwrap();
         assert!(text.starts_with('…') && text.ends_with("G b") && text.chars().count() < 100, "{text}");
         assert_eq!(text.chars().nth(caret.find('^').unwrap()), Some('G'), "{lines}");
+    }
+
+    #[test]
+    fn invisible_characters_are_shown_escaped_and_the_caret_stays_under_its_place() {
+        // A tab, a zero-width space and a right-to-left override before the span, the span itself invisible.
+        let input = "F\ta\u{200b} | \u{202e}b & \u{200b}";
+        let end = input.len();
+        let start = end - '\u{200b}'.len_utf8();
+        let shown = r"F\ta\u{200b} | \u{202e}b & \u{200b}";
+        let caret = format!("{}{}", " ".repeat(shown.len() - 8), "^".repeat(8));
+        assert_eq!(caret_lines(input, Span { start, end }), format!("{shown}\n{caret}"));
+        // Past the window's start too.
+        let long = format!("{}\u{200b}", "a & \t".repeat(40));
+        let lines = caret_lines(&long, Span { start: long.len() - 3, end: long.len() });
+        let (text, caret) = lines.split_once('\n').unwrap();
+        assert!(text.starts_with('…') && text.ends_with("\\u{200b}"), "{lines}");
+        let under: String = text.chars().skip(caret.find('^').unwrap()).collect();
+        assert_eq!(under, r"\u{200b}", "{lines}");
+        assert_eq!(caret.trim_start().len(), "\\u{200b}".len(), "{lines}");
     }
 }

@@ -313,9 +313,13 @@ pub fn parse(input: &str) -> Result<Formula, ParseError> {
     parse_spanned(input).map(|(f, _)| f)
 }
 
-/// A character as an error message shows it: control characters (a NUL, a tab) escaped, so that they are seen.
-fn printable(c: char) -> String {
-    if c.is_control() { c.escape_debug().to_string() } else { c.to_string() }
+/// A character as an error message shows it: whatever would not be seen escaped (a NUL, a tab, a zero-width space, a
+/// direction override, a lone combining mark), as Rust's `{:?}` escapes it; quotes and backslashes as they are.
+pub(super) fn printable(c: char) -> String {
+    match c {
+        '\'' | '"' | '\\' => c.to_string(),
+        _ => c.escape_debug().to_string(),
+    }
 }
 
 #[cfg(test)]
