@@ -398,20 +398,21 @@ pub fn run(cli: &Cli, signals: &Signals) -> Result<ExitCode> {
 }
 
 fn dfa(args: &DfaArgs) -> Result<ExitCode> {
-    let (text, formula) = match (&args.task, &args.formula) {
+    let (text, formula, source) = match (&args.task, &args.formula) {
         (Some(path), _) => {
             let task = TaskSpec::load(path)?;
-            (task.formula_text, task.formula)
+            (task.formula_text, task.formula, path.display().to_string())
         }
         (None, Some(text)) => {
             let formula =
                 ltl::parse_co_safe(text).map_err(|source| FormulaArgError { formula: text.clone(), source })?;
-            (text.clone(), formula)
+            (text.clone(), formula, "--formula".to_string())
         }
         (None, None) => unreachable!("clap requires a task or --formula"),
     };
     let started = Instant::now();
-    let dfa = Dfa::translate(&formula, &args.budgets.options()).context("translating the formula")?;
+    let dfa = Dfa::translate(&formula, &args.budgets.options())
+        .with_context(|| format!("{source}: translating its formula"))?;
     let translate_us = started.elapsed().as_secs_f64() * 1e6;
     let stats = dfa.stats();
     let rendered = match args.format {
@@ -788,7 +789,8 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
         ("the --expect golden", args.expect.as_deref()),
     ];
     refuse_overwriting_inputs(&outputs, &inputs)?;
-    if out.is_some() && out.as_deref() == args.write_golden.as_deref() {
+    let golden_target = args.write_golden.as_deref().and_then(canonical_target);
+    if golden_target.is_some() && golden_target == out.as_deref().and_then(canonical_target) {
         anyhow::bail!("--write-golden: the same path as --out (the golden would replace the recording)");
     }
     let (model, arm) = if builtin_scene {
@@ -834,10 +836,13 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     if let Some(p) = &observers.progress {
         p.finish_and_clear();
     }
-    let recording = match observers.recorder.take() {
-        Some(r) => Some(r.finish()?),
-        None => None,
+    // A recording that cannot be written (a full disk) is the run's error, given after its report.
+    let (recording, unwritten) = match observers.recorder.take().map(|r| r.finish()) {
+        Some(Ok(path)) => (Some(path), None),
+        Some(Err(e)) => (None, Some(e)),
+        None => (None, None),
     };
+    let code_or_unwritten = |code| unwritten.map_or(Ok(code), |e| Err(e.into()));
     if let Some(r) = recording.as_deref().filter(|_| args.view) {
         open_viewer(r);
     }
@@ -878,7 +883,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
             value["golden"] = serde_json::to_value(checks)?;
         }
         println!("{value}");
-        return Ok(code);
+        return code_or_unwritten(code);
     }
     println!("task:      {} ({})", task.name, task.formula_text);
     println!("plan:      {} actions, planned in {:.1} ms", plan.actions.len(), planning_s * 1e3);
@@ -938,7 +943,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
         None => println!("success:   the monitor accepts, after {} replans", report.replans.len()),
         Some(why) => println!("FAILED:    {why} ({})", why.kind()),
     }
-    Ok(code)
+    code_or_unwritten(code)
 }
 
 fn print_replan(r: &episode::Replan) {
@@ -1046,8 +1051,30 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     let knock = knock_limit(args.knock_limit)?;
     let (model, arm) = episode::load_robot(&scene)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", file_name(&task.name))));
-    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output directory", out.display()))?;
-    ltl_twin::record::check_writable(&out.join("failed").join("probe.rrd"))?;
+    batch::prepare_output(&out)?;
+    let inputs = [
+        ("the task file", task.path.as_path()),
+        ("the scene file", scene.path.as_path()),
+        ("the robot's URDF", scene.robot.urdf.as_path()),
+    ];
+    let [episodes_file, summary_file] = batch::output_files(&out);
+    let outputs = [("--out", Some(episodes_file.as_path())), ("--out", Some(summary_file.as_path()))];
+    refuse_overwriting_inputs(&outputs, &inputs.map(|(what, path)| (what, Some(path))))?;
+    let recordings = std::fs::canonicalize(batch::recordings_dir(&out))?;
+    for (what, path) in inputs {
+        let canonical = std::fs::canonicalize(path)?;
+        if canonical.extension().is_some_and(|x| x == "rrd") && canonical.parent() == Some(recordings.as_path()) {
+            anyhow::bail!(
+                "--out {}: {what} ({}) is in its failed/ folder, whose .rrd files a batch replaces; give another \
+                 --out",
+                out.display(),
+                path.display()
+            );
+        }
+    }
+    let digest = |path: &std::path::Path| -> Result<String> {
+        Ok(batch::digest(&std::fs::read(path).with_context(|| format!("{}: cannot read the file", path.display()))?))
+    };
 
     let dfa = translate_task(&task, &args.budgets)?;
     let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
@@ -1056,17 +1083,13 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     base.knock_limit = knock;
     base.clock = Some(Instant::now);
     base.stop = Some(std::sync::Arc::clone(&signals.stop));
-    // Recordings of an earlier batch in the same folder would pass for this one's. Removed only now that this
-    // batch runs: a batch refused for its input or its plan leaves the folder as it was.
-    for entry in std::fs::read_dir(out.join("failed"))?.flatten() {
-        if entry.path().extension().is_some_and(|x| x == "rrd") {
-            std::fs::remove_file(entry.path())?;
-        }
-    }
     signals.arm();
     let config = BatchConfig {
         task: task.name.clone(),
         scene: scene.name.clone(),
+        task_digest: digest(&task.path)?,
+        scene_digest: digest(&scene.path)?,
+        urdf_digest: digest(&scene.robot.urdf)?,
         seed: args.seed,
         episodes,
         shard,
@@ -1104,44 +1127,53 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         bar.finish_and_clear();
     }
     if signals.stopped() {
-        // Interrupted episodes are no results: nothing is written that would pass for a batch.
-        eprintln!("interrupted: {} episodes ran; nothing written to {}", lines.len(), out.display());
+        // Interrupted episodes are no results: nothing is written that would pass for a batch, and an earlier
+        // batch's output in the folder stays as it was.
+        eprintln!("interrupted: {} episodes ran or were cut short; nothing written to {}", lines.len(), out.display());
         return Ok(signals.exit_code());
     }
     let summary = batch::summarize(&config, &lines, Some(wall), Some(threads));
+    // What an earlier batch wrote in the folder would pass for this one's (its recordings above all).
+    batch::clear_output(&out)?;
     batch::write(&out, &lines, &summary)?;
     // Episodes are deterministic: a failed one runs again, the same, with the recorder.
     let mut recordings = Vec::new();
-    for line in lines.iter().filter(|l| !l.success) {
-        if signals.stopped() {
-            break;
+    // A recording that cannot be written (a full disk) ends the recording, and is the batch's error after its
+    // summary: the results are written already.
+    let mut record_failures = || -> Result<()> {
+        for line in lines.iter().filter(|l| !l.success) {
+            if signals.stopped() {
+                break;
+            }
+            let path = batch::failed_recording(&out, line.index);
+            let info = run_info(&task, &scene, &dfa, Some(line.seed));
+            let mut recorder =
+                ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, &info, Default::default())?;
+            recorder.set_plan(&scene, &plan);
+            let again =
+                batch::run_episode(&setup, &plan, &base, &config.randomize, line.index, config.seed, &mut recorder)?;
+            if signals.stopped() {
+                // An interrupted re-run does not show the failure: its recording is dropped, not kept under the
+                // failed episode's name.
+                break;
+            }
+            recordings.push(recorder.finish()?);
+            let timeless = |l: &batch::EpisodeLine| batch::EpisodeLine { wall_time_s: None, ..l.clone() };
+            if timeless(&again) != timeless(line) {
+                eprintln!(
+                    "warning: episode {} ran differently with the recorder; its recording may not show the failure",
+                    line.index
+                );
+            }
         }
-        let path = out.join("failed").join(format!("episode-{}.rrd", line.index));
-        let info = run_info(&task, &scene, &dfa, Some(line.seed));
-        let mut recorder = ltl_twin::record::Recorder::create(&path, &scene, &model, &arm, &info, Default::default())?;
-        recorder.set_plan(&scene, &plan);
-        let again =
-            batch::run_episode(&setup, &plan, &base, &config.randomize, line.index, config.seed, &mut recorder)?;
-        if signals.stopped() {
-            // An interrupted re-run does not show the failure: its recording is dropped (and its partial file with
-            // it), not kept under the failed episode's name.
-            break;
-        }
-        recordings.push(recorder.finish()?);
-        let timeless = |l: &batch::EpisodeLine| batch::EpisodeLine { wall_time_s: None, ..l.clone() };
-        if timeless(&again) != timeless(line) {
-            eprintln!(
-                "warning: episode {} ran differently with the recorder; its recording may not show the failure",
-                line.index
-            );
-        }
-    }
+        Ok(())
+    };
+    let recorded = record_failures();
     print_summary(&summary, &out, args.json)?;
-    for r in &recordings {
-        if !args.json {
-            println!("recorded:  {} (a failed episode, run again)", r.display());
-        }
+    for r in recordings.iter().filter(|_| !args.json) {
+        println!("recorded:  {} (a failed episode, run again)", r.display());
     }
+    recorded?;
     if signals.stopped() {
         eprintln!("interrupted: the batch's results are written; the failed episodes not yet recorded were not");
         return Ok(signals.exit_code());
@@ -1164,16 +1196,12 @@ fn batch_merge(args: &MergeArgs) -> Result<ExitCode> {
         );
     }
     let (lines, summary) = ltl_twin::batch::merge(&args.dirs)?;
-    ltl_twin::batch::write(&args.out, &lines, &summary)?;
     // The shards' recordings of this batch's failed episodes come along.
-    for line in lines.iter().filter(|l| !l.success) {
-        let name = format!("episode-{}.rrd", line.index);
-        if let Some(from) = args.dirs.iter().map(|d| d.join("failed").join(&name)).find(|p| p.is_file()) {
-            std::fs::create_dir_all(args.out.join("failed"))?;
-            std::fs::copy(from, args.out.join("failed").join(&name))?;
-        }
-    }
+    let recordings = ltl_twin::batch::write_merged(&args.out, &args.dirs, &lines, &summary)?;
     print_summary(&summary, &args.out, args.json)?;
+    for r in recordings.iter().filter(|_| !args.json) {
+        println!("recorded:  {} (copied from its shard)", r.display());
+    }
     Ok(if summary.successes == summary.episodes { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) })
 }
 
@@ -1222,13 +1250,23 @@ fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool
     Ok(())
 }
 
+/// The file `path` names, however spelled (`./a/x`, `a/../a/x`, a symlinked folder), once its folder exists: the
+/// canonical folder and the file name. `None` if the folder does not exist.
+fn canonical_target(path: &Path) -> Option<PathBuf> {
+    if let Ok(canonical) = std::fs::canonicalize(path) {
+        return Some(canonical);
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    Some(std::fs::canonicalize(parent).ok()?.join(path.file_name()?))
+}
+
 /// Refuses an output path that names one of the run's input files (which it would replace). Paths that do not
 /// exist yet name no input; the built-in files are not on disk.
 fn refuse_overwriting_inputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&str, Option<&Path>)]) -> Result<()> {
     let inputs: Vec<(&str, &Path, PathBuf)> =
         inputs.iter().filter_map(|&(what, path)| Some((what, path?, std::fs::canonicalize(path?).ok()?))).collect();
     for &(flag, output) in outputs {
-        let Some(target) = output.and_then(|p| std::fs::canonicalize(p).ok()) else { continue };
+        let Some(target) = output.and_then(canonical_target) else { continue };
         if let Some((what, input, _)) = inputs.iter().find(|(_, _, canonical)| *canonical == target) {
             let output = output.map_or_else(String::new, |p| p.display().to_string());
             anyhow::bail!("{flag} {output}: that is {what} ({}); give another path", input.display());

@@ -1,5 +1,5 @@
-//! Files written whole or not at all: the text goes to `<name>.partial` beside the target, which is then renamed
-//! into place, so a file at the target's name is never half-written. And input files read with a size bound, and
+//! Files written whole or not at all: the bytes go to a partial file beside the target (`<name>.<pid>-<n>.partial`),
+//! which is then synced and renamed into place, so a file at the target's name is never half-written. And input files read with a size bound, and
 //! the bounds of the numbers in them.
 
 use std::path::{Path, PathBuf};
@@ -11,19 +11,45 @@ pub(crate) const MAX_MAGNITUDE: f64 = 1e6;
 /// The smallest a positive number of a scene or URDF may be (a subnormal size, step or limit is no physical value).
 pub(crate) const MIN_POSITIVE: f64 = 1e-6;
 
-/// `<path>.partial`, beside `path`.
+/// A new partial name beside `path`: `<name>.<process>-<n>.partial`, unique to this process and call, so that two
+/// runs writing one target at once never write into, rename or remove each other's partial file (the last rename
+/// wins, and each file renamed into place is whole).
 pub(crate) fn partial_path(path: &Path) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(".partial");
+    name.push(format!(".{}-{n}.partial", std::process::id()));
     path.with_file_name(name)
 }
 
-/// Writes `text` to `path` whole, or leaves nothing (not even the partial file) and returns the error.
-pub(crate) fn write_whole(path: &Path, text: &str) -> std::io::Result<()> {
+/// Writes `bytes` to `path` whole, or leaves nothing (not even the partial file) and returns the error. The partial
+/// file is synced before the rename, so that a full disk is an error here, not a short file later.
+pub(crate) fn write_whole(path: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
+    use std::io::Write;
     let partial = partial_path(path);
-    std::fs::write(&partial, text).and_then(|()| std::fs::rename(&partial, path)).inspect_err(|_| {
+    let written = std::fs::File::create(&partial).and_then(|mut file| {
+        file.write_all(bytes.as_ref())?;
+        file.sync_all()
+    });
+    written.and_then(|()| std::fs::rename(&partial, path)).inspect_err(|_| {
         let _ = std::fs::remove_file(&partial);
     })
+}
+
+/// Copies the regular file `from` to `to` whole, or leaves nothing at `to`'s partial name (as [`write_whole`]).
+pub(crate) fn copy_whole(from: &Path, to: &Path) -> std::io::Result<()> {
+    let partial = partial_path(to);
+    let copied = std::fs::copy(from, &partial).and_then(|_| std::fs::File::open(&partial)?.sync_all());
+    copied.and_then(|()| std::fs::rename(&partial, to)).inspect_err(|_| {
+        let _ = std::fs::remove_file(&partial);
+    })
+}
+
+/// Checks that files can be made in `dir` (an existing folder), by making one at a partial name and removing it.
+pub(crate) fn check_dir_writable(dir: &Path) -> std::io::Result<()> {
+    let probe = partial_path(&dir.join("probe"));
+    std::fs::File::create(&probe)?;
+    std::fs::remove_file(&probe)
 }
 
 /// The largest input file (scene, task, URDF, golden) read: far above any real one, far below the memory.

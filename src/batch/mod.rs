@@ -55,6 +55,8 @@ pub enum Error {
     BadSummary { path: PathBuf, message: String },
     #[error("{}: cannot write the batch output", path.display())]
     Write { path: PathBuf, source: std::io::Error },
+    #[error("{}: cannot copy the recording to {}", from.display(), to.display())]
+    Copy { from: PathBuf, to: PathBuf, source: std::io::Error },
     #[error("the shards do not belong to one batch: {} has {what} {theirs}, {} has {ours}", first.display(), other.display())]
     Mismatched { first: PathBuf, other: PathBuf, what: &'static str, ours: String, theirs: String },
     #[error("{} and {} overlap: both hold episode {index}", first.display(), other.display())]
@@ -91,6 +93,11 @@ impl Shard {
 pub struct BatchConfig {
     pub task: String,
     pub scene: String,
+    /// [`digest`]s of the task file, the scene file and the robot's URDF as the batch read them: shards run on
+    /// edited files (a task of the same name with another formula) do not merge.
+    pub task_digest: String,
+    pub scene_digest: String,
+    pub urdf_digest: String,
     pub seed: u64,
     /// Episodes in the whole batch (all shards).
     pub episodes: usize,
@@ -109,6 +116,16 @@ pub const MAX_EPISODES: usize = 10_000_000;
 
 /// The most worker threads one batch may start (more than any machine's cores; each holds a physics world).
 pub const MAX_THREADS: usize = 1024;
+
+/// A file's fingerprint for [`BatchConfig`]: 64-bit FNV-1a over its bytes, carriage returns left out (a checkout with
+/// Windows line endings is the same file), as 16 hex digits. Not cryptographic: it tells edits apart, not attacks.
+pub fn digest(bytes: &[u8]) -> String {
+    let hash = bytes
+        .iter()
+        .filter(|&&b| b != b'\r')
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
+    format!("{hash:016x}")
+}
 
 impl BatchConfig {
     /// The episodes of this config's shard, in order.
@@ -416,6 +433,52 @@ pub fn summarize(
 
 const EPISODES_FILE: &str = "episodes.jsonl";
 const SUMMARY_FILE: &str = "summary.json";
+const FAILED_DIR: &str = "failed";
+
+/// The longest line of `episodes.jsonl` read back (a line is a few KB): a file that is no batch output is refused
+/// at its first line, not read whole.
+const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// Where a batch output in `dir` keeps the recording of failed episode `index`.
+pub fn failed_recording(dir: &Path, index: usize) -> PathBuf {
+    recordings_dir(dir).join(format!("episode-{index}.rrd"))
+}
+
+/// Makes the output directory `dir` and its `failed/` folder, and checks that files can be written there, before
+/// any work is done.
+pub fn prepare_output(dir: &Path) -> Result<(), Error> {
+    let failed = recordings_dir(dir);
+    let unwritable = |source| Error::Write { path: failed.clone(), source };
+    std::fs::create_dir_all(&failed).map_err(unwritable)?;
+    crate::files::check_dir_writable(&failed).map_err(unwritable)
+}
+
+/// The files a batch output in `dir` writes: `episodes.jsonl` and `summary.json`.
+pub fn output_files(dir: &Path) -> [PathBuf; 2] {
+    [dir.join(EPISODES_FILE), dir.join(SUMMARY_FILE)]
+}
+
+/// The folder of a batch output's failed-episode recordings (where every `*.rrd` is replaced).
+pub fn recordings_dir(dir: &Path) -> PathBuf {
+    dir.join(FAILED_DIR)
+}
+
+/// Removes what an earlier batch wrote in `dir`, which would pass for this batch's output: `episodes.jsonl`,
+/// `summary.json` and the regular files named `*.rrd` in `failed/` (anything else is left alone).
+pub fn clear_output(dir: &Path) -> Result<(), Error> {
+    let remove = |path: PathBuf| match std::fs::remove_file(&path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Write { path, source: e }),
+        _ => Ok(()),
+    };
+    let failed = recordings_dir(dir);
+    let entries = std::fs::read_dir(&failed).map_err(|source| Error::Write { path: failed.clone(), source })?;
+    for entry in entries.flatten() {
+        if entry.path().extension().is_some_and(|x| x == "rrd") && entry.file_type().is_ok_and(|t| t.is_file()) {
+            remove(entry.path())?;
+        }
+    }
+    output_files(dir).into_iter().filter(|p| p.is_file()).try_for_each(remove)
+}
 
 /// Writes `file` in `dir` whole or not at all.
 fn write_whole(dir: &Path, file: &str, text: &str) -> Result<(), Error> {
@@ -423,7 +486,8 @@ fn write_whole(dir: &Path, file: &str, text: &str) -> Result<(), Error> {
     crate::files::write_whole(&path, text).map_err(|source| Error::Write { path, source })
 }
 
-/// Writes `episodes.jsonl` (one line per episode, in episode order) and `summary.json` into `dir` (created).
+/// Writes `episodes.jsonl` (one line per episode, in episode order) and `summary.json` into `dir` (created), both
+/// or neither.
 pub fn write(dir: &Path, lines: &[EpisodeLine], summary: &Summary) -> Result<(), Error> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
     let mut text = String::new();
@@ -432,31 +496,60 @@ pub fn write(dir: &Path, lines: &[EpisodeLine], summary: &Summary) -> Result<(),
         text.push('\n');
     }
     write_whole(dir, EPISODES_FILE, &text)?;
-    write_whole(dir, SUMMARY_FILE, &(serde_json::to_string_pretty(summary).expect("a summary serialises") + "\n"))
+    let summary = serde_json::to_string_pretty(summary).expect("a summary serialises") + "\n";
+    write_whole(dir, SUMMARY_FILE, &summary).inspect_err(|_| {
+        let _ = std::fs::remove_file(dir.join(EPISODES_FILE));
+    })
 }
 
-/// Reads a batch output directory: its summary and episode lines.
+/// `path` if it is a regular file (a FIFO would block the read, a device never end it).
+fn regular_file(path: &Path) -> Result<&Path, Error> {
+    let meta = std::fs::metadata(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
+    if meta.is_file() {
+        Ok(path)
+    } else {
+        let source = std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file");
+        Err(Error::Read { path: path.to_owned(), source })
+    }
+}
+
+/// Reads a batch output directory: its summary and episode lines, checked for shape (not yet against the other
+/// shards: [`merge`]).
 pub fn read(dir: &Path) -> Result<(Summary, Vec<EpisodeLine>), Error> {
-    let read = |file: &str| {
-        let path = dir.join(file);
-        std::fs::read_to_string(&path).map(|t| (path.clone(), t)).map_err(|source| Error::Read { path, source })
-    };
-    let (path, text) = read(SUMMARY_FILE)?;
-    let summary: Summary =
-        serde_json::from_str(&text).map_err(|e| Error::BadSummary { path, message: e.to_string() })?;
-    let (path, text) = read(EPISODES_FILE)?;
-    let lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(n, l)| {
-            serde_json::from_str(l).map_err(|e| Error::BadLine {
-                path: path.clone(),
-                line: n + 1,
-                message: e.to_string(),
-            })
-        })
-        .collect::<Result<Vec<EpisodeLine>, Error>>()?;
+    use std::io::{BufRead, Read};
+    let path = dir.join(SUMMARY_FILE);
+    let text =
+        crate::files::read_input(regular_file(&path)?).map_err(|source| Error::Read { path: path.clone(), source })?;
+    let bad_summary = |message: String| Error::BadSummary { path: path.clone(), message };
+    let summary: Summary = serde_json::from_str(&text).map_err(|e| bad_summary(e.to_string()))?;
+    let c = &summary.config;
+    Shard::new(c.shard.index, c.shard.count).map_err(|e| bad_summary(format!("`config.shard`: {e}")))?;
+    if c.episodes == 0 || c.episodes > MAX_EPISODES {
+        return Err(bad_summary(format!("`config.episodes` {}: a batch has 1 to {MAX_EPISODES}", c.episodes)));
+    }
+    let path = dir.join(EPISODES_FILE);
+    let read_error = |source| Error::Read { path: path.clone(), source };
+    let bad_line = |line, message| Error::BadLine { path: path.clone(), line, message };
+    let mut reader = std::io::BufReader::new(std::fs::File::open(regular_file(&path)?).map_err(read_error)?);
+    let mut lines = Vec::new();
+    let mut buffer = Vec::new();
+    for n in 1.. {
+        buffer.clear();
+        if (&mut reader).take(MAX_LINE_BYTES as u64 + 1).read_until(b'\n', &mut buffer).map_err(read_error)? == 0 {
+            break;
+        }
+        if buffer.len() > MAX_LINE_BYTES {
+            return Err(bad_line(n, format!("longer than {} MiB", MAX_LINE_BYTES >> 20)));
+        }
+        let line = std::str::from_utf8(&buffer).map_err(|e| bad_line(n, e.to_string()))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        if lines.len() == c.shard_len() {
+            return Err(bad_line(n, format!("more lines than the shard's {} episodes", c.shard_len())));
+        }
+        lines.push(serde_json::from_str(line).map_err(|e| bad_line(n, e.to_string()))?);
+    }
     Ok((summary, lines))
 }
 
@@ -482,10 +575,14 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
             ours,
             theirs,
         };
-        let checks: [(&'static str, String, String); 7] = [
+        let checks: [(&'static str, String, String); 11] = [
             ("search", format!("{:?}", c.search), format!("{:?}", reference.search)),
             ("task", c.task.clone(), reference.task.clone()),
             ("scene", c.scene.clone(), reference.scene.clone()),
+            ("a task file of digest", c.task_digest.clone(), reference.task_digest.clone()),
+            ("a scene file of digest", c.scene_digest.clone(), reference.scene_digest.clone()),
+            ("a URDF of digest", c.urdf_digest.clone(), reference.urdf_digest.clone()),
+            ("knock limit", c.knock_limit.to_string(), reference.knock_limit.to_string()),
             ("seed", c.seed.to_string(), reference.seed.to_string()),
             ("episodes", c.episodes.to_string(), reference.episodes.to_string()),
             ("shard count", c.shard.count.to_string(), reference.shard.count.to_string()),
@@ -499,6 +596,11 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
             if ours != theirs {
                 return Err(mismatch(what, ours, theirs));
             }
+        }
+        // Whatever else a config holds (the checks above name the fields of today's).
+        let unsharded = |c: &BatchConfig| BatchConfig { shard: Shard { index: 0, ..c.shard }, ..c.clone() };
+        if unsharded(c) != unsharded(&reference) {
+            return Err(mismatch("config", format!("{c:?}"), format!("{reference:?}")));
         }
         let bad = |message: String| Error::BadShardContents { path: dir.join(EPISODES_FILE), message };
         if shard_lines.len() != c.shard_len() || summary.episodes != shard_lines.len() {
@@ -538,6 +640,39 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
     let config = BatchConfig { shard: Shard::ALL, ..reference };
     let summary = Summary { episodes_per_minute: None, ..summarize(&config, &lines, wall, None) };
     Ok((lines, summary))
+}
+
+/// Writes a merge into `dir`: what an earlier batch left there removed, then the shards' recordings of the failed
+/// episodes copied (each whole), then `episodes.jsonl` and `summary.json`. On an error the recordings copied are
+/// removed again, so that a merge that fails leaves no output that would pass for a batch's. Returns the recordings.
+pub fn write_merged(
+    dir: &Path,
+    shards: &[PathBuf],
+    lines: &[EpisodeLine],
+    summary: &Summary,
+) -> Result<Vec<PathBuf>, Error> {
+    prepare_output(dir)?;
+    clear_output(dir)?;
+    let mut copied = Vec::new();
+    let mut copy_all = || {
+        for line in lines.iter().filter(|l| !l.success) {
+            let found = shards.iter().map(|d| failed_recording(d, line.index)).find(|p| p.is_file());
+            let Some(from) = found else { continue };
+            let to = failed_recording(dir, line.index);
+            crate::files::copy_whole(&from, &to).map_err(|source| Error::Copy { from, to: to.clone(), source })?;
+            copied.push(to);
+        }
+        write(dir, lines, summary)
+    };
+    match copy_all() {
+        Ok(()) => Ok(copied),
+        Err(e) => {
+            for path in &copied {
+                let _ = std::fs::remove_file(path);
+            }
+            Err(e)
+        }
+    }
 }
 
 #[cfg(test)]

@@ -17,11 +17,13 @@
 //!
 //! The recording carries a blueprint: the viewer opens on the 3D view beside the plots and the log.
 //!
-//! The file is written as `<out>.partial` and renamed to `<out>` by [`Recorder::finish`], so a file at `<out>` is
-//! always whole; a run that fails still finishes its recording.
+//! The recording gathers in memory (a few MB for a whole run) and [`Recorder::finish`] writes it out whole, through a
+//! partial file renamed into place, so a file at `<out>` is always a whole recording, and a write error (a full disk)
+//! is an error of `finish`; a run that fails still finishes its recording.
 
 use std::path::{Path, PathBuf};
 
+use re_sdk::sink::MemorySinkStorage;
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use re_sdk_types::AnyValues;
 use re_sdk_types::archetypes::{
@@ -35,7 +37,7 @@ mod blueprint;
 pub use blueprint::{Eye, eye};
 
 use crate::episode::{Event, Frame, Observer};
-use crate::files::partial_path;
+use crate::files::{check_dir_writable, write_whole};
 use crate::robot::{Arm, KinematicsData, RobotModel, Shape};
 use crate::scene::{Colour, Scene};
 use crate::sim::Observation;
@@ -78,7 +80,7 @@ pub mod paths {
 /// Errors of the recorder.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("{}: cannot write the recording here", path.display())]
+    #[error("{}: cannot write this file", path.display())]
     Unwritable { path: PathBuf, source: std::io::Error },
     #[error("{}: rerun could not write the recording: {message}", path.display())]
     Rerun { path: PathBuf, message: String },
@@ -97,26 +99,11 @@ impl Default for RecorderOptions {
     }
 }
 
-/// `<out>.partial` while a recording is written: removed when dropped, unless [`Recorder::finish`] renamed it into
-/// place, so that no error path (nor a run that ends before `finish`) leaves a partial file behind.
-struct PartialFile {
-    path: PathBuf,
-    renamed: bool,
-}
-
-impl Drop for PartialFile {
-    fn drop(&mut self) {
-        if !self.renamed {
-            let _ = std::fs::remove_file(&self.path);
-        }
-    }
-}
-
 /// Writes one episode to an `.rrd` file.
 pub struct Recorder {
-    /// Declared before `partial`, so that the stream is closed before the file is removed.
     stream: RecordingStream,
-    partial: PartialFile,
+    /// Where the stream's messages gather until [`Recorder::finish`] writes them out.
+    storage: MemorySinkStorage,
     out: PathBuf,
     options: RecorderOptions,
     links: Vec<(crate::robot::LinkId, String)>,
@@ -203,7 +190,7 @@ fn transform(iso: &nalgebra::Isometry3<f64>) -> Transform3D {
 pub fn check_writable(out: &Path) -> Result<(), Error> {
     let unwritable = |source| Error::Unwritable { path: out.to_owned(), source };
     let refuse = |what: &str| {
-        let message = format!("names {what}; give the path of a .rrd file");
+        let message = format!("names {what}; give the path of a file");
         Error::Unwritable {
             path: out.to_owned(),
             source: std::io::Error::new(std::io::ErrorKind::InvalidInput, message),
@@ -224,12 +211,9 @@ pub fn check_writable(out: &Path) -> Result<(), Error> {
             return Err(refuse("a special file (not a regular file)"));
         }
     }
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(unwritable)?;
-    }
-    let probe = partial_path(out);
-    std::fs::File::create(&probe).map_err(unwritable)?;
-    std::fs::remove_file(&probe).map_err(unwritable)
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(unwritable)?;
+    check_dir_writable(parent).map_err(unwritable)
 }
 
 impl Recorder {
@@ -244,16 +228,15 @@ impl Recorder {
         options: RecorderOptions,
     ) -> Result<Recorder, Error> {
         check_writable(out)?;
-        let partial = PartialFile { path: partial_path(out), renamed: false };
         let rerun_error = |e: &dyn std::fmt::Display| Error::Rerun { path: out.to_owned(), message: e.to_string() };
         let application_id = re_sdk::ApplicationId::new_or_unknown(run.application_id());
-        let stream = RecordingStreamBuilder::new(application_id)
+        let (stream, storage) = RecordingStreamBuilder::new(application_id)
             .recording_name(run.recording_name())
-            .save(&partial.path)
+            .memory()
             .map_err(|e| rerun_error(&e))?;
         let mut recorder = Recorder {
             stream,
-            partial,
+            storage,
             out: out.to_owned(),
             options,
             links: Vec::new(),
@@ -476,22 +459,18 @@ impl Recorder {
         Ok(())
     }
 
-    /// Records the outcome, flushes the recording and moves it to its final name. On any error the partial file is
-    /// removed (dropped with the recorder): nothing half-written is left pretending to be a recording.
-    pub fn finish(mut self) -> Result<PathBuf, Error> {
+    /// Records the outcome and writes the recording to its file whole ([`crate::files::write_whole`]): on any
+    /// error (a full disk, say) nothing is left at the file's name or a partial one.
+    pub fn finish(self) -> Result<PathBuf, Error> {
         let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
         if let Some(e) = self.error.clone() {
             return Err(rerun_error(e));
         }
         let outcome = self.outcome.clone().unwrap_or_else(|| "success".into());
         self.log_properties(&outcome).map_err(|e| rerun_error(e.to_string()))?;
-        self.stream.flush_blocking().map_err(|e| rerun_error(e.to_string()))?;
-        // The file is closed before it is renamed.
-        drop(std::mem::replace(&mut self.stream, RecordingStream::disabled()));
-        std::fs::rename(&self.partial.path, &self.out)
-            .map_err(|source| Error::Unwritable { path: self.out.clone(), source })?;
-        self.partial.renamed = true;
-        Ok(std::mem::take(&mut self.out))
+        let bytes = self.storage.drain_as_bytes().map_err(|e| rerun_error(e.to_string()))?;
+        write_whole(&self.out, bytes).map_err(|source| Error::Unwritable { path: self.out.clone(), source })?;
+        Ok(self.out)
     }
 }
 

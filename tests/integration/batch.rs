@@ -46,6 +46,9 @@ impl Problem {
         BatchConfig {
             task: "t".into(),
             scene: self.rig.scene.name.clone(),
+            task_digest: batch::digest(b"t"),
+            scene_digest: batch::digest(b"s"),
+            urdf_digest: batch::digest(b"u"),
             seed: 11,
             episodes,
             shard,
@@ -238,6 +241,48 @@ fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
     let empty =
         ltl_twin(&["batch", "merge", d.to_str().unwrap(), e.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
     assert_eq!(empty.status.code(), Some(0), "{}", String::from_utf8_lossy(&empty.stderr));
+    // A copy of shard b with its summary edited: what no real shard of this batch holds is refused.
+    let edited = |name: &str, from: &str, to: &str| {
+        let copy = dir.join(name);
+        std::fs::create_dir_all(&copy).unwrap();
+        std::fs::copy(b.join("episodes.jsonl"), copy.join("episodes.jsonl")).unwrap();
+        let summary = std::fs::read_to_string(b.join("summary.json")).unwrap();
+        assert!(summary.contains(from), "{from} in {summary}");
+        std::fs::write(copy.join("summary.json"), summary.replacen(from, to, 1)).unwrap();
+        ltl_twin(&["batch", "merge", a.to_str().unwrap(), copy.to_str().unwrap(), "--out", merged.to_str().unwrap()])
+    };
+    let task_digest = |summary: &Path| {
+        let value: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+        value["config"]["task_digest"].as_str().unwrap().to_string()
+    };
+    let digest = task_digest(&b.join("summary.json"));
+    for (name, from, to, named) in [
+        ("zero-shards", "\"count\": 2", "\"count\": 0", "`config.shard`"),
+        ("other-knock", "\"knock_limit\": 0.01", "\"knock_limit\": 0.5", "knock limit"),
+        ("edited-task", digest.as_str(), "0123456789abcdef", "a task file of digest"),
+    ] {
+        let refused = edited(name, from, to);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(named), "{name}: the message names {named}: {stderr}");
+    }
+    // A special file for a shard's lines is refused, not read (a FIFO would block for ever).
+    let fifo = dir.join("fifo");
+    std::fs::create_dir_all(&fifo).unwrap();
+    std::fs::copy(b.join("summary.json"), fifo.join("summary.json")).unwrap();
+    assert!(std::process::Command::new("mkfifo").arg(fifo.join("episodes.jsonl")).status().unwrap().success());
+    let special =
+        ltl_twin(&["batch", "merge", a.to_str().unwrap(), fifo.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(special.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&special.stderr).contains("not a regular file"));
+    // An earlier batch's recordings in the merge's folder do not pass for this one's.
+    std::fs::write(merged.join("failed/episode-1.rrd"), "an earlier batch's recording").unwrap();
+    let again =
+        ltl_twin(&["batch", "merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(0), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(!merged.join("failed/episode-1.rrd").exists(), "the earlier recording is removed");
+    assert_eq!(task_digest(&merged.join("summary.json")), digest, "the merge keeps the shards' digests");
+    assert!(crate::partial_files(&dir).is_empty());
     // A line that does not belong to its shard is refused.
     let lines = a.join("episodes.jsonl");
     let text = std::fs::read_to_string(&lines).unwrap().replace("\"index\":0", "\"index\":1");
@@ -285,5 +330,25 @@ fn a_batch_refused_for_its_plan_leaves_an_earlier_batchs_recordings_in_its_folde
     let refused = ltl_twin(&args);
     assert_eq!(refused.status.code(), Some(2), "{}", String::from_utf8_lossy(&refused.stderr));
     assert!(out.join("failed/episode-3.rrd").exists(), "the earlier recording was removed");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_batch_whose_output_would_replace_its_own_task_file_is_refused_before_it_runs() {
+    let out = temp("own-input");
+    std::fs::create_dir_all(out.join("failed")).unwrap();
+    let task = std::fs::read_to_string(root().join("specs/task1.toml")).unwrap();
+    let scene = format!("scene = {:?}", root().join("scenes/assistive_table.toml").display().to_string());
+    let task = task.replace("scene = \"../scenes/assistive_table.toml\"", &scene);
+    for (name, message) in [("summary.json", "that is the task file"), ("failed/task.rrd", "is in its failed/ folder")]
+    {
+        std::fs::write(out.join(name), &task).unwrap();
+        let refused =
+            ltl_twin(&["batch", out.join(name).to_str().unwrap(), "--episodes", "1", "--out", out.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(message), "{name}: {stderr}");
+        assert_eq!(std::fs::read_to_string(out.join(name)).unwrap(), task, "{name} is left as it was");
+    }
     std::fs::remove_dir_all(&out).ok();
 }

@@ -687,7 +687,7 @@ fn the_recording_reads_back_in_rerun_with_the_reported_final_positions() {
     assert!(String::from_utf8_lossy(&run.stderr).contains("pip install rerun-sdk"), "--view without a viewer");
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(report["success"], true);
-    assert!(!dir.join("task2.rrd.partial").exists(), "no partial file is left behind");
+    assert_eq!(crate::partial_files(&dir), Vec::<PathBuf>::new(), "no partial file is left behind");
     rerun_verifies(&out);
     let recorded = read_back(&out);
     // The recording says what ran and how it ended.
@@ -827,7 +827,7 @@ fn a_task_made_unsatisfiable_fails_with_exit_1_its_kind_and_a_whole_recording() 
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(report["failure"]["kind"], "task_unsatisfiable");
     assert!(report["failure"]["text"].as_str().unwrap().contains("can no longer be met"));
-    assert!(out.exists() && !dir.join("unsat.rrd.partial").exists());
+    assert!(out.exists() && crate::partial_files(&dir).is_empty());
     rerun_verifies(&out);
     let recording = read_back(&out);
     let failed = log_entries(&recording, "FAILED (task_unsatisfiable)");
@@ -857,7 +857,7 @@ fn a_missed_grasp_without_replanning_fails_the_run_with_exit_1_and_a_readable_re
     assert_eq!(report["success"], false);
     assert_eq!(report["failure"]["kind"], "grasp_missed", "{}", report["failure"]);
     assert!(report["failure"]["text"].as_str().unwrap().contains("grasp missed"), "{}", report["failure"]);
-    assert!(out.exists() && !dir.join("failed.rrd.partial").exists());
+    assert!(out.exists() && crate::partial_files(&dir).is_empty());
     rerun_verifies(&out);
     let recording = read_back(&out);
     assert_eq!(log_entries(&recording, "grasp failed").len(), 1, "{:?}", recording["log"]);
@@ -891,7 +891,7 @@ fn interference_flags_that_cannot_apply_are_refused_before_anything_runs() {
         let err = String::from_utf8_lossy(&run.stderr);
         assert!(err.contains(message), "{flags:?}: {err}");
         assert!(run.stdout.is_empty(), "{flags:?}: nothing ran");
-        assert!(!out.exists() && !dir.join("never.rrd.partial").exists(), "{flags:?}: no file is created");
+        assert!(!out.exists() && crate::partial_files(&dir).is_empty(), "{flags:?}: no file is created");
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -900,7 +900,7 @@ fn interference_flags_that_cannot_apply_are_refused_before_anything_runs() {
 fn an_unwritable_recording_path_is_refused_before_the_run() {
     let run = ltl_twin(&["run", "specs/task1.toml", "--out", "/proc/no-such-dir/x.rrd"]);
     assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("cannot write the recording"));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("cannot write this file"));
     assert!(run.stdout.is_empty(), "nothing ran");
     // Before planning, too: with a task no plan satisfies, the recording path is still what is refused (the
     // recorder's own check comes after planning and would report the missing plan instead).
@@ -912,7 +912,7 @@ fn an_unwritable_recording_path_is_refused_before_the_run() {
     let run = ltl_twin(&["run", task.to_str().unwrap(), "--out", "/proc/no-such-dir/x.rrd"]);
     let err = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{err}");
-    assert!(err.contains("cannot write the recording") && !err.contains("no plan"), "{err}");
+    assert!(err.contains("cannot write this file") && !err.contains("no plan"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -932,7 +932,7 @@ fn sigterm_stops_a_run_with_exit_143_and_a_whole_recording_that_says_so() {
     assert!(killed.success());
     let status = child.wait_with_output().unwrap().status;
     assert_eq!(status.code(), Some(143));
-    assert!(out.exists() && !dir.join("stopped.rrd.partial").exists());
+    assert!(out.exists() && crate::partial_files(&dir).is_empty());
     rerun_verifies(&out);
     let recording = read_back(&out);
     assert_eq!(recording["properties"]["run:outcome"], "interrupted");

@@ -103,6 +103,7 @@ fn every_hostile_input_of_the_corpus_gets_its_exit_code_and_names_the_place() {
         for path in &case.absent {
             assert!(!Path::new(&fill(path)).exists(), "{}: {} is left behind", case.name, fill(path));
         }
+        assert_eq!(crate::partial_files(&dir), Vec::<PathBuf>::new(), "{}: partial files left behind", case.name);
         std::fs::remove_dir_all(&dir).ok();
     }
 }
