@@ -1320,16 +1320,22 @@ fn shell_quoted(path: &Path) -> String {
 
 /// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it), or says how to get one.
 fn open_viewer(recording: &std::path::Path) {
-    let found =
-        std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join("rerun").is_file()));
-    if !found {
+    // The first `rerun` on PATH that can run, as the shell would pick it (a file without execute permission is
+    // passed over).
+    let executable = |path: &Path| {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+    };
+    let found = std::env::var_os("PATH")
+        .and_then(|paths| std::env::split_paths(&paths).map(|d| d.join("rerun")).find(|p| executable(p)));
+    let Some(viewer) = found else {
         eprintln!(
             "--view: no `rerun` viewer on PATH; install it with `pip install rerun-sdk==0.36.3`, then `rerun {}`",
             shell_quoted(recording)
         );
         return;
-    }
-    match std::process::Command::new("rerun")
+    };
+    match std::process::Command::new(viewer)
         .arg(recording)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())

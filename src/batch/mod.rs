@@ -424,7 +424,8 @@ pub fn summarize(
         max_knock_m: lines.iter().map(|l| l.contacts.max_knock_m).max_by(f64::total_cmp),
         unplanned_touches: lines.iter().map(|l| l.contacts.unplanned_touches).sum(),
         replans: lines.iter().map(|l| l.replans).sum(),
-        sim_time_s: lines.iter().map(|l| l.sim_time_s).sum(),
+        // From +0: a float sum starts at -0, which an empty shard would print as "-0.0 s".
+        sim_time_s: lines.iter().map(|l| l.sim_time_s).fold(0.0, |a, b| a + b),
         wall_time_s,
         episodes_per_minute: wall_time_s.filter(|w| *w > 0.0).map(|w| episodes as f64 * 60.0 / w),
         threads,
@@ -625,6 +626,9 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
                 )));
             }
             if let Some(other) = owner.insert(line.index, dir.clone()) {
+                if other == *dir {
+                    return Err(bad(format!("episode {} is there twice", line.index)));
+                }
                 return Err(Error::Overlapping { first: other, other: dir.clone(), index: line.index });
             }
         }

@@ -71,8 +71,8 @@ impl Golden {
     }
 
     /// Checks, before a run, that the golden (read from `path`) is one of `scene`: every object and region it
-    /// names is the scene's (its positions are finite: JSON has no NaN or infinity, and serde_json refuses a number
-    /// out of range). A golden of another scene is bad input, not a failed run.
+    /// names is the scene's, every position within a scene's bounds (JSON has no NaN or infinity, but 1e308 is a
+    /// number). A golden of another scene is bad input, not a failed run.
     pub fn check_scene(&self, path: &Path, scene: &crate::scene::Scene) -> Result<(), Error> {
         for (name, object) in &self.final_objects {
             let bad = |message: String| Error::NotOfScene { path: path.to_owned(), object: name.clone(), message };
@@ -81,6 +81,9 @@ impl Golden {
             }
             if let Some(region) = object.region.as_deref().filter(|r| scene.find_region(r).is_none()) {
                 return Err(bad(format!("the scene `{}` has no region `{region}`", scene.name)));
+            }
+            if !object.position.iter().all(|v| v.abs() <= crate::files::MAX_MAGNITUDE) {
+                return Err(bad("`position`: every value must be a number from -1e6 to 1e6, as in a scene".into()));
             }
         }
         Ok(())

@@ -102,6 +102,13 @@ impl TaskSpec {
                 });
             }
         }
+        if let Some(name) = file.name.as_deref().filter(|n| n.trim().is_empty() || n.chars().any(char::is_control)) {
+            return Err(Error::BadValue {
+                path: path.to_owned(),
+                key: "name".into(),
+                message: format!("{name:?}: a task's name must be nonempty, without control characters"),
+            });
+        }
         let name = file
             .name
             .unwrap_or_else(|| path.file_stem().map_or_else(|| "task".into(), |s| s.to_string_lossy().into_owned()));
