@@ -391,7 +391,7 @@ pub fn run(cli: &Cli, signals: &Signals) -> Result<ExitCode> {
             signals,
         ),
         Some(Command::Batch(args)) => match &args.merge {
-            Some(BatchCommand::Merge(m)) => batch_merge(m),
+            Some(BatchCommand::Merge(m)) => batch_merge(m, signals),
             None => batch(args, signals),
         },
     }
@@ -836,22 +836,30 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     if let Some(p) = &observers.progress {
         p.finish_and_clear();
     }
-    // A recording that cannot be written (a full disk) is the run's error, given after its report.
-    let (recording, unwritten) = match observers.recorder.take().map(|r| r.finish()) {
-        Some(Ok(path)) => (Some(path), None),
-        Some(Err(e)) => (None, Some(e)),
-        None => (None, None),
+    // A recording or golden that cannot be written (a full disk) is the run's error, given after its report.
+    let mut unwritten: Option<anyhow::Error> = None;
+    let recording = match observers.recorder.take().map(|r| r.finish()) {
+        Some(Ok(path)) => Some(path),
+        Some(Err(e)) => {
+            unwritten = Some(e.into());
+            None
+        }
+        None => None,
     };
-    let code_or_unwritten = |code| unwritten.map_or(Ok(code), |e| Err(e.into()));
     if let Some(r) = recording.as_deref().filter(|_| args.view) {
         open_viewer(r);
     }
     let rtf = report.sim_time_s / wall_s;
     match &args.write_golden {
-        Some(path) if report.success => episode::Golden::of(&report).save(path)?,
+        Some(path) if report.success => {
+            if let Err(e) = episode::Golden::of(&report).save(path) {
+                unwritten.get_or_insert(e.into());
+            }
+        }
         Some(path) => eprintln!("--write-golden: not written to {}: the episode failed", path.display()),
         None => {}
     }
+    let code_or_unwritten = |code| unwritten.map_or(Ok(code), Err);
     let checks = golden.as_ref().map(|g| g.compare(&report, args.tolerance));
     let golden_ok = checks.as_ref().is_none_or(|c| c.iter().all(|row| row.ok));
     let code = match (report.success, golden_ok) {
@@ -1051,7 +1059,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     let knock = knock_limit(args.knock_limit)?;
     let (model, arm) = episode::load_robot(&scene)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", file_name(&task.name))));
-    batch::prepare_output(&out)?;
+    let _lock = batch::prepare_output(&out)?;
     let inputs = [
         ("the task file", task.path.as_path()),
         ("the scene file", scene.path.as_path()),
@@ -1072,9 +1080,6 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
             );
         }
     }
-    let digest = |path: &std::path::Path| -> Result<String> {
-        Ok(batch::digest(&std::fs::read(path).with_context(|| format!("{}: cannot read the file", path.display()))?))
-    };
 
     let dfa = translate_task(&task, &args.budgets)?;
     let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
@@ -1087,9 +1092,9 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     let config = BatchConfig {
         task: task.name.clone(),
         scene: scene.name.clone(),
-        task_digest: digest(&task.path)?,
-        scene_digest: digest(&scene.path)?,
-        urdf_digest: digest(&scene.robot.urdf)?,
+        task_digest: task.digest.clone(),
+        scene_digest: scene.digest.clone(),
+        urdf_digest: model.digest().to_owned(),
         seed: args.seed,
         episodes,
         shard,
@@ -1133,9 +1138,9 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         return Ok(signals.exit_code());
     }
     let summary = batch::summarize(&config, &lines, Some(wall), Some(threads));
-    // What an earlier batch wrote in the folder would pass for this one's (its recordings above all).
-    batch::clear_output(&out)?;
     batch::write(&out, &lines, &summary)?;
+    // An earlier batch's recordings in the folder would pass for this one's.
+    batch::clear_recordings(&out)?;
     // Episodes are deterministic: a failed one runs again, the same, with the recorder.
     let mut recordings = Vec::new();
     // A recording that cannot be written (a full disk) ends the recording, and is the batch's error after its
@@ -1186,18 +1191,15 @@ fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-fn batch_merge(args: &MergeArgs) -> Result<ExitCode> {
-    let out = std::fs::canonicalize(&args.out).unwrap_or_else(|_| args.out.clone());
-    if let Some(dir) = args.dirs.iter().find(|d| std::fs::canonicalize(d).is_ok_and(|d| d == out)) {
-        anyhow::bail!(
-            "--out {}: is one of the shards being merged ({}); merge into a new directory",
-            args.out.display(),
-            dir.display()
-        );
-    }
-    let (lines, summary) = ltl_twin::batch::merge(&args.dirs)?;
+fn batch_merge(args: &MergeArgs, signals: &Signals) -> Result<ExitCode> {
+    let merged = ltl_twin::batch::merge(&args.dirs)?;
     // The shards' recordings of this batch's failed episodes come along.
-    let recordings = ltl_twin::batch::write_merged(&args.out, &args.dirs, &lines, &summary)?;
+    signals.arm();
+    let Some(recordings) = ltl_twin::batch::write_merged(&args.out, &merged, &|| signals.stopped())? else {
+        eprintln!("interrupted: nothing written to {}; what was there is as it was", args.out.display());
+        return Ok(signals.exit_code());
+    };
+    let summary = merged.summary;
     print_summary(&summary, &args.out, args.json)?;
     for r in recordings.iter().filter(|_| !args.json) {
         println!("recorded:  {} (copied from its shard)", r.display());
@@ -1323,11 +1325,17 @@ fn open_viewer(recording: &std::path::Path) {
     // The first `rerun` on PATH that can run, as the shell would pick it (a file without execute permission is
     // passed over).
     let executable = |path: &Path| {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+        let Ok(meta) = std::fs::metadata(path) else { return false };
+        #[cfg(unix)]
+        let runs = std::os::unix::fs::PermissionsExt::mode(&meta.permissions()) & 0o111 != 0;
+        #[cfg(not(unix))]
+        let runs = true;
+        meta.is_file() && runs
     };
+    // An empty entry is the current folder; `./rerun` keeps `Command` from searching PATH again for a bare name.
+    let here = |d: PathBuf| if d.as_os_str().is_empty() { PathBuf::from(".") } else { d };
     let found = std::env::var_os("PATH")
-        .and_then(|paths| std::env::split_paths(&paths).map(|d| d.join("rerun")).find(|p| executable(p)));
+        .and_then(|paths| std::env::split_paths(&paths).map(|d| here(d).join("rerun")).find(|p| executable(p)));
     let Some(viewer) = found else {
         eprintln!(
             "--view: no `rerun` viewer on PATH; install it with `pip install rerun-sdk==0.36.3`, then `rerun {}`",

@@ -51,7 +51,7 @@ pub enum Error {
     Read { path: PathBuf, source: std::io::Error },
     #[error("{}:{line}: not an episode line of a batch: {message}", path.display())]
     BadLine { path: PathBuf, line: usize, message: String },
-    #[error("{}: not a batch summary: {message}", path.display())]
+    #[error("{}: not a summary this ltl-twin can merge: {message}", path.display())]
     BadSummary { path: PathBuf, message: String },
     #[error("{}: cannot write the batch output", path.display())]
     Write { path: PathBuf, source: std::io::Error },
@@ -65,6 +65,10 @@ pub enum Error {
     Incomplete { missing: String, episodes: usize },
     #[error("nothing to merge: name at least one shard directory")]
     NothingToMerge,
+    #[error("--out {}: is one of the shards being merged ({}); merge into a new directory", out.display(), shard.display())]
+    IntoShard { out: PathBuf, shard: PathBuf },
+    #[error("{}: another batch or merge is writing this folder; wait for it, or give another --out", path.display())]
+    Busy { path: PathBuf },
 }
 
 /// Which part of a batch to run.
@@ -93,8 +97,9 @@ impl Shard {
 pub struct BatchConfig {
     pub task: String,
     pub scene: String,
-    /// [`digest`]s of the task file, the scene file and the robot's URDF as the batch read them: shards run on
-    /// edited files (a task of the same name with another formula) do not merge.
+    /// Fingerprints of the task file, the scene file and the robot's URDF as the batch read them
+    /// ([`crate::scene::TaskSpec::digest`] and the like): shards run on edited files (a task of the same name with
+    /// another formula) do not merge.
     pub task_digest: String,
     pub scene_digest: String,
     pub urdf_digest: String,
@@ -105,9 +110,9 @@ pub struct BatchConfig {
     pub randomize: RandomizeParams,
     /// Replans allowed per episode; `None` runs open loop.
     pub max_replans: Option<usize>,
-    /// The search of the first plan (its length sets how many actions random interference is drawn for).
     /// The knock limit of every episode (m): `EpisodeOptions::knock_limit`.
     pub knock_limit: f64,
+    /// The search of the first plan (its length sets how many actions random interference is drawn for).
     pub search: crate::task::Search,
 }
 
@@ -116,16 +121,6 @@ pub const MAX_EPISODES: usize = 10_000_000;
 
 /// The most worker threads one batch may start (more than any machine's cores; each holds a physics world).
 pub const MAX_THREADS: usize = 1024;
-
-/// A file's fingerprint for [`BatchConfig`]: 64-bit FNV-1a over its bytes, carriage returns left out (a checkout with
-/// Windows line endings is the same file), as 16 hex digits. Not cryptographic: it tells edits apart, not attacks.
-pub fn digest(bytes: &[u8]) -> String {
-    let hash = bytes
-        .iter()
-        .filter(|&&b| b != b'\r')
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
-    format!("{hash:016x}")
-}
 
 impl BatchConfig {
     /// The episodes of this config's shard, in order.
@@ -435,6 +430,8 @@ pub fn summarize(
 const EPISODES_FILE: &str = "episodes.jsonl";
 const SUMMARY_FILE: &str = "summary.json";
 const FAILED_DIR: &str = "failed";
+/// A merge's staging folder inside its output folder (on the same file system, so that its files move by renaming).
+const STAGING_DIR: &str = ".merging";
 
 /// The longest line of `episodes.jsonl` read back (a line is a few KB): a file that is no batch output is refused
 /// at its first line, not read whole.
@@ -445,13 +442,32 @@ pub fn failed_recording(dir: &Path, index: usize) -> PathBuf {
     recordings_dir(dir).join(format!("episode-{index}.rrd"))
 }
 
-/// Makes the output directory `dir` and its `failed/` folder, and checks that files can be written there, before
-/// any work is done.
-pub fn prepare_output(dir: &Path) -> Result<(), Error> {
+/// An exclusive lock on a batch output folder, held while a batch or a merge writes it (released when dropped):
+/// two batches into one folder would leave one's summary beside the other's recordings.
+#[derive(Debug)]
+pub struct OutputLock {
+    _folder: std::fs::File,
+}
+
+/// Makes the output directory `dir` and its `failed/` folder, checks that files can be written there, and locks
+/// the folder ([`OutputLock`]), before any work is done.
+pub fn prepare_output(dir: &Path) -> Result<OutputLock, Error> {
     let failed = recordings_dir(dir);
     let unwritable = |source| Error::Write { path: failed.clone(), source };
+    // A folder linked elsewhere (into a shard being merged, say) would have its recordings replaced or removed.
+    if std::fs::symlink_metadata(&failed).is_ok_and(|m| m.file_type().is_symlink()) {
+        let message = "is a symbolic link; a batch replaces the recordings in it";
+        return Err(unwritable(std::io::Error::new(std::io::ErrorKind::InvalidInput, message)));
+    }
     std::fs::create_dir_all(&failed).map_err(unwritable)?;
-    crate::files::check_dir_writable(&failed).map_err(unwritable)
+    let folder = std::fs::File::open(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
+    match folder.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => return Err(Error::Busy { path: dir.to_owned() }),
+        Err(std::fs::TryLockError::Error(source)) => return Err(Error::Write { path: dir.to_owned(), source }),
+    }
+    crate::files::check_creatable(&failed_recording(dir, usize::MAX)).map_err(unwritable)?;
+    Ok(OutputLock { _folder: folder })
 }
 
 /// The files a batch output in `dir` writes: `episodes.jsonl` and `summary.json`.
@@ -464,21 +480,29 @@ pub fn recordings_dir(dir: &Path) -> PathBuf {
     dir.join(FAILED_DIR)
 }
 
-/// Removes what an earlier batch wrote in `dir`, which would pass for this batch's output: `episodes.jsonl`,
-/// `summary.json` and the regular files named `*.rrd` in `failed/` (anything else is left alone).
-pub fn clear_output(dir: &Path) -> Result<(), Error> {
-    let remove = |path: PathBuf| match std::fs::remove_file(&path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Write { path, source: e }),
-        _ => Ok(()),
-    };
+/// Removes the recordings an earlier batch left in `dir/failed`, which would pass for this batch's: the regular
+/// files named `*.rrd` (anything else there is left alone; no folder, nothing to remove).
+pub fn clear_recordings(dir: &Path) -> Result<(), Error> {
     let failed = recordings_dir(dir);
-    let entries = std::fs::read_dir(&failed).map_err(|source| Error::Write { path: failed.clone(), source })?;
+    let entries = match std::fs::read_dir(&failed) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        entries => entries.map_err(|source| Error::Write { path: failed.clone(), source })?,
+    };
     for entry in entries.flatten() {
-        if entry.path().extension().is_some_and(|x| x == "rrd") && entry.file_type().is_ok_and(|t| t.is_file()) {
-            remove(entry.path())?;
+        let path = entry.path();
+        if path.extension().is_some_and(|x| x == "rrd") && entry.file_type().is_ok_and(|t| t.is_file()) {
+            remove_file(path)?;
         }
     }
-    output_files(dir).into_iter().filter(|p| p.is_file()).try_for_each(remove)
+    Ok(())
+}
+
+/// Removes `path` if it is there.
+fn remove_file(path: PathBuf) -> Result<(), Error> {
+    match std::fs::remove_file(&path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Write { path, source: e }),
+        _ => Ok(()),
+    }
 }
 
 /// Writes `file` in `dir` whole or not at all.
@@ -503,40 +527,44 @@ pub fn write(dir: &Path, lines: &[EpisodeLine], summary: &Summary) -> Result<(),
     })
 }
 
-/// `path` if it is a regular file (a FIFO would block the read, a device never end it).
-fn regular_file(path: &Path) -> Result<&Path, Error> {
-    let meta = std::fs::metadata(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
-    if meta.is_file() {
-        Ok(path)
-    } else {
-        let source = std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file");
-        Err(Error::Read { path: path.to_owned(), source })
-    }
-}
-
 /// Reads a batch output directory: its summary and episode lines, checked for shape (not yet against the other
 /// shards: [`merge`]).
 pub fn read(dir: &Path) -> Result<(Summary, Vec<EpisodeLine>), Error> {
     use std::io::{BufRead, Read};
     let path = dir.join(SUMMARY_FILE);
-    let text =
-        crate::files::read_input(regular_file(&path)?).map_err(|source| Error::Read { path: path.clone(), source })?;
+    let read_error = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Read { path, source }
+    };
+    crate::files::open_regular(&path).map_err(read_error(&path))?;
+    let text = crate::files::read_input(&path).map_err(read_error(&path))?;
     let bad_summary = |message: String| Error::BadSummary { path: path.clone(), message };
-    let summary: Summary = serde_json::from_str(&text).map_err(|e| bad_summary(e.to_string()))?;
+    let summary: Summary = serde_json::from_str(&text).map_err(|e| {
+        // A summary of an ltl-twin from before the file digests: say so, rather than "missing field".
+        let value: Option<serde_json::Value> = serde_json::from_str(&text).ok();
+        let config = value.as_ref().and_then(|v| v.get("config")).filter(|c| c.is_object());
+        match config {
+            Some(c) if c.get("task_digest").is_none() => bad_summary(
+                "written by an earlier ltl-twin (its `config` has no `task_digest`); run this shard again with this one"
+                    .into(),
+            ),
+            _ => bad_summary(e.to_string()),
+        }
+    })?;
     let c = &summary.config;
     Shard::new(c.shard.index, c.shard.count).map_err(|e| bad_summary(format!("`config.shard`: {e}")))?;
     if c.episodes == 0 || c.episodes > MAX_EPISODES {
         return Err(bad_summary(format!("`config.episodes` {}: a batch has 1 to {MAX_EPISODES}", c.episodes)));
     }
     let path = dir.join(EPISODES_FILE);
-    let read_error = |source| Error::Read { path: path.clone(), source };
     let bad_line = |line, message| Error::BadLine { path: path.clone(), line, message };
-    let mut reader = std::io::BufReader::new(std::fs::File::open(regular_file(&path)?).map_err(read_error)?);
+    let mut reader = std::io::BufReader::new(crate::files::open_regular(&path).map_err(read_error(&path))?);
     let mut lines = Vec::new();
     let mut buffer = Vec::new();
     for n in 1.. {
         buffer.clear();
-        if (&mut reader).take(MAX_LINE_BYTES as u64 + 1).read_until(b'\n', &mut buffer).map_err(read_error)? == 0 {
+        let got = (&mut reader).take(MAX_LINE_BYTES as u64 + 1).read_until(b'\n', &mut buffer);
+        if got.map_err(read_error(&path))? == 0 {
             break;
         }
         if buffer.len() > MAX_LINE_BYTES {
@@ -554,10 +582,21 @@ pub fn read(dir: &Path) -> Result<(Summary, Vec<EpisodeLine>), Error> {
     Ok((summary, lines))
 }
 
+/// A merge of shards ([`merge`]), to write with [`write_merged`].
+#[derive(Clone, Debug)]
+pub struct Merged {
+    /// In episode order.
+    pub lines: Vec<EpisodeLine>,
+    pub summary: Summary,
+    /// The shard directories, and the one each episode came from (where its recording is, if it failed).
+    shards: Vec<PathBuf>,
+    owners: BTreeMap<usize, PathBuf>,
+}
+
 /// Combines shard outputs into what the unsharded batch writes: the lines in episode order and their summary
 /// (wall time summed over the shards). Refuses shards of different batches, overlapping shards and an incomplete
 /// set.
-pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
+pub fn merge(dirs: &[PathBuf]) -> Result<Merged, Error> {
     let first_dir = dirs.first().ok_or(Error::NothingToMerge)?;
     let mut shards = Vec::new();
     for dir in dirs {
@@ -576,32 +615,39 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
             ours,
             theirs,
         };
-        let checks: [(&'static str, String, String); 11] = [
-            ("search", format!("{:?}", c.search), format!("{:?}", reference.search)),
-            ("task", c.task.clone(), reference.task.clone()),
-            ("scene", c.scene.clone(), reference.scene.clone()),
-            ("a task file of digest", c.task_digest.clone(), reference.task_digest.clone()),
-            ("a scene file of digest", c.scene_digest.clone(), reference.scene_digest.clone()),
-            ("a URDF of digest", c.urdf_digest.clone(), reference.urdf_digest.clone()),
-            ("knock limit", c.knock_limit.to_string(), reference.knock_limit.to_string()),
-            ("seed", c.seed.to_string(), reference.seed.to_string()),
-            ("episodes", c.episodes.to_string(), reference.episodes.to_string()),
-            ("shard count", c.shard.count.to_string(), reference.shard.count.to_string()),
-            (
-                "randomisation or replan limit",
-                format!("{:?} {:?}", c.randomize, c.max_replans),
-                format!("{:?} {:?}", reference.randomize, reference.max_replans),
-            ),
+        // Every field but the shard's index, named so that a field added to the config must be added here.
+        let BatchConfig {
+            task,
+            scene,
+            task_digest,
+            scene_digest,
+            urdf_digest,
+            seed,
+            episodes,
+            shard: Shard { index: _, count },
+            randomize,
+            max_replans,
+            knock_limit,
+            search,
+        } = c;
+        let checks: [(&'static str, String, String); 12] = [
+            ("search", format!("{search:?}"), format!("{:?}", reference.search)),
+            ("task", task.clone(), reference.task.clone()),
+            ("scene", scene.clone(), reference.scene.clone()),
+            ("a task file of digest", task_digest.clone(), reference.task_digest.clone()),
+            ("a scene file of digest", scene_digest.clone(), reference.scene_digest.clone()),
+            ("a URDF of digest", urdf_digest.clone(), reference.urdf_digest.clone()),
+            ("knock limit", knock_limit.to_string(), reference.knock_limit.to_string()),
+            ("seed", seed.to_string(), reference.seed.to_string()),
+            ("episodes", episodes.to_string(), reference.episodes.to_string()),
+            ("shard count", count.to_string(), reference.shard.count.to_string()),
+            ("randomisation", format!("{randomize:?}"), format!("{:?}", reference.randomize)),
+            ("replan limit", format!("{max_replans:?}"), format!("{:?}", reference.max_replans)),
         ];
         for (what, ours, theirs) in checks {
             if ours != theirs {
                 return Err(mismatch(what, ours, theirs));
             }
-        }
-        // Whatever else a config holds (the checks above name the fields of today's).
-        let unsharded = |c: &BatchConfig| BatchConfig { shard: Shard { index: 0, ..c.shard }, ..c.clone() };
-        if unsharded(c) != unsharded(&reference) {
-            return Err(mismatch("config", format!("{c:?}"), format!("{reference:?}")));
         }
         let bad = |message: String| Error::BadShardContents { path: dir.join(EPISODES_FILE), message };
         if shard_lines.len() != c.shard_len() || summary.episodes != shard_lines.len() {
@@ -615,7 +661,11 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
                 c.shard_len()
             )));
         }
+        let mut here = std::collections::BTreeSet::new();
         for line in shard_lines {
+            if !here.insert(line.index) {
+                return Err(bad(format!("episode {} is there twice", line.index)));
+            }
             if line.index >= c.episodes
                 || !c.shard.contains(line.index)
                 || line.seed != episode_seed(c.seed, line.index)
@@ -626,9 +676,6 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
                 )));
             }
             if let Some(other) = owner.insert(line.index, dir.clone()) {
-                if other == *dir {
-                    return Err(bad(format!("episode {} is there twice", line.index)));
-                }
                 return Err(Error::Overlapping { first: other, other: dir.clone(), index: line.index });
             }
         }
@@ -643,40 +690,74 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<EpisodeLine>, Summary), Error> {
     lines.sort_by_key(|l| l.index);
     let config = BatchConfig { shard: Shard::ALL, ..reference };
     let summary = Summary { episodes_per_minute: None, ..summarize(&config, &lines, wall, None) };
-    Ok((lines, summary))
+    Ok(Merged { lines, summary, shards: dirs.to_vec(), owners: owner })
 }
 
-/// Writes a merge into `dir`: what an earlier batch left there removed, then the shards' recordings of the failed
-/// episodes copied (each whole), then `episodes.jsonl` and `summary.json`. On an error the recordings copied are
-/// removed again, so that a merge that fails leaves no output that would pass for a batch's. Returns the recordings.
-pub fn write_merged(
-    dir: &Path,
-    shards: &[PathBuf],
-    lines: &[EpisodeLine],
-    summary: &Summary,
-) -> Result<Vec<PathBuf>, Error> {
-    prepare_output(dir)?;
-    clear_output(dir)?;
-    let mut copied = Vec::new();
-    let mut copy_all = || {
-        for line in lines.iter().filter(|l| !l.success) {
-            let found = shards.iter().map(|d| failed_recording(d, line.index)).find(|p| p.is_file());
-            let Some(from) = found else { continue };
-            let to = failed_recording(dir, line.index);
-            crate::files::copy_whole(&from, &to).map_err(|source| Error::Copy { from, to: to.clone(), source })?;
-            copied.push(to);
-        }
-        write(dir, lines, summary)
-    };
-    match copy_all() {
-        Ok(()) => Ok(copied),
-        Err(e) => {
-            for path in &copied {
-                let _ = std::fs::remove_file(path);
-            }
-            Err(e)
-        }
+/// Writes a merge into `dir`, which may not be one of its shards: the failed episodes' recordings (copied whole
+/// from their own shards) and `episodes.jsonl` and `summary.json` are made in a staging folder in `dir`, then moved
+/// into place, the summary last, with what an earlier batch left there removed. A merge that fails, or is stopped
+/// (`stopped` is asked before each file), before it moves anything leaves the earlier output as it was; `None`
+/// when stopped. Returns the recordings.
+pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> Result<Option<Vec<PathBuf>>, Error> {
+    let canonical = |d: &Path| std::fs::canonicalize(d).ok();
+    if let Some(shard) = merged.shards.iter().find(|d| canonical(d).is_some_and(|d| Some(d) == canonical(dir))) {
+        return Err(Error::IntoShard { out: dir.to_owned(), shard: shard.clone() });
     }
+    let _lock = prepare_output(dir)?;
+    // The lock keeps other merges out: a staging folder there is a killed merge's.
+    let staging = dir.join(STAGING_DIR);
+    let write_error = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Write { path, source }
+    };
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(write_error(&staging))?;
+    }
+    std::fs::create_dir(&staging).map_err(write_error(&staging))?;
+    let stage = || -> Result<Option<Vec<usize>>, Error> {
+        let mut recorded = Vec::new();
+        for line in merged.lines.iter().filter(|l| !l.success) {
+            if stopped() {
+                return Ok(None);
+            }
+            let from = failed_recording(&merged.owners[&line.index], line.index);
+            if from.is_file() {
+                let to = staged_recording(&staging, line.index);
+                crate::files::copy_whole(&from, &to).map_err(|source| Error::Copy { from, to, source })?;
+                recorded.push(line.index);
+            }
+        }
+        write(&staging, &merged.lines, &merged.summary)?;
+        Ok((!stopped()).then_some(recorded))
+    };
+    let recorded = match stage() {
+        Ok(Some(recorded)) => recorded,
+        other => {
+            let _ = std::fs::remove_dir_all(&staging);
+            return other.map(|_| None);
+        }
+    };
+    // Moved into place, the summary last: until then there is none to pass for this merge.
+    let [episodes, summary] = output_files(dir);
+    remove_file(summary.clone())?;
+    clear_recordings(dir)?;
+    let mut recordings = Vec::new();
+    for index in recorded {
+        let (from, to) = (staged_recording(&staging, index), failed_recording(dir, index));
+        std::fs::rename(&from, &to).map_err(write_error(&to))?;
+        recordings.push(to);
+    }
+    for target in [episodes, summary] {
+        let from = staging.join(target.file_name().expect("a file name"));
+        std::fs::rename(&from, &target).map_err(write_error(&target))?;
+    }
+    std::fs::remove_dir_all(&staging).map_err(write_error(&staging))?;
+    Ok(Some(recordings))
+}
+
+/// Where [`write_merged`] stages the recording of failed episode `index`.
+fn staged_recording(staging: &Path, index: usize) -> PathBuf {
+    staging.join(format!("episode-{index}.rrd"))
 }
 
 #[cfg(test)]

@@ -186,16 +186,20 @@ pub fn caret_lines(input: &str, span: Span) -> String {
     // A long line is shown as a window around the span, so that a huge formula does not flood the terminal.
     const CONTEXT: usize = 40;
     const LONGEST: usize = 100;
-    let (from, to, width) = if shown.len() <= LONGEST {
+    let (from, to, width) = if cells(0..shown.len()) <= LONGEST {
         (0, shown.len(), width)
     } else {
-        let width = width.min(LONGEST - 2 * CONTEXT);
+        let width = width.clamp(1, LONGEST - 2 * CONTEXT);
         (column.saturating_sub(CONTEXT), (column + width + CONTEXT).min(shown.len()), width)
     };
     let (lead, tail) = (if from > 0 { "…" } else { "" }, if to < shown.len() { "…" } else { "" });
     let text = shown[from..to].concat();
     let offset = cells(from..column) + lead.chars().count();
-    format!("{lead}{text}{tail}\n{}{}", " ".repeat(offset), "^".repeat(cells(column..column + width).max(1)))
+    format!(
+        "{lead}{text}{tail}\n{}{}",
+        " ".repeat(offset),
+        "^".repeat(cells(column..(column + width).min(shown.len())).max(1))
+    )
 }
 
 #[cfg(test)]
@@ -257,5 +261,8 @@ mod tests {
         let under: String = text.chars().skip(caret.find('^').unwrap()).collect();
         assert_eq!(under, r"\u{200b}", "{lines}");
         assert_eq!(caret.trim_start().len(), "\\u{200b}".len(), "{lines}");
+        // A span at the end of a long line (an unexpected end of input) gets one caret after it.
+        let end = caret_lines(&long, Span { start: long.len(), end: long.len() });
+        assert!(end.ends_with(" ^"), "{end}");
     }
 }

@@ -145,6 +145,8 @@ pub fn send(recording: &RecordingStream, application_id: &str, scene: &Scene) ->
     )?;
     // `take` flushes the stream's batcher before handing the messages over.
     let msgs = storage.take();
+    // The sink holds a handle on the stream: without this, the stream's threads would outlive it.
+    stream.disconnect();
     let Some(blueprint_id) = msgs.first().map(|m| m.store_id().clone()) else { return Ok(()) };
     let activation = BlueprintActivationCommand { blueprint_id, make_active: true, make_default: true };
     recording.send_blueprint(msgs, activation);

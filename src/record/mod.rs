@@ -17,9 +17,9 @@
 //!
 //! The recording carries a blueprint: the viewer opens on the 3D view beside the plots and the log.
 //!
-//! The recording gathers in memory (a few MB for a whole run) and [`Recorder::finish`] writes it out whole, through a
-//! partial file renamed into place, so a file at `<out>` is always a whole recording, and a write error (a full disk)
-//! is an error of `finish`; a run that fails still finishes its recording.
+//! The recording gathers in memory (about 0.2–0.3 MB per simulated second) and [`Recorder::finish`] writes it out
+//! whole, through a partial file renamed into place, so a file at `<out>` is always a whole recording, and a write
+//! error (a full disk) is an error of `finish`; a run that fails still finishes its recording.
 
 use std::path::{Path, PathBuf};
 
@@ -37,7 +37,7 @@ mod blueprint;
 pub use blueprint::{Eye, eye};
 
 use crate::episode::{Event, Frame, Observer};
-use crate::files::{check_dir_writable, write_whole};
+use crate::files::{check_creatable, write_whole};
 use crate::robot::{Arm, KinematicsData, RobotModel, Shape};
 use crate::scene::{Colour, Scene};
 use crate::sim::Observation;
@@ -213,12 +213,12 @@ pub fn check_writable(out: &Path) -> Result<(), Error> {
     }
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent).map_err(unwritable)?;
-    check_dir_writable(parent).map_err(unwritable)
+    check_creatable(out).map_err(unwritable)
 }
 
 impl Recorder {
-    /// Opens `<out>.partial`, names the recording after `run` and logs the static scene, the robot shapes, the
-    /// run's properties and the layout.
+    /// Checks that `out` can be written, names the recording after `run` and logs the static scene, the robot shapes,
+    /// the run's properties and the layout.
     pub fn create(
         out: &Path,
         scene: &Scene,
@@ -461,16 +461,27 @@ impl Recorder {
 
     /// Records the outcome and writes the recording to its file whole ([`crate::files::write_whole`]): on any
     /// error (a full disk, say) nothing is left at the file's name or a partial one.
-    pub fn finish(self) -> Result<PathBuf, Error> {
+    pub fn finish(mut self) -> Result<PathBuf, Error> {
         let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
         if let Some(e) = self.error.clone() {
             return Err(rerun_error(e));
         }
         let outcome = self.outcome.clone().unwrap_or_else(|| "success".into());
         self.log_properties(&outcome).map_err(|e| rerun_error(e.to_string()))?;
+        // `drain_as_bytes` flushes too, but drops a flush error.
+        self.stream.flush_blocking().map_err(|e| rerun_error(e.to_string()))?;
         let bytes = self.storage.drain_as_bytes().map_err(|e| rerun_error(e.to_string()))?;
         write_whole(&self.out, bytes).map_err(|source| Error::Unwritable { path: self.out.clone(), source })?;
-        Ok(self.out)
+        Ok(std::mem::take(&mut self.out))
+    }
+}
+
+/// The memory sink holds a handle on its own stream, so the stream (and its batcher and forwarding threads) would
+/// outlive the recorder: a batch recording thousands of failed episodes would keep thousands of threads. Swapping
+/// the sink out breaks the cycle.
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        self.stream.disconnect();
     }
 }
 

@@ -111,6 +111,7 @@ pub struct RobotModel {
     coordinates: usize,
     /// The parsed URDF, for the physics twin to build its multibody from without reading the file again.
     urdf: urdf_rs::Robot,
+    digest: String,
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -123,6 +124,11 @@ impl RobotModel {
     /// The URDF this model was parsed from.
     pub fn urdf(&self) -> &urdf_rs::Robot {
         &self.urdf
+    }
+
+    /// The URDF text's fingerprint (a batch keeps it, so that shards run on edited robots do not merge).
+    pub fn digest(&self) -> &str {
+        &self.digest
     }
 
     pub fn from_urdf(path: &Path) -> Result<RobotModel, Error> {
@@ -299,7 +305,8 @@ impl RobotModel {
                 return Err(invalid("the joints form a cycle".into()));
             }
         }
-        Ok(RobotModel { name: urdf.name.clone(), links, joints, topological, coordinates, urdf })
+        let digest = crate::files::digest(text);
+        Ok(RobotModel { name: urdf.name.clone(), links, joints, topological, coordinates, urdf, digest })
     }
 
     pub fn links(&self) -> &[Link] {

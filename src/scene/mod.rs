@@ -206,6 +206,9 @@ impl Object {
 pub struct Scene {
     pub path: PathBuf,
     pub name: String,
+    /// The file's fingerprint (a batch keeps it, so that shards of edited scenes do not merge); empty for a scene
+    /// built in code ([`Scene::from_file`]).
+    pub digest: String,
     pub table: Table,
     pub walls: Vec<Wall>,
     pub robot: RobotMount,
@@ -247,7 +250,7 @@ impl Scene {
     /// Parses and validates the text of a scene file; `path` names it in errors and anchors its relative paths.
     pub fn parse(text: &str, path: &Path) -> Result<Scene, Error> {
         let file: file::SceneFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
-        Scene::from_file(file, path)
+        Ok(Scene { digest: crate::files::digest(text), ..Scene::from_file(file, path)? })
     }
 
     /// Validates a scene description (see [`Error`] for what is checked).
@@ -351,8 +354,8 @@ impl Scene {
         let mut regions = Vec::with_capacity(file.regions.len());
         for r in &file.regions {
             let key = format!("region.{}", r.name);
-            if r.label.trim().is_empty() {
-                return Err(v.bad(&format!("{key}.label"), "must not be empty"));
+            if let Some(problem) = name_problem(&r.label) {
+                return Err(v.bad(&format!("{key}.label"), &format!("{:?}: a label {problem}", r.label)));
             }
             v.positive(&format!("{key}.size"), &r.size)?;
             let label = match labels.iter().position(|l| *l == r.label) {
@@ -486,9 +489,13 @@ impl Scene {
         let name = file
             .name
             .unwrap_or_else(|| path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned()));
+        if let Some(problem) = name_problem(&name) {
+            return Err(v.bad("name", &format!("{name:?} (or the file's name, when there is no `name`): {problem}")));
+        }
         Ok(Scene {
             path: path.to_owned(),
             name,
+            digest: String::new(),
             table: Table {
                 top_height: file.table.top_height,
                 centre: file.table.centre,
@@ -625,6 +632,20 @@ fn norm(a: &[f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// What is wrong with a name (of a task, scene, wall, region, object or label), if anything: names are printed in
+/// reports and file names, so they are nonempty and hold no control character (a terminal escape) or invisible
+/// one (a zero-width space, a direction override).
+pub(crate) fn name_problem(name: &str) -> Option<&'static str> {
+    let invisible = |c: char| matches!(c, '\u{ad}' | '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2060}'..='\u{2069}' | '\u{feff}');
+    if name.trim().is_empty() {
+        Some("must not be empty")
+    } else if name.chars().any(|c| c.is_control() || invisible(c)) {
+        Some("must not hold control or invisible characters")
+    } else {
+        None
+    }
+}
+
 struct Validator<'a> {
     path: &'a Path,
 }
@@ -656,8 +677,8 @@ impl Validator<'_> {
     fn unique<'n>(&self, what: &'static str, names: impl Iterator<Item = &'n String>) -> Result<(), Error> {
         let mut seen = std::collections::HashSet::new();
         for name in names {
-            if name.trim().is_empty() {
-                return Err(self.bad(what, &format!("every {what} needs a name (found an empty one)")));
+            if let Some(problem) = name_problem(name) {
+                return Err(self.bad(what, &format!("{name:?}: {what} names {problem}")));
             }
             if !seen.insert(name) {
                 return Err(Error::DuplicateName {

@@ -109,5 +109,6 @@ pub fn shift_task(scene: &Scene) -> TaskSpec {
         formula_text,
         formula,
         bindings,
+        digest: String::new(),
     }
 }

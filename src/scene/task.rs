@@ -49,6 +49,8 @@ pub struct TaskSpec {
     pub formula: CoSafe,
     /// Every binding of the file, by proposition name (a superset of the formula's propositions).
     pub bindings: BTreeMap<String, Binding>,
+    /// The file's fingerprint (a batch keeps it, so that shards of edited tasks do not merge); empty in memory.
+    pub digest: String,
 }
 
 impl TaskSpec {
@@ -63,6 +65,7 @@ impl TaskSpec {
             formula_text: formula.formula().to_string(),
             formula,
             bindings,
+            digest: String::new(),
         }
     }
 
@@ -102,16 +105,16 @@ impl TaskSpec {
                 });
             }
         }
-        if let Some(name) = file.name.as_deref().filter(|n| n.trim().is_empty() || n.chars().any(char::is_control)) {
-            return Err(Error::BadValue {
-                path: path.to_owned(),
-                key: "name".into(),
-                message: format!("{name:?}: a task's name must be nonempty, without control characters"),
-            });
-        }
         let name = file
             .name
             .unwrap_or_else(|| path.file_stem().map_or_else(|| "task".into(), |s| s.to_string_lossy().into_owned()));
+        if let Some(problem) = super::name_problem(&name) {
+            return Err(Error::BadValue {
+                path: path.to_owned(),
+                key: "name".into(),
+                message: format!("{name:?} (or the file's name, when there is no `name`): a task's name {problem}"),
+            });
+        }
         let folder = path.parent().unwrap_or(Path::new(""));
         Ok(TaskSpec {
             path: path.to_owned(),
@@ -121,6 +124,7 @@ impl TaskSpec {
             formula_text,
             formula,
             bindings: file.propositions,
+            digest: crate::files::digest(text),
         })
     }
 }
@@ -152,5 +156,16 @@ mod tests {
         let task = TaskSpec::parse(text, Path::new("specs/t.toml")).unwrap();
         assert_eq!(task.scene, Some(PathBuf::from("specs/../scenes/s.toml")));
         assert_eq!(task.name, "t");
+    }
+
+    #[test]
+    fn a_name_taken_from_the_file_is_checked_like_one_written_in_it() {
+        let text = "formula = \"true\"\n";
+        let err = TaskSpec::parse(text, Path::new("specs/t\u{1b}[2J.toml")).unwrap_err().to_string();
+        assert!(err.contains("`name`: \"t\\u{1b}[2J\" (or the file's name"), "{err}");
+        assert!(err.contains("must not hold control or invisible characters"), "{err}");
+        let digest = TaskSpec::parse(text, Path::new("t.toml")).unwrap().digest;
+        assert_eq!(digest, TaskSpec::parse("formula = \"true\"\r\n", Path::new("t.toml")).unwrap().digest);
+        assert_ne!(digest, TaskSpec::parse("formula = \"false\"\n", Path::new("t.toml")).unwrap().digest);
     }
 }

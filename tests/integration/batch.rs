@@ -46,9 +46,9 @@ impl Problem {
         BatchConfig {
             task: "t".into(),
             scene: self.rig.scene.name.clone(),
-            task_digest: batch::digest(b"t"),
-            scene_digest: batch::digest(b"s"),
-            urdf_digest: batch::digest(b"u"),
+            task_digest: "t".into(),
+            scene_digest: "s".into(),
+            urdf_digest: "u".into(),
             seed: 11,
             episodes,
             shard,
@@ -96,7 +96,7 @@ fn the_same_seed_gives_the_same_episodes_with_one_or_two_threads_and_across_merg
         batch::write(&out, &lines, &batch::summarize(&config, &lines, Some(1.0), Some(1))).unwrap();
         dirs.push(out);
     }
-    let (merged, summary) = batch::merge(&dirs).unwrap();
+    let batch::Merged { lines: merged, summary, .. } = batch::merge(&dirs).unwrap();
     let timeless = |lines: &[EpisodeLine]| {
         lines.iter().map(|l| EpisodeLine { wall_time_s: None, ..l.clone() }).collect::<Vec<_>>()
     };
@@ -260,6 +260,7 @@ fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
         ("zero-shards", "\"count\": 2", "\"count\": 0", "`config.shard`"),
         ("other-knock", "\"knock_limit\": 0.01", "\"knock_limit\": 0.5", "knock limit"),
         ("edited-task", digest.as_str(), "0123456789abcdef", "a task file of digest"),
+        ("old-format", "\"task_digest\"", "\"some_digest\"", "written by an earlier ltl-twin"),
     ] {
         let refused = edited(name, from, to);
         let stderr = String::from_utf8_lossy(&refused.stderr);

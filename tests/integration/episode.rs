@@ -897,6 +897,31 @@ fn interference_flags_that_cannot_apply_are_refused_before_anything_runs() {
 }
 
 #[test]
+fn a_recording_that_cannot_be_written_whole_is_an_error_after_the_report_and_leaves_nothing() {
+    // A file-size limit of 32 KB (64 blocks of 512 bytes) stands in for a full disk: the recording (about 350 KB
+    // for an episode knocked at once) cannot be written, and with SIGXFSZ ignored the write fails with EFBIG.
+    let dir = temp_dir("file-size-limit");
+    let out = dir.join("x.rrd");
+    let command = format!(
+        "trap '' XFSZ; ulimit -f 64; exec \"$0\" run specs/task1.toml --knock-limit 1e-9 --json --out {:?}",
+        out.to_str().unwrap()
+    );
+    let run = std::process::Command::new("sh")
+        .args(["-c", &command, env!("CARGO_BIN_EXE_ltl-twin")])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("x.rrd: cannot write this file"), "{stderr}");
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("the report comes first");
+    assert_eq!(report["success"], false);
+    assert_eq!(report["recording"], serde_json::Value::Null);
+    assert!(!out.exists() && crate::partial_files(&dir).is_empty(), "nothing is left");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn an_unwritable_recording_path_is_refused_before_the_run() {
     let run = ltl_twin(&["run", "specs/task1.toml", "--out", "/proc/no-such-dir/x.rrd"]);
     assert_eq!(run.status.code(), Some(2));
