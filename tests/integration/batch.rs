@@ -353,3 +353,29 @@ fn a_batch_whose_output_would_replace_its_own_task_file_is_refused_before_it_run
     }
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_folder_another_batch_is_writing_or_whose_failed_folder_links_elsewhere_is_refused() {
+    let out = temp("locked");
+    std::fs::create_dir_all(out.join("failed")).unwrap();
+    let args = ["batch", "specs/task1.toml", "--episodes", "1", "--out", out.to_str().unwrap()];
+    // This test holds the lock a running batch holds.
+    let folder = std::fs::File::open(&out).unwrap();
+    folder.try_lock().unwrap();
+    let busy = ltl_twin(&args);
+    assert_eq!(busy.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&busy.stderr).contains("another batch or merge is writing this folder"));
+    drop(folder);
+    // A failed/ linked into another folder (a shard's, say) would have that folder's recordings replaced.
+    let elsewhere = temp("locked-elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::fs::write(elsewhere.join("episode-0.rrd"), "a shard's recording").unwrap();
+    std::fs::remove_dir(out.join("failed")).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, out.join("failed")).unwrap();
+    let linked = ltl_twin(&args);
+    assert_eq!(linked.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&linked.stderr).contains("is a symbolic link"));
+    assert!(elsewhere.join("episode-0.rrd").exists());
+    std::fs::remove_dir_all(&out).ok();
+    std::fs::remove_dir_all(&elsewhere).ok();
+}
