@@ -190,6 +190,22 @@ proptest! {
         prop_assert_eq!(semantics::holds(&f.nnf(), &w), semantics::holds(&f, &w));
     }
 
+    /// The recurrences of `positions` (the verifier's and the oracle's) say what the literal definitions say, at every
+    /// position of every prefix, for every operator (not only the co-safe ones).
+    #[test]
+    fn the_recurrences_agree_with_the_definitions_read_literally(f in any_formula(), w in trace(6)) {
+        for k in 1..=w.len() {
+            let prefix = &w[..k];
+            // Only future operators: what holds at position i is what holds on the suffix from i.
+            let literal: Vec<bool> = (0..k).map(|i| semantics::holds(&f, &prefix[i..])).collect();
+            prop_assert_eq!(semantics::positions(&f, prefix), literal);
+        }
+        prop_assert_eq!(
+            semantics::satisfied_by_some_prefix(&f, &w),
+            (1..=w.len()).any(|k| semantics::holds(&f, &w[..k]))
+        );
+    }
+
     #[test]
     fn the_parser_never_panics_on_arbitrary_text(text in "\\PC{0,40}") {
         let _ = ltl::parse(&text);
