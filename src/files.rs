@@ -1,7 +1,7 @@
 //! Files written whole or not at all: the bytes go to a new partial file beside the target
 //! (`<name>.<pid>-<n>.partial`), which is then synced and renamed into place, so a file at the target's name is never
-//! half-written. And input files read with a size bound, and
-//! the bounds of the numbers in them.
+//! half-written. And input files: read with a size bound, regular files only where a FIFO would block, the bounds of
+//! the numbers in them, and their fingerprints.
 
 use std::path::{Path, PathBuf};
 

@@ -556,6 +556,11 @@ pub fn read(dir: &Path) -> Result<(Summary, Vec<EpisodeLine>), Error> {
     if c.episodes == 0 || c.episodes > MAX_EPISODES {
         return Err(bad_summary(format!("`config.episodes` {}: a batch has 1 to {MAX_EPISODES}", c.episodes)));
     }
+    // What the batch itself refuses, a summary may not hold either (equal configs of two shards can both be wrong).
+    if !(c.knock_limit.is_finite() && c.knock_limit > 0.0) {
+        return Err(bad_summary(format!("`config.knock_limit` {}: expected a distance above 0 (m)", c.knock_limit)));
+    }
+    c.randomize.check().map_err(|(key, why)| bad_summary(format!("`config.randomize.{key}`: {why}")))?;
     let path = dir.join(EPISODES_FILE);
     let bad_line = |line, message| Error::BadLine { path: path.clone(), line, message };
     let mut reader = std::io::BufReader::new(crate::files::open_regular(&path).map_err(read_error(&path))?);
@@ -571,7 +576,8 @@ pub fn read(dir: &Path) -> Result<(Summary, Vec<EpisodeLine>), Error> {
             return Err(bad_line(n, format!("longer than {} MiB", MAX_LINE_BYTES >> 20)));
         }
         let line = std::str::from_utf8(&buffer).map_err(|e| bad_line(n, e.to_string()))?;
-        if line.trim().is_empty() {
+        // A batch writes no blank line; a few (a hand edit) are let pass, not a file of them.
+        if line.trim().is_empty() && n <= c.shard_len() + 100 {
             continue;
         }
         if lines.len() == c.shard_len() {

@@ -261,6 +261,7 @@ fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
         ("other-knock", "\"knock_limit\": 0.01", "\"knock_limit\": 0.5", "knock limit"),
         ("edited-task", digest.as_str(), "0123456789abcdef", "a task file of digest"),
         ("old-format", "\"task_digest\"", "\"some_digest\"", "written by an earlier ltl-twin"),
+        ("negative-knock", "\"knock_limit\": 0.01", "\"knock_limit\": -1.0", "`config.knock_limit` -1"),
     ] {
         let refused = edited(name, from, to);
         let stderr = String::from_utf8_lossy(&refused.stderr);
