@@ -1199,11 +1199,22 @@ fn batch_merge(args: &MergeArgs, signals: &Signals) -> Result<ExitCode> {
         eprintln!("interrupted: nothing written to {}; what was there is as it was", args.out.display());
         return Ok(signals.exit_code());
     };
-    let summary = merged.summary;
-    print_summary(&summary, &args.out, args.json)?;
+    print_summary(&merged.summary, &args.out, args.json)?;
     for r in recordings.iter().filter(|_| !args.json) {
         println!("recorded:  {} (copied from its shard)", r.display());
     }
+    // A shard interrupted while it recorded its failures lacks some recordings: say which, rather than nothing.
+    let unrecorded: Vec<String> = (merged.lines.iter().filter(|l| !l.success))
+        .filter(|l| !recordings.contains(&ltl_twin::batch::failed_recording(&args.out, l.index)))
+        .map(|l| l.index.to_string())
+        .collect();
+    if !unrecorded.is_empty() {
+        eprintln!(
+            "warning: the shards hold no recording of failed episodes {} (a shard interrupted while it recorded them?)",
+            unrecorded.join(", ")
+        );
+    }
+    let summary = merged.summary;
     Ok(if summary.successes == summary.episodes { ExitCode::SUCCESS } else { ExitCode::from(EXIT_EPISODE_FAILED) })
 }
 
