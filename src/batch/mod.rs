@@ -439,7 +439,12 @@ const MAX_LINE_BYTES: usize = 1 << 20;
 
 /// Where a batch output in `dir` keeps the recording of failed episode `index`.
 pub fn failed_recording(dir: &Path, index: usize) -> PathBuf {
-    recordings_dir(dir).join(format!("episode-{index}.rrd"))
+    recordings_dir(dir).join(recording_name(index))
+}
+
+/// The file name of failed episode `index`'s recording, in `failed/` and in a merge's staging folder.
+fn recording_name(index: usize) -> String {
+    format!("episode-{index}.rrd")
 }
 
 /// An exclusive lock on a batch output folder, held while a batch or a merge writes it (released when dropped):
@@ -728,7 +733,7 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
             }
             let from = failed_recording(&merged.owners[&line.index], line.index);
             if from.is_file() {
-                let to = staged_recording(&staging, line.index);
+                let to = staging.join(recording_name(line.index));
                 crate::files::copy_whole(&from, &to).map_err(|source| Error::Copy { from, to, source })?;
                 recorded.push(line.index);
             }
@@ -749,7 +754,7 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
     clear_recordings(dir)?;
     let mut recordings = Vec::new();
     for index in recorded {
-        let (from, to) = (staged_recording(&staging, index), failed_recording(dir, index));
+        let (from, to) = (staging.join(recording_name(index)), failed_recording(dir, index));
         std::fs::rename(&from, &to).map_err(write_error(&to))?;
         recordings.push(to);
     }
@@ -759,11 +764,6 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
     }
     std::fs::remove_dir_all(&staging).map_err(write_error(&staging))?;
     Ok(Some(recordings))
-}
-
-/// Where [`write_merged`] stages the recording of failed episode `index`.
-fn staged_recording(staging: &Path, index: usize) -> PathBuf {
-    staging.join(format!("episode-{index}.rrd"))
 }
 
 #[cfg(test)]

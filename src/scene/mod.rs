@@ -355,7 +355,7 @@ impl Scene {
         for r in &file.regions {
             let key = format!("region.{}", r.name);
             if let Some(problem) = name_problem(&r.label) {
-                return Err(v.bad(&format!("{key}.label"), &format!("{:?}: a label {problem}", r.label)));
+                return Err(v.bad(&format!("{key}.label"), &format!("{:?}: labels {problem}", r.label)));
             }
             v.positive(&format!("{key}.size"), &r.size)?;
             let label = match labels.iter().position(|l| *l == r.label) {
@@ -486,12 +486,7 @@ impl Scene {
         file.randomize.check().map_err(|(key, message)| v.bad(&format!("randomize.{key}"), &message))?;
 
         let folder = path.parent().unwrap_or(Path::new(""));
-        let name = file
-            .name
-            .unwrap_or_else(|| path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned()));
-        if let Some(problem) = name_problem(&name) {
-            return Err(v.bad("name", &format!("{name:?} (or the file's name, when there is no `name`): {problem}")));
-        }
+        let name = file_or_given_name(file.name, path, "scene")?;
         Ok(Scene {
             path: path.to_owned(),
             name,
@@ -630,6 +625,21 @@ fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 
 fn norm(a: &[f64; 3]) -> f64 {
     dot(a, a).sqrt()
+}
+
+/// The `name` a scene or task file gives (`what`: "scene" or "task"), or else its file's name (or `what` itself),
+/// checked by [`name_problem`].
+pub(crate) fn file_or_given_name(name: Option<String>, path: &Path, what: &str) -> Result<String, Error> {
+    let name =
+        name.unwrap_or_else(|| path.file_stem().map_or_else(|| what.into(), |s| s.to_string_lossy().into_owned()));
+    match name_problem(&name) {
+        None => Ok(name),
+        Some(problem) => Err(Error::BadValue {
+            path: path.to_owned(),
+            key: "name".into(),
+            message: format!("{name:?} (or the file's name, when there is no `name`): a {what}'s name {problem}"),
+        }),
+    }
 }
 
 /// What is wrong with a name (of a task, scene, wall, region, object or label), if anything: names are printed in

@@ -105,16 +105,7 @@ impl TaskSpec {
                 });
             }
         }
-        let name = file
-            .name
-            .unwrap_or_else(|| path.file_stem().map_or_else(|| "task".into(), |s| s.to_string_lossy().into_owned()));
-        if let Some(problem) = super::name_problem(&name) {
-            return Err(Error::BadValue {
-                path: path.to_owned(),
-                key: "name".into(),
-                message: format!("{name:?} (or the file's name, when there is no `name`): a task's name {problem}"),
-            });
-        }
+        let name = super::file_or_given_name(file.name, path, "task")?;
         let folder = path.parent().unwrap_or(Path::new(""));
         Ok(TaskSpec {
             path: path.to_owned(),
