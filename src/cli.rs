@@ -318,8 +318,9 @@ struct FormulaArgError {
 
 /// SIGINT and SIGTERM. Until [`Signals::arm`], either ends the process at once with 130 or 143 (translation and
 /// search do not poll, and nothing has been written yet). Once armed, they are flags: the first stops a run at its
-/// next control tick (its recording closed whole, exit 130 or 143); a second one of the same ends the process at
-/// once.
+/// next control tick (its recording closed whole, exit 130 or 143); a second one ends the process at once, leaving
+/// no partial file ([`ltl_twin::abandon_partial_files`]). A thread of its own receives them, so that removing
+/// files is not work for a signal handler.
 pub struct Signals {
     /// True until the run polls `stop`.
     idle: std::sync::Arc<std::sync::atomic::AtomicBool>,
@@ -332,19 +333,38 @@ pub struct Signals {
 impl Signals {
     pub fn install() -> Signals {
         use signal_hook::consts::{SIGINT, SIGTERM};
-        use std::sync::{Arc, atomic::AtomicBool};
-        let idle = Arc::new(AtomicBool::new(true));
-        let stop = Arc::new(AtomicBool::new(false));
-        let term = Arc::new(AtomicBool::new(false));
-        // Registration fails only for signals that may not be handled; these two may. If it failed, the default
-        // actions would simply stay. A signal's actions run in the order they were registered.
-        for (signal, code) in [(SIGINT, 130), (SIGTERM, 143)] {
-            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&idle));
-            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&stop));
-            let _ = signal_hook::flag::register(signal, Arc::clone(&stop));
+        use std::sync::{Arc, atomic::AtomicBool, atomic::Ordering::Relaxed};
+        let signals = Signals {
+            idle: Arc::new(AtomicBool::new(true)),
+            stop: Arc::new(AtomicBool::new(false)),
+            term: Arc::new(AtomicBool::new(false)),
+        };
+        let (idle, stop, term) = (signals.idle.clone(), signals.stop.clone(), signals.term.clone());
+        let receive = move |mut received: signal_hook::iterator::Signals| {
+            for signal in received.forever() {
+                // 143 once SIGTERM came, as `exit_code` says (two pending signals come in no set order).
+                let terminated = term.fetch_or(signal == SIGTERM, Relaxed) || signal == SIGTERM;
+                if idle.load(Relaxed) || stop.swap(true, Relaxed) {
+                    ltl_twin::abandon_partial_files();
+                    signal_hook::low_level::exit(if terminated { 143 } else { 130 });
+                }
+            }
+        };
+        let received = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]);
+        let thread =
+            received.and_then(|r| std::thread::Builder::new().name("signals".into()).spawn(move || receive(r)));
+        if thread.is_err() {
+            // No thread to receive them (out of resources): the handlers themselves end the process or set the
+            // flags. Registration fails only for signals that may not be handled; these two may. A signal's actions
+            // run in the order they were registered.
+            for (signal, code) in [(SIGINT, 130), (SIGTERM, 143)] {
+                let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&signals.idle));
+                let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&signals.stop));
+                let _ = signal_hook::flag::register(signal, Arc::clone(&signals.stop));
+            }
+            let _ = signal_hook::flag::register(SIGTERM, Arc::clone(&signals.term));
         }
-        let _ = signal_hook::flag::register(SIGTERM, Arc::clone(&term));
-        Signals { idle, stop, term }
+        signals
     }
 
     /// From now on a signal stops the run at its next control tick instead of ending the process: call it just

@@ -27,15 +27,38 @@ fn partial_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// The partial files this process has made and neither renamed nor removed yet, for [`abandon_partial_files`]. Each
+/// is made, renamed and removed with the lock held, so none is missed.
+static OPEN_PARTIALS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn open_partials() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    OPEN_PARTIALS.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes the partial files this process has open, and keeps the lock, so that no other is made or renamed into
+/// place: for a process that ends at once (a second SIGINT), so that it leaves no partial file behind. Call it only
+/// just before the process ends: every writer of a whole file blocks from then on.
+pub fn abandon_partial_files() {
+    let open = open_partials();
+    for partial in open.iter() {
+        let _ = std::fs::remove_file(partial);
+    }
+    std::mem::forget(open);
+}
+
 /// Creates a new partial file beside `path`, never one that exists: two writers of one target (two runs here, or
 /// two machines or containers with the same process ids on a shared folder) never write into, rename or remove each
 /// other's partial file; the last rename wins, and each file renamed into place is whole.
 fn create_partial(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+    let mut open = open_partials();
     let mut taken = None;
     for _ in 0..1000 {
         let partial = partial_path(path);
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&partial) {
-            Ok(file) => return Ok((partial, file)),
+            Ok(file) => {
+                open.push(partial.clone());
+                return Ok((partial, file));
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => taken = Some(e),
             Err(e) => return Err(e),
         }
@@ -43,32 +66,89 @@ fn create_partial(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
     Err(taken.expect("the loop ran"))
 }
 
+/// Takes `partial` off the list of open partial files (it was renamed or removed).
+fn closed(open: &mut Vec<PathBuf>, partial: &Path) {
+    open.retain(|p| p != partial);
+}
+
 /// Writes `bytes` to `path` whole, or leaves nothing (not even the partial file) and returns the error. The partial
 /// file is synced before the rename, so that a full disk is an error here, not a short file later.
 pub(crate) fn write_whole(path: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
-    fill_whole(path, |file| std::io::Write::write_all(file, bytes.as_ref()))
+    let mut partial = PartialFile::create(path)?;
+    std::io::Write::write_all(&mut partial, bytes.as_ref())?;
+    partial.commit()
 }
 
 /// Copies the file `from` to `to` whole, or leaves nothing (as [`write_whole`]).
 pub(crate) fn copy_whole(from: &Path, to: &Path) -> std::io::Result<()> {
     let mut source = std::fs::File::open(from)?;
-    fill_whole(to, |file| std::io::copy(&mut source, file).map(drop))
+    let mut partial = PartialFile::create(to)?;
+    std::io::copy(&mut source, &mut partial)?;
+    partial.commit()
 }
 
-/// A new partial file beside `path`, filled by `fill`, synced and renamed to `path`; removed on any error.
-fn fill_whole(path: &Path, fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>) -> std::io::Result<()> {
-    let (partial, mut file) = create_partial(path)?;
-    let filled = fill(&mut file).and_then(|()| file.sync_all());
-    drop(file);
-    filled.and_then(|()| std::fs::rename(&partial, path)).inspect_err(|_| {
-        let _ = std::fs::remove_file(&partial);
-    })
+/// A file being written whole: a new partial file beside its target, written to (it is a [`std::io::Write`]) and then
+/// either [committed](PartialFile::commit), synced and renamed to the target, or dropped, and removed. A writer that
+/// streams (the recorder) holds one for the whole run.
+#[derive(Debug)]
+pub(crate) struct PartialFile {
+    partial: PathBuf,
+    target: PathBuf,
+    /// Open until the commit (which closes it before the rename).
+    file: Option<std::fs::File>,
+}
+
+impl PartialFile {
+    /// Creates the partial file of `target` (its folder must exist).
+    pub(crate) fn create(target: &Path) -> std::io::Result<PartialFile> {
+        let (partial, file) = create_partial(target)?;
+        Ok(PartialFile { partial, target: target.to_owned(), file: Some(file) })
+    }
+
+    /// Syncs the partial file (a full disk is an error here, not a short file later) and renames it to the target;
+    /// on an error the partial file is removed.
+    pub(crate) fn commit(mut self) -> std::io::Result<()> {
+        let file = self.file.take().expect("open until the commit");
+        file.sync_all()?;
+        drop(file);
+        let mut open = open_partials();
+        // On an error the lock is released before the drop removes the partial file.
+        std::fs::rename(&self.partial, &self.target)?;
+        closed(&mut open, &self.partial);
+        // Renamed: the drop has nothing to remove.
+        self.partial = PathBuf::new();
+        Ok(())
+    }
+
+    fn file(&mut self) -> &mut std::fs::File {
+        self.file.as_mut().expect("open until the commit")
+    }
+}
+
+impl std::io::Write for PartialFile {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        std::io::Write::write(self.file(), bytes)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        std::io::Write::flush(self.file())
+    }
+}
+
+impl Drop for PartialFile {
+    fn drop(&mut self) {
+        self.file = None;
+        if !self.partial.as_os_str().is_empty() {
+            let mut open = open_partials();
+            let _ = std::fs::remove_file(&self.partial);
+            closed(&mut open, &self.partial);
+        }
+    }
 }
 
 /// Checks that `path` (in an existing folder) can be written whole, by making its partial file and removing it.
 pub(crate) fn check_creatable(path: &Path) -> std::io::Result<()> {
-    let (probe, _) = create_partial(path)?;
-    std::fs::remove_file(&probe)
+    PartialFile::create(path).map(drop)
 }
 
 /// Opens `path` for reading if it is a regular file (a FIFO would block the read, a device never end it).

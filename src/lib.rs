@@ -13,3 +13,5 @@ pub mod robot;
 pub mod scene;
 pub mod sim;
 pub mod task;
+
+pub use files::abandon_partial_files;

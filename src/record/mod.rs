@@ -17,13 +17,13 @@
 //!
 //! The recording carries a blueprint: the viewer opens on the 3D view beside the plots and the log.
 //!
-//! The recording gathers in memory (about 0.2–0.3 MB per simulated second) and [`Recorder::finish`] writes it out
-//! whole, through a partial file renamed into place, so a file at `<out>` is always a whole recording, and a write
-//! error (a full disk) is an error of `finish`; a run that fails still finishes its recording.
+//! The recording is written as it is logged, to a partial file that [`Recorder::finish`] renames into place, so a
+//! file at `<out>` is always a whole recording, and a write error (a full disk) is an error of `finish`; a run that
+//! fails still finishes its recording, and a recorder dropped unfinished leaves nothing.
 
 use std::path::{Path, PathBuf};
 
-use re_sdk::sink::MemorySinkStorage;
+use re_sdk::external::re_log_encoding::EncodeError;
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use re_sdk_types::AnyValues;
 use re_sdk_types::archetypes::{
@@ -33,11 +33,12 @@ use re_sdk_types::components::{FillMode, Text};
 use re_sdk_types::datatypes::Quaternion;
 
 mod blueprint;
+mod sink;
 
 pub use blueprint::{Eye, eye};
 
 use crate::episode::{Event, Frame, Observer};
-use crate::files::{check_creatable, write_whole};
+use crate::files::{PartialFile, check_creatable};
 use crate::robot::{Arm, KinematicsData, RobotModel, Shape};
 use crate::scene::{Colour, Scene};
 use crate::sim::Observation;
@@ -86,6 +87,16 @@ pub enum Error {
     Rerun { path: PathBuf, message: String },
 }
 
+impl Error {
+    /// An error of the recording's encoder: a write error is the file's, any other rerun's.
+    fn encoding(path: &Path, error: EncodeError) -> Error {
+        match error {
+            EncodeError::Write(source) => Error::Unwritable { path: path.to_owned(), source },
+            e => Error::Rerun { path: path.to_owned(), message: e.to_string() },
+        }
+    }
+}
+
 /// Options of the recorder.
 #[derive(Clone, Copy, Debug)]
 pub struct RecorderOptions {
@@ -102,8 +113,8 @@ impl Default for RecorderOptions {
 /// Writes one episode to an `.rrd` file.
 pub struct Recorder {
     stream: RecordingStream,
-    /// Where the stream's messages gather until [`Recorder::finish`] writes them out.
-    storage: MemorySinkStorage,
+    /// The file the stream is written to, until [`Recorder::finish`] closes it.
+    output: sink::Output,
     out: PathBuf,
     options: RecorderOptions,
     links: Vec<(crate::robot::LinkId, String)>,
@@ -229,14 +240,17 @@ impl Recorder {
     ) -> Result<Recorder, Error> {
         check_writable(out)?;
         let rerun_error = |e: &dyn std::fmt::Display| Error::Rerun { path: out.to_owned(), message: e.to_string() };
+        let partial = PartialFile::create(out).map_err(|source| Error::Unwritable { path: out.to_owned(), source })?;
+        let (output, sink) = sink::create(partial).map_err(|e| Error::encoding(out, e))?;
         let application_id = re_sdk::ApplicationId::new_or_unknown(run.application_id());
-        let (stream, storage) = RecordingStreamBuilder::new(application_id)
+        let stream = RecordingStreamBuilder::new(application_id)
             .recording_name(run.recording_name())
-            .memory()
+            .buffered()
             .map_err(|e| rerun_error(&e))?;
+        stream.set_sink(sink);
         let mut recorder = Recorder {
             stream,
-            storage,
+            output,
             out: out.to_owned(),
             options,
             links: Vec::new(),
@@ -459,8 +473,8 @@ impl Recorder {
         Ok(())
     }
 
-    /// Records the outcome and writes the recording to its file whole ([`crate::files::write_whole`]): on any
-    /// error (a full disk, say) nothing is left at the file's name or a partial one.
+    /// Records the outcome and closes the recording, renaming it into place ([`PartialFile::commit`]): on any error
+    /// (a full disk, say) nothing is left at the file's name or a partial one.
     pub fn finish(mut self) -> Result<PathBuf, Error> {
         let rerun_error = |message: String| Error::Rerun { path: self.out.clone(), message };
         if let Some(e) = self.error.clone() {
@@ -468,20 +482,12 @@ impl Recorder {
         }
         let outcome = self.outcome.clone().unwrap_or_else(|| "success".into());
         self.log_properties(&outcome).map_err(|e| rerun_error(e.to_string()))?;
-        // `drain_as_bytes` flushes too, but drops a flush error.
-        self.stream.flush_blocking().map_err(|e| rerun_error(e.to_string()))?;
-        let bytes = self.storage.drain_as_bytes().map_err(|e| rerun_error(e.to_string()))?;
-        write_whole(&self.out, bytes).map_err(|source| Error::Unwritable { path: self.out.clone(), source })?;
+        // A write error in the sink fails the flush, and `close` returns the error itself (with its cause).
+        let flushed = self.stream.flush_blocking();
+        let partial = self.output.close().map_err(|e| Error::encoding(&self.out, e))?;
+        flushed.map_err(|e| rerun_error(e.to_string()))?;
+        partial.commit().map_err(|source| Error::Unwritable { path: self.out.clone(), source })?;
         Ok(std::mem::take(&mut self.out))
-    }
-}
-
-/// The memory sink holds a handle on its own stream, so the stream (and its batcher and forwarding threads) would
-/// outlive the recorder: a batch recording thousands of failed episodes would keep thousands of threads. Swapping
-/// the sink out breaks the cycle.
-impl Drop for Recorder {
-    fn drop(&mut self) {
-        self.stream.disconnect();
     }
 }
 
@@ -595,5 +601,53 @@ impl Observer for Recorder {
     fn on_finish(&mut self, time: f64, observation: &Observation, kinematics: &KinematicsData) {
         let result = self.log_poses(time, observation, kinematics);
         keep(&mut self.error, result);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+
+    fn partials(dir: &Path) -> Vec<PathBuf> {
+        let names = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path());
+        names.filter(|p| p.extension().is_some_and(|e| e == "partial")).collect()
+    }
+
+    /// A recorder of the paper's scene into `dir/x.rrd`, its static scene logged and flushed.
+    fn paper_recorder(dir: &Path) -> Recorder {
+        let scene_text = include_str!("../../scenes/assistive_table.toml");
+        let scene = Scene::parse(scene_text, Path::new("scenes/assistive_table.toml")).unwrap();
+        let urdf = include_str!("../../assets/jaco/jaco.urdf");
+        let model = RobotModel::from_urdf_str(urdf, Path::new("assets/jaco/jaco.urdf")).unwrap();
+        let (model, arm) = crate::episode::robot_for(&scene, model).unwrap();
+        let run = RunInfo { task: "t".into(), scene: scene.name.clone(), ..RunInfo::default() };
+        let recorder = Recorder::create(&dir.join("x.rrd"), &scene, &model, &arm, &run, Default::default()).unwrap();
+        recorder.stream.flush_blocking().unwrap();
+        recorder
+    }
+
+    #[test]
+    fn the_recording_streams_to_its_partial_file_and_is_renamed_into_place_only_when_finished() {
+        let dir = std::env::temp_dir().join(format!("ltl-twin-recorder-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("x.rrd");
+
+        // Written as it is logged (the memory held does not grow with the episode), under a partial name.
+        let recorder = paper_recorder(&dir);
+        let [partial] = partials(&dir).try_into().unwrap();
+        let streamed = std::fs::metadata(&partial).unwrap().len();
+        assert!(streamed > 10_000, "the static scene is on disk already: {streamed} bytes");
+        assert!(!out.exists());
+        // Dropped unfinished (an interrupted re-run in a batch): nothing is left.
+        drop(recorder);
+        assert!(partials(&dir).is_empty() && !out.exists());
+
+        let written = paper_recorder(&dir).finish().unwrap();
+        assert_eq!(written, out);
+        assert!(partials(&dir).is_empty());
+        assert!(std::fs::metadata(&out).unwrap().len() > streamed, "the footer and the outcome follow");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -941,17 +941,22 @@ fn an_unwritable_recording_path_is_refused_before_the_run() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn sigterm_stops_a_run_with_exit_143_and_a_whole_recording_that_says_so() {
-    let dir = temp_dir("sigterm");
-    let out = dir.join("stopped.rrd");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
+/// `ltl-twin run specs/task2.toml --out OUT`, started and left running, its output discarded.
+fn run_in_background(out: &std::path::Path) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
         .args(["run", "specs/task2.toml", "--out", out.to_str().unwrap()])
         .current_dir(root())
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn sigterm_stops_a_run_with_exit_143_and_a_whole_recording_that_says_so() {
+    let dir = temp_dir("sigterm");
+    let out = dir.join("stopped.rrd");
+    let child = run_in_background(&out);
     std::thread::sleep(std::time::Duration::from_millis(500));
     let killed = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
     assert!(killed.success());
@@ -962,6 +967,30 @@ fn sigterm_stops_a_run_with_exit_143_and_a_whole_recording_that_says_so() {
     let recording = read_back(&out);
     assert_eq!(recording["properties"]["run:outcome"], "interrupted");
     assert_eq!(log_entries(&recording, "FAILED (interrupted)").len(), 1, "{:?}", recording["log"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_second_signal_ends_a_run_at_once_and_leaves_no_partial_file() {
+    let dir = temp_dir("signalled-twice");
+    let out = dir.join("twice.rrd");
+    let mut child = run_in_background(&out);
+    // The recording streams to its partial file from the start of the run.
+    let started = Instant::now();
+    while crate::partial_files(&dir).is_empty() {
+        assert!(started.elapsed().as_secs() < 60 && child.try_wait().unwrap().is_none(), "the run records");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Two different signals, so that the second is not merged into the first while it is pending.
+    let pid = child.id().to_string();
+    let sent = std::process::Command::new("sh").args(["-c", "kill -INT $0 && kill -TERM $0", &pid]).status().unwrap();
+    assert!(sent.success());
+    assert_eq!(child.wait().unwrap().code(), Some(143));
+    assert_eq!(crate::partial_files(&dir), Vec::<PathBuf>::new(), "the partial recording is removed");
+    // Had the first signal's stop finished first, the recording would be whole.
+    if out.exists() {
+        rerun_verifies(&out);
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 
