@@ -69,13 +69,13 @@ struct BatchArgs {
     #[arg(long)]
     scene: Option<PathBuf>,
     /// Episodes in the whole batch (all shards together).
-    #[arg(long, required = true, value_name = "N")]
+    #[arg(long, required = true, value_name = "N", allow_negative_numbers = true)]
     episodes: Option<usize>,
     /// The batch's seed: episode i has seed S + i.
-    #[arg(long, default_value_t = 0, value_name = "S")]
+    #[arg(long, default_value_t = 0, value_name = "S", allow_negative_numbers = true)]
     seed: u64,
     /// Worker threads. Default: one per core.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
     threads: Option<usize>,
     /// Run only shard K of M (0-based): the episodes i with i mod M = K.
     #[arg(long, value_name = "K/M")]
@@ -92,25 +92,25 @@ struct BatchArgs {
     #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
     /// At most this many replans per episode.
-    #[arg(long, default_value_t = 8, value_name = "N")]
+    #[arg(long, default_value_t = 8, value_name = "N", allow_negative_numbers = true)]
     max_replans: usize,
     /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
-    #[arg(long, default_value_t = 0.01, value_name = "M")]
+    #[arg(long, default_value_t = 0.01, value_name = "M", allow_negative_numbers = true)]
     knock_limit: f64,
     /// Override the scene's `randomize.start_offset` (m).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     start_offset: Option<f64>,
     /// Override the scene's `randomize.start_yaw` (rad).
-    #[arg(long, value_name = "RAD")]
+    #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
     start_yaw: Option<f64>,
     /// Override the scene's `randomize.mass_scale`: LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH")]
+    #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
     mass_scale: Option<String>,
     /// Override the scene's `randomize.friction_scale`: LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH")]
+    #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
     friction_scale: Option<String>,
     /// Override the scene's `randomize.interference_rate` (probability per action).
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", allow_negative_numbers = true)]
     interference_rate: Option<f64>,
     /// Print the summary as JSON instead of text.
     #[arg(long)]
@@ -169,16 +169,16 @@ struct RunArgs {
     #[arg(long = "move", value_name = "OBJECT@ACTION:REGION")]
     moves: Vec<String>,
     /// The held cuboid slips from the gripper halfway through action ACTION (a carry). May be repeated.
-    #[arg(long = "drop", value_name = "ACTION")]
+    #[arg(long = "drop", value_name = "ACTION", allow_negative_numbers = true)]
     drops: Vec<String>,
     /// Run the first plan open loop: no replanning when the world leaves it (for comparison).
     #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
     /// At most this many replans per episode.
-    #[arg(long, default_value_t = 8, value_name = "N")]
+    #[arg(long, default_value_t = 8, value_name = "N", allow_negative_numbers = true)]
     max_replans: usize,
     /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
-    #[arg(long, default_value_t = 0.01, value_name = "M")]
+    #[arg(long, default_value_t = 0.01, value_name = "M", allow_negative_numbers = true)]
     knock_limit: f64,
     /// Write the final placement of every object to FILE (the golden format of tests/golden/).
     #[arg(long, value_name = "FILE")]
@@ -187,7 +187,7 @@ struct RunArgs {
     #[arg(long, value_name = "FILE")]
     expect: Option<PathBuf>,
     /// How far (m) an object may lie from its golden position under --expect.
-    #[arg(long, default_value_t = 0.005, value_name = "METRES", requires = "expect")]
+    #[arg(long, default_value_t = 0.005, value_name = "METRES", requires = "expect", allow_negative_numbers = true)]
     tolerance: f64,
 }
 
@@ -215,15 +215,15 @@ struct PlanArgs {
 #[derive(clap::Args, Clone, Copy, Debug)]
 struct TranslateBudgets {
     /// Stop translating the formula past this many DFA states (exit 2).
-    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N")]
+    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N", allow_negative_numbers = true)]
     max_states: usize,
     /// Stop translating once the DFA states found × letters (2^propositions) pass this many transition-table
     /// entries (exit 2); 20 million take about 240 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N")]
+    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N", allow_negative_numbers = true)]
     max_table: usize,
     /// Stop translating once the formula's residuals hold this many BDD nodes (exit 2); 4 million take about
     /// 320 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N")]
+    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N", allow_negative_numbers = true)]
     max_bdd_nodes: usize,
 }
 
@@ -247,7 +247,7 @@ struct Budgets {
     #[command(flatten)]
     translate: TranslateBudgets,
     /// Stop the product search past this many product nodes (exit 2); 50 million take about 3 GB.
-    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N")]
+    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N", allow_negative_numbers = true)]
     max_nodes: usize,
 }
 
