@@ -99,8 +99,9 @@ pub(crate) struct PartialFile {
 }
 
 impl PartialFile {
-    /// Creates the partial file of `target` (its folder must exist).
+    /// Creates the partial file of `target`, and its folder if it is missing.
     pub(crate) fn create(target: &Path) -> std::io::Result<PartialFile> {
+        std::fs::create_dir_all(folder(target))?;
         let (partial, file) = create_partial(target)?;
         Ok(PartialFile { partial, target: target.to_owned(), file: Some(file) })
     }
@@ -146,9 +147,28 @@ impl Drop for PartialFile {
     }
 }
 
-/// Checks that `path` (in an existing folder) can be written whole, by making its partial file and removing it.
+/// The folder of `path` (`.` for a bare file name).
+fn folder(path: &Path) -> &Path {
+    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+}
+
+/// Checks that `path` can be written whole, by making its partial file and removing it, without making its folder:
+/// if that is missing, the probe goes to the nearest existing folder above it, where the missing ones would be
+/// made (a file there, or anything not a folder, is an error here rather than when the file is written).
 pub(crate) fn check_creatable(path: &Path) -> std::io::Result<()> {
-    PartialFile::create(path).map(drop)
+    let existing = folder(path).ancestors().find(|a| a.as_os_str().is_empty() || std::fs::metadata(a).is_ok());
+    let existing = existing.filter(|a| !a.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !std::fs::metadata(existing)?.is_dir() {
+        let message = format!("{} is not a folder", existing.display());
+        return Err(std::io::Error::new(std::io::ErrorKind::NotADirectory, message));
+    }
+    let probe =
+        if existing == folder(path) { path.to_owned() } else { existing.join(path.file_name().unwrap_or_default()) };
+    let (partial, _) = create_partial(&probe)?;
+    let mut open = open_partials();
+    let removed = std::fs::remove_file(&partial);
+    closed(&mut open, &partial);
+    removed
 }
 
 /// Opens `path` for reading if it is a regular file (a FIFO would block the read, a device never end it).

@@ -195,9 +195,10 @@ fn transform(iso: &nalgebra::Isometry3<f64>) -> Transform3D {
     )
 }
 
-/// Checks that `out` can be written (creating its folder), before any work is done: it must name a regular
-/// file, or none yet, in a writable folder; a directory, a special file (a FIFO, a device) or a symbolic link is
-/// refused, so that nothing but a recording is ever replaced.
+/// Checks that `out` can be written, before any work is done: it must name a regular file, or none yet, in a
+/// writable folder (or one that can be made: its missing folders are made when the file is written, so a run
+/// refused later leaves none); a directory, a special file (a FIFO, a device) or a symbolic link is refused, so
+/// that nothing but a recording is ever replaced.
 pub fn check_writable(out: &Path) -> Result<(), Error> {
     let unwritable = |source| Error::Unwritable { path: out.to_owned(), source };
     let refuse = |what: &str| {
@@ -222,8 +223,6 @@ pub fn check_writable(out: &Path) -> Result<(), Error> {
             return Err(refuse("a special file (not a regular file)"));
         }
     }
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(unwritable)?;
     check_creatable(out).map_err(unwritable)
 }
 
