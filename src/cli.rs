@@ -2,6 +2,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering::SeqCst};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -11,6 +13,7 @@ use ltl_twin::ltl::{self, Dfa, TranslateOptions, export};
 use ltl_twin::scene::{self, Scene, TaskBindings, TaskSpec};
 use ltl_twin::task::{self, Action, Location, Plan, PlanOptions, Search, SearchStats};
 use serde_json::json;
+use signal_hook::consts::{SIGINT, SIGTERM};
 use std::io::IsTerminal;
 
 /// Exit code of a run whose episode failed.
@@ -69,13 +72,13 @@ struct BatchArgs {
     #[arg(long)]
     scene: Option<PathBuf>,
     /// Episodes in the whole batch (all shards together).
-    #[arg(long, required = true, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, required = true, value_name = "N")]
     episodes: Option<usize>,
     /// The batch's seed: episode i has seed S + i.
-    #[arg(long, default_value_t = 0, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0, value_name = "S")]
     seed: u64,
     /// Worker threads. Default: one per core.
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    #[arg(long, value_name = "T")]
     threads: Option<usize>,
     /// Run only shard K of M (0-based): the episodes i with i mod M = K.
     #[arg(long, value_name = "K/M")]
@@ -92,25 +95,25 @@ struct BatchArgs {
     #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
     /// At most this many replans per episode.
-    #[arg(long, default_value_t = 8, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 8, value_name = "N")]
     max_replans: usize,
     /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
-    #[arg(long, default_value_t = 0.01, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.01, value_name = "M")]
     knock_limit: f64,
     /// Override the scene's `randomize.start_offset` (m).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M")]
     start_offset: Option<f64>,
     /// Override the scene's `randomize.start_yaw` (rad).
-    #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
+    #[arg(long, value_name = "RAD")]
     start_yaw: Option<f64>,
     /// Override the scene's `randomize.mass_scale`: LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
+    #[arg(long, value_name = "LOW,HIGH")]
     mass_scale: Option<String>,
     /// Override the scene's `randomize.friction_scale`: LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH", allow_hyphen_values = true)]
+    #[arg(long, value_name = "LOW,HIGH")]
     friction_scale: Option<String>,
     /// Override the scene's `randomize.interference_rate` (probability per action).
-    #[arg(long, value_name = "P", allow_negative_numbers = true)]
+    #[arg(long, value_name = "P")]
     interference_rate: Option<f64>,
     /// Print the summary as JSON instead of text.
     #[arg(long)]
@@ -169,16 +172,16 @@ struct RunArgs {
     #[arg(long = "move", value_name = "OBJECT@ACTION:REGION")]
     moves: Vec<String>,
     /// The held cuboid slips from the gripper halfway through action ACTION (a carry). May be repeated.
-    #[arg(long = "drop", value_name = "ACTION", allow_negative_numbers = true)]
+    #[arg(long = "drop", value_name = "ACTION")]
     drops: Vec<String>,
     /// Run the first plan open loop: no replanning when the world leaves it (for comparison).
     #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
     /// At most this many replans per episode.
-    #[arg(long, default_value_t = 8, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 8, value_name = "N")]
     max_replans: usize,
     /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
-    #[arg(long, default_value_t = 0.01, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.01, value_name = "M")]
     knock_limit: f64,
     /// Write the final placement of every object to FILE (the golden format of tests/golden/).
     #[arg(long, value_name = "FILE")]
@@ -187,7 +190,7 @@ struct RunArgs {
     #[arg(long, value_name = "FILE")]
     expect: Option<PathBuf>,
     /// How far (m) an object may lie from its golden position under --expect.
-    #[arg(long, default_value_t = 0.005, value_name = "METRES", requires = "expect", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.005, value_name = "METRES", requires = "expect")]
     tolerance: f64,
 }
 
@@ -215,15 +218,15 @@ struct PlanArgs {
 #[derive(clap::Args, Clone, Copy, Debug)]
 struct TranslateBudgets {
     /// Stop translating the formula past this many DFA states (exit 2).
-    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N")]
     max_states: usize,
     /// Stop translating once the DFA states found × letters (2^propositions) pass this many transition-table
     /// entries (exit 2); 20 million take about 240 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N")]
     max_table: usize,
     /// Stop translating once the formula's residuals hold this many BDD nodes (exit 2); 4 million take about
     /// 320 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N")]
     max_bdd_nodes: usize,
 }
 
@@ -247,7 +250,7 @@ struct Budgets {
     #[command(flatten)]
     translate: TranslateBudgets,
     /// Stop the product search past this many product nodes (exit 2); 50 million take about 3 GB.
-    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N")]
     max_nodes: usize,
 }
 
@@ -308,6 +311,33 @@ enum DfaFormat {
     Hoa,
 }
 
+/// The command line with each negative number given as a flag's value joined to its flag (`--knock-limit -1e-3` →
+/// `--knock-limit=-1e-3`, also `-1,2` and `-1/2`), so that it reaches the flag's own check, which names the flag
+/// and its range. Clap takes a value starting with `-` for a flag, and suggests `-- -1`, which makes it a
+/// positional argument instead. Nothing after a bare `--` is touched.
+pub fn join_negative_values(args: impl IntoIterator<Item = std::ffi::OsString>) -> Vec<std::ffi::OsString> {
+    let long_flag = |a: &str| a.len() > 2 && a.starts_with("--") && !a.contains('=');
+    let negative = |v: &str| v.starts_with('-') && v.split([',', '/']).all(|part| part.parse::<f64>().is_ok());
+    let mut joined = Vec::new();
+    let mut args = args.into_iter().peekable();
+    while let Some(arg) = args.next() {
+        if arg == "--" {
+            joined.push(arg);
+            joined.extend(args);
+            break;
+        }
+        let value = args.peek().and_then(|v| v.to_str()).filter(|v| negative(v)).map(str::to_owned);
+        match (arg.to_str().filter(|a| long_flag(a)), value) {
+            (Some(flag), Some(value)) => {
+                joined.push(format!("{flag}={value}").into());
+                args.next();
+            }
+            _ => joined.push(arg),
+        }
+    }
+    joined
+}
+
 /// A formula given on the command line that does not parse or is not co-safe.
 #[derive(Debug, thiserror::Error)]
 #[error("in --formula")]
@@ -319,67 +349,78 @@ struct FormulaArgError {
 /// SIGINT and SIGTERM. Until [`Signals::arm`], either ends the process at once with 130 or 143 (translation and
 /// search do not poll, and nothing has been written yet). Once armed, they are flags: the first stops a run at its
 /// next control tick (its recording closed whole, exit 130 or 143); a second one ends the process at once, leaving
-/// no partial file ([`ltl_twin::abandon_partial_files`]). A thread of its own receives them, so that removing
-/// files is not work for a signal handler.
+/// no partial file ([`ltl_twin::abandon_partial_files`]).
+///
+/// On Unix a thread of its own counts them, so that removing files is not work for a signal handler: each
+/// delivery's handler sends one byte on a socket the thread reads (signal-hook's self-pipe), so two signals are two
+/// bytes, never merged into one as signal-hook's iterator merges a signal still pending. Elsewhere, or if the
+/// thread cannot be started, the handlers themselves set the flags and end the process, leaving the partial files.
 pub struct Signals {
     /// True until the run polls `stop`.
-    idle: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    idle: Arc<AtomicBool>,
     /// Set by either signal.
-    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    stop: Arc<AtomicBool>,
     /// Set by SIGTERM (to tell the exit codes apart).
-    term: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    term: Arc<AtomicBool>,
 }
 
 impl Signals {
     pub fn install() -> Signals {
-        use signal_hook::consts::{SIGINT, SIGTERM};
-        use std::sync::{Arc, atomic::AtomicBool, atomic::Ordering::Relaxed};
         let signals = Signals {
             idle: Arc::new(AtomicBool::new(true)),
             stop: Arc::new(AtomicBool::new(false)),
             term: Arc::new(AtomicBool::new(false)),
         };
-        let (idle, stop, term) = (signals.idle.clone(), signals.stop.clone(), signals.term.clone());
-        let receive = move |mut received: signal_hook::iterator::Signals| {
-            for signal in received.forever() {
-                // 143 once SIGTERM came, as `exit_code` says (two pending signals come in no set order).
-                let terminated = term.fetch_or(signal == SIGTERM, Relaxed) || signal == SIGTERM;
-                if idle.load(Relaxed) || stop.swap(true, Relaxed) {
+        // Registration fails only for signals that may not be handled; these two may. A signal's actions run in
+        // the order they were registered: SIGTERM's flag is set before anything acts on it.
+        let _ = signal_hook::flag::register(SIGTERM, Arc::clone(&signals.term));
+        #[cfg(unix)]
+        if signals.count_in_a_thread().is_ok() {
+            return signals;
+        }
+        for (signal, code) in [(SIGINT, 130), (SIGTERM, 143)] {
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&signals.idle));
+            let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&signals.stop));
+            let _ = signal_hook::flag::register(signal, Arc::clone(&signals.stop));
+        }
+        signals
+    }
+
+    /// Starts the thread that receives the signals (see [`Signals`]).
+    #[cfg(unix)]
+    fn count_in_a_thread(&self) -> std::io::Result<()> {
+        use std::io::Read;
+        let (mut received, sender) = std::os::unix::net::UnixStream::pair()?;
+        let (idle, stop, term) = (Arc::clone(&self.idle), Arc::clone(&self.stop), Arc::clone(&self.term));
+        let receive = move || {
+            let mut byte = [0];
+            while received.read_exact(&mut byte).is_ok() {
+                if idle.load(SeqCst) || stop.swap(true, SeqCst) {
                     ltl_twin::abandon_partial_files();
-                    signal_hook::low_level::exit(if terminated { 143 } else { 130 });
+                    std::process::exit(if term.load(SeqCst) { 143 } else { 130 });
                 }
             }
         };
-        let received = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]);
-        let thread =
-            received.and_then(|r| std::thread::Builder::new().name("signals".into()).spawn(move || receive(r)));
-        if thread.is_err() {
-            // No thread to receive them (out of resources): the handlers themselves end the process or set the
-            // flags. Registration fails only for signals that may not be handled; these two may. A signal's actions
-            // run in the order they were registered.
-            for (signal, code) in [(SIGINT, 130), (SIGTERM, 143)] {
-                let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&signals.idle));
-                let _ = signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&signals.stop));
-                let _ = signal_hook::flag::register(signal, Arc::clone(&signals.stop));
-            }
-            let _ = signal_hook::flag::register(SIGTERM, Arc::clone(&signals.term));
+        std::thread::Builder::new().name("signals".into()).spawn(receive)?;
+        for signal in [SIGINT, SIGTERM] {
+            signal_hook::low_level::pipe::register(signal, sender.try_clone()?)?;
         }
-        signals
+        Ok(())
     }
 
     /// From now on a signal stops the run at its next control tick instead of ending the process: call it just
     /// before the run creates its outputs.
     fn arm(&self) {
-        self.idle.store(false, std::sync::atomic::Ordering::Relaxed);
+        self.idle.store(false, SeqCst);
     }
 
     fn stopped(&self) -> bool {
-        self.stop.load(std::sync::atomic::Ordering::Relaxed)
+        self.stop.load(SeqCst)
     }
 
     /// 143 after SIGTERM, 130 after SIGINT.
     fn exit_code(&self) -> ExitCode {
-        ExitCode::from(if self.term.load(std::sync::atomic::Ordering::Relaxed) { 143 } else { 130 })
+        ExitCode::from(if self.term.load(SeqCst) { 143 } else { 130 })
     }
 }
 
@@ -828,7 +869,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     options.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
     options.knock_limit = knock_limit(args.knock_limit)?;
     options.clock = Some(Instant::now);
-    options.stop = Some(std::sync::Arc::clone(&signals.stop));
+    options.stop = Some(Arc::clone(&signals.stop));
 
     let info = run_info(&task, &scene, &dfa, None);
     signals.arm();
@@ -1079,7 +1120,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     let knock = knock_limit(args.knock_limit)?;
     let (model, arm) = episode::load_robot(&scene)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", file_name(&task.name))));
-    let _lock = batch::prepare_output(&out)?;
+    let mut lock = batch::prepare_output(&out)?;
     let inputs = [
         ("the task file", task.path.as_path()),
         ("the scene file", scene.path.as_path()),
@@ -1107,7 +1148,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     base.replanning = if args.no_replan { Replanning::Off } else { Replanning::On { limit: args.max_replans } };
     base.knock_limit = knock;
     base.clock = Some(Instant::now);
-    base.stop = Some(std::sync::Arc::clone(&signals.stop));
+    base.stop = Some(Arc::clone(&signals.stop));
     signals.arm();
     let config = BatchConfig {
         task: task.name.clone(),
@@ -1158,6 +1199,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         return Ok(signals.exit_code());
     }
     let summary = batch::summarize(&config, &lines, Some(wall), Some(threads));
+    lock.keep();
     batch::write(&out, &lines, &summary)?;
     // An earlier batch's recordings in the folder would pass for this one's.
     batch::clear_recordings(&out)?;
@@ -1405,5 +1447,27 @@ mod tests {
         assert_eq!(shell_quoted(Path::new("it's $HOME.rrd")), r"'it'\''s $HOME.rrd'");
         assert_eq!(shell_quoted(Path::new("")), "''");
         assert_eq!(shell_quoted(Path::new("-x.rrd")), "./-x.rrd");
+    }
+
+    #[test]
+    fn a_negative_number_after_a_long_flag_is_joined_to_it_and_nothing_else_is() {
+        let joined = |args: &[&str]| -> Vec<String> {
+            let args = args.iter().map(std::ffi::OsString::from);
+            join_negative_values(args).into_iter().map(|a| a.into_string().unwrap()).collect()
+        };
+        assert_eq!(joined(&["ltl-twin", "run", "--knock-limit", "-1e-3"]), ["ltl-twin", "run", "--knock-limit=-1e-3"]);
+        assert_eq!(joined(&["--start-yaw", "-.5", "--json"]), ["--start-yaw=-.5", "--json"]);
+        assert_eq!(joined(&["--mass-scale", "-1,2", "--shard", "-1/2"]), ["--mass-scale=-1,2", "--shard=-1/2"]);
+        assert_eq!(joined(&["--tolerance", "-inf"]), ["--tolerance=-inf"]);
+        // A flag after a flag, a value that is no number, a flag with its value, a short flag, after `--`: as given.
+        for args in [
+            &["--knock-limit", "--json"][..],
+            &["--nudge", "-salad@5:0,0,0"],
+            &["--out=x", "-1"],
+            &["-h", "-1"],
+            &["--", "--seed", "-1"],
+        ] {
+            assert_eq!(joined(args), args);
+        }
     }
 }

@@ -96,6 +96,8 @@ pub(crate) struct PartialFile {
     target: PathBuf,
     /// Open until the commit (which closes it before the rename).
     file: Option<std::fs::File>,
+    /// Renamed to the target: the drop has nothing to remove.
+    renamed: bool,
 }
 
 impl PartialFile {
@@ -103,21 +105,28 @@ impl PartialFile {
     pub(crate) fn create(target: &Path) -> std::io::Result<PartialFile> {
         std::fs::create_dir_all(folder(target))?;
         let (partial, file) = create_partial(target)?;
-        Ok(PartialFile { partial, target: target.to_owned(), file: Some(file) })
+        Ok(PartialFile { partial, target: target.to_owned(), file: Some(file), renamed: false })
     }
 
-    /// Syncs the partial file (a full disk is an error here, not a short file later) and renames it to the target;
-    /// on an error the partial file is removed.
+    /// Syncs what was written to the disk: a full disk is an error here, not a short file later.
+    pub(crate) fn sync(&mut self) -> std::io::Result<()> {
+        self.file().sync_all()
+    }
+
+    /// Syncs the partial file ([`PartialFile::sync`]) and renames it to the target; on an error the partial file is
+    /// removed.
     pub(crate) fn commit(mut self) -> std::io::Result<()> {
         let file = self.file.take().expect("open until the commit");
         file.sync_all()?;
         drop(file);
         let mut open = open_partials();
-        // On an error the lock is released before the drop removes the partial file.
-        std::fs::rename(&self.partial, &self.target)?;
+        if let Err(e) = std::fs::rename(&self.partial, &self.target) {
+            // Released first: the drop takes it to remove the partial file.
+            drop(open);
+            return Err(e);
+        }
         closed(&mut open, &self.partial);
-        // Renamed: the drop has nothing to remove.
-        self.partial = PathBuf::new();
+        self.renamed = true;
         Ok(())
     }
 
@@ -139,7 +148,7 @@ impl std::io::Write for PartialFile {
 impl Drop for PartialFile {
     fn drop(&mut self) {
         self.file = None;
-        if !self.partial.as_os_str().is_empty() {
+        if !self.renamed {
             let mut open = open_partials();
             let _ = std::fs::remove_file(&self.partial);
             closed(&mut open, &self.partial);

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
+    let args = cli::Cli::parse_from(cli::join_negative_values(std::env::args_os()));
     let signals = cli::Signals::install();
     match cli::run(&args, &signals) {
         Ok(code) => code,

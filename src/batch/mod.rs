@@ -448,14 +448,35 @@ fn recording_name(index: usize) -> String {
 }
 
 /// An exclusive lock on a batch output folder, held while a batch or a merge writes it (released when dropped):
-/// two batches into one folder would leave one's summary beside the other's recordings.
+/// two batches into one folder would leave one's summary beside the other's recordings. Dropped before
+/// [`OutputLock::keep`], it removes the folders [`prepare_output`] made (those still empty), so that a batch
+/// refused after its checks (no plan, say) or stopped before it wrote leaves no folder behind.
 #[derive(Debug)]
 pub struct OutputLock {
-    _folder: std::fs::File,
+    folder: std::fs::File,
+    /// The folders `prepare_output` made, deepest first; none once kept.
+    made: Vec<PathBuf>,
+}
+
+impl OutputLock {
+    /// The batch writes its output: its folders stay.
+    pub fn keep(&mut self) {
+        self.made.clear();
+    }
+}
+
+impl Drop for OutputLock {
+    fn drop(&mut self) {
+        for folder in &self.made {
+            // Only an empty folder is removed: one something was written into stays.
+            let _ = std::fs::remove_dir(folder);
+        }
+    }
 }
 
 /// Makes the output directory `dir` and its `failed/` folder, checks that files can be written there, and locks
-/// the folder ([`OutputLock`]), before any work is done.
+/// the folder ([`OutputLock`]), before any work is done. The folders it made are removed again unless the lock is
+/// kept.
 pub fn prepare_output(dir: &Path) -> Result<OutputLock, Error> {
     let failed = recordings_dir(dir);
     let unwritable = |source| Error::Write { path: failed.clone(), source };
@@ -464,15 +485,19 @@ pub fn prepare_output(dir: &Path) -> Result<OutputLock, Error> {
         let message = "is a symbolic link; a batch replaces the recordings in it";
         return Err(unwritable(std::io::Error::new(std::io::ErrorKind::InvalidInput, message)));
     }
+    let missing = |a: &&Path| !a.as_os_str().is_empty() && std::fs::symlink_metadata(a).is_err();
+    let made: Vec<PathBuf> = failed.ancestors().take_while(missing).map(Path::to_owned).collect();
     std::fs::create_dir_all(&failed).map_err(unwritable)?;
     let folder = std::fs::File::open(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
-    match folder.try_lock() {
+    // From here on, a refusal removes the folders just made.
+    let lock = OutputLock { folder, made };
+    match lock.folder.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => return Err(Error::Busy { path: dir.to_owned() }),
         Err(std::fs::TryLockError::Error(source)) => return Err(Error::Write { path: dir.to_owned(), source }),
     }
     crate::files::check_creatable(&failed_recording(dir, usize::MAX)).map_err(unwritable)?;
-    Ok(OutputLock { _folder: folder })
+    Ok(lock)
 }
 
 /// The files a batch output in `dir` writes: `episodes.jsonl` and `summary.json`.
@@ -510,25 +535,34 @@ fn remove_file(path: PathBuf) -> Result<(), Error> {
     }
 }
 
-/// Writes `file` in `dir` whole or not at all.
-fn write_whole(dir: &Path, file: &str, text: &str) -> Result<(), Error> {
-    let path = dir.join(file);
-    crate::files::write_whole(&path, text).map_err(|source| Error::Write { path, source })
-}
-
 /// Writes `episodes.jsonl` (one line per episode, in episode order) and `summary.json` into `dir` (created), both
-/// or neither.
+/// or neither: both are written and synced first (a full disk leaves an earlier output as it was), then the
+/// earlier summary is removed before the episodes replace the earlier ones, so that a process ended between the
+/// two renames leaves new episodes with no summary, never beside the earlier batch's summary.
 pub fn write(dir: &Path, lines: &[EpisodeLine], summary: &Summary) -> Result<(), Error> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
     let mut text = String::new();
     for line in lines {
         text.push_str(&serde_json::to_string(line).expect("a line serialises"));
         text.push('\n');
     }
-    write_whole(dir, EPISODES_FILE, &text)?;
     let summary = serde_json::to_string_pretty(summary).expect("a summary serialises") + "\n";
-    write_whole(dir, SUMMARY_FILE, &summary).inspect_err(|_| {
-        let _ = std::fs::remove_file(dir.join(EPISODES_FILE));
+    let [episodes_path, summary_path] = output_files(dir);
+    let filled = |path: &Path, text: &str| {
+        let mut file = crate::files::PartialFile::create(path)?;
+        std::io::Write::write_all(&mut file, text.as_bytes())?;
+        file.sync()?;
+        Ok(file)
+    };
+    let error = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Write { path, source }
+    };
+    let episodes = filled(&episodes_path, &text).map_err(error(&episodes_path))?;
+    let summary = filled(&summary_path, &summary).map_err(error(&summary_path))?;
+    remove_file(summary_path.clone())?;
+    episodes.commit().map_err(error(&episodes_path))?;
+    summary.commit().map_err(error(&summary_path)).inspect_err(|_| {
+        let _ = std::fs::remove_file(&episodes_path);
     })
 }
 
@@ -714,7 +748,7 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
     if let Some(shard) = merged.shards.iter().find(|d| canonical(d).is_some_and(|d| Some(d) == canonical(dir))) {
         return Err(Error::IntoShard { out: dir.to_owned(), shard: shard.clone() });
     }
-    let _lock = prepare_output(dir)?;
+    let mut lock = prepare_output(dir)?;
     // The lock keeps other merges out: a staging folder there is a killed merge's.
     let staging = dir.join(STAGING_DIR);
     let write_error = |path: &Path| {
@@ -749,6 +783,7 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
         }
     };
     // Moved into place, the summary last: until then there is none to pass for this merge.
+    lock.keep();
     let [episodes, summary] = output_files(dir);
     remove_file(summary.clone())?;
     clear_recordings(dir)?;

@@ -633,7 +633,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let out = dir.join("x.rrd");
 
-        // Written as it is logged (the memory held does not grow with the episode), under a partial name.
+        // Written as it is logged (not held in memory), under a partial name.
         let recorder = paper_recorder(&dir);
         let [partial] = partials(&dir).try_into().unwrap();
         let streamed = std::fs::metadata(&partial).unwrap().len();

@@ -1,5 +1,6 @@
 //! The recording's sink: rerun's encoder writing the stream, as it comes, into the recording's partial file
-//! ([`crate::files::PartialFile`]), so that the memory a recording holds does not grow with the episode. Rerun's own
+//! ([`crate::files::PartialFile`]), so that the recording is not held in memory (only the encoder's index of its
+//! chunks, for the footer, grows with the episode). Rerun's own
 //! file sink writes in a thread of its own and keeps its write errors there; this one keeps the first error, fails
 //! every flush after it, and hands it to [`Recorder::finish`](super::Recorder::finish).
 
@@ -38,15 +39,23 @@ pub(super) fn create(partial: PartialFile) -> Result<(Output, Box<dyn LogSink>),
     Ok((Output(state.clone()), Box::new(Sink(state))))
 }
 
-impl Sink {
-    fn state(&self) -> std::sync::MutexGuard<'_, State> {
-        self.0.lock().unwrap_or_else(PoisonError::into_inner)
+fn lock(state: &Mutex<State>) -> std::sync::MutexGuard<'_, State> {
+    state.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// A recording dropped unfinished (its partial file is then removed) gets no footer: the encoder would build it
+/// and write it to a file about to go.
+impl Drop for State {
+    fn drop(&mut self) {
+        if let Some(encoder) = &mut self.encoder {
+            encoder.do_not_emit_footer();
+        }
     }
 }
 
 impl LogSink for Sink {
     fn send(&self, msg: LogMsg) {
-        let mut state = self.state();
+        let mut state = lock(&self.0);
         if state.error.is_some() {
             return;
         }
@@ -60,7 +69,7 @@ impl LogSink for Sink {
     }
 
     fn flush_blocking(&self, _timeout: Duration) -> Result<(), SinkFlushError> {
-        let mut state = self.state();
+        let mut state = lock(&self.0);
         if state.error.is_none()
             && let Some(Err(e)) = state.encoder.as_mut().map(FileEncoder::flush_blocking)
         {
@@ -71,22 +80,22 @@ impl LogSink for Sink {
             None => Ok(()),
         }
     }
-
-    /// A footer ends the file (as rerun's file sink writes it).
-    fn defers_finalization_to_shutdown(&self) -> bool {
-        true
-    }
 }
 
 impl Output {
     /// Ends the stream (its footer) and returns the partial file to commit, or the first error. The stream must be
     /// flushed first: what it sends later is an error.
     pub(super) fn close(&self) -> Result<PartialFile, EncodeError> {
-        let mut state = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        let mut state = lock(&self.0);
         let encoder = state.encoder.take();
         if let Some(e) = state.error.take() {
+            drop(state);
+            if let Some(mut encoder) = encoder {
+                encoder.do_not_emit_footer();
+            }
             return Err(e);
         }
+        drop(state);
         let mut encoder = encoder.ok_or(EncodeError::AlreadyFinished)?;
         encoder.finish()?;
         encoder.into_inner()?.into_inner().map_err(|e| EncodeError::Write(e.into_error()))
