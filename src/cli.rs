@@ -352,8 +352,10 @@ struct FormulaArgError {
 /// no partial file ([`ltl_twin::abandon_partial_files`]).
 ///
 /// On Unix a thread of its own counts them, so that removing files is not work for a signal handler: each
-/// delivery's handler sends one byte on a socket the thread reads (signal-hook's self-pipe), so two signals are two
-/// bytes, never merged into one as signal-hook's iterator merges a signal still pending. Elsewhere, or if the
+/// delivery's handler sends one byte on a socket the thread reads (signal-hook's self-pipe), so two deliveries are
+/// two bytes (signal-hook's iterator merged a signal still pending in its own flag). The kernel itself still merges
+/// a signal sent again before the first was delivered (two `kill`s in a row to a process not yet scheduled): that
+/// second one is never seen, and the first stops the run as usual. Elsewhere, or if the
 /// thread cannot be started, the handlers themselves set the flags and end the process, leaving the partial files.
 pub struct Signals {
     /// True until the run polls `stop`.
@@ -1091,11 +1093,13 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         anyhow::bail!("--threads {threads}: expected 1 to {} worker threads", batch::MAX_THREADS);
     }
     let mut randomize = scene.randomize.clone();
+    // `-0` is 0: adding +0 turns -0.0 into 0.0 (and leaves every other number as it is), so that the shards of a
+    // batch given `0` and `-0` merge.
     if let Some(v) = args.start_offset {
-        randomize.start_offset = v;
+        randomize.start_offset = v + 0.0;
     }
     if let Some(v) = args.start_yaw {
-        randomize.start_yaw = v;
+        randomize.start_yaw = v + 0.0;
     }
     if let Some(v) = &args.mass_scale {
         randomize.mass_scale = parse_range("--mass-scale", v)?;
@@ -1104,7 +1108,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         randomize.friction_scale = parse_range("--friction-scale", v)?;
     }
     if let Some(v) = args.interference_rate {
-        randomize.interference_rate = v;
+        randomize.interference_rate = v + 0.0;
     }
     randomize.check().map_err(|(key, why)| anyhow::anyhow!("--{}: {why}", key.replace('_', "-")))?;
     if episodes == 0 || episodes > batch::MAX_EPISODES {

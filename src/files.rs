@@ -27,23 +27,74 @@ fn partial_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
-/// The partial files this process has made and neither renamed nor removed yet, for [`abandon_partial_files`]. Each
-/// is made, renamed and removed with the lock held, so none is missed.
-static OPEN_PARTIALS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
-
-fn open_partials() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
-    OPEN_PARTIALS.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+/// The partial files and the output folders this process has made and neither kept nor removed yet, for
+/// [`abandon_partial_files`]. Each is made, renamed and removed with the lock held, so none is missed.
+#[derive(Default)]
+struct Open {
+    partials: Vec<PathBuf>,
+    folders: Vec<PathBuf>,
 }
 
-/// Removes the partial files this process has open, and keeps the lock, so that no other is made or renamed into
-/// place: for a process that ends at once (a second SIGINT), so that it leaves no partial file behind. Call it only
-/// just before the process ends: every writer of a whole file blocks from then on.
+static OPEN: std::sync::Mutex<Open> = std::sync::Mutex::new(Open { partials: Vec::new(), folders: Vec::new() });
+
+fn open_partials() -> std::sync::MutexGuard<'static, Open> {
+    OPEN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes the partial files this process has open and the output folders it made that are still empty, and keeps
+/// the lock, so that no other is made or renamed into place: for a process that ends at once (a second SIGINT, or
+/// a signal while it translates or plans), so that it leaves nothing behind. Call it only just before the process
+/// ends: every writer of a whole file blocks from then on.
 pub fn abandon_partial_files() {
-    let open = open_partials();
-    for partial in open.iter() {
+    let mut open = open_partials();
+    for partial in &open.partials {
         let _ = std::fs::remove_file(partial);
     }
+    open.folders.sort_by_key(|f| std::cmp::Reverse(f.components().count()));
+    for folder in &open.folders {
+        let _ = std::fs::remove_dir(folder);
+    }
     std::mem::forget(open);
+}
+
+/// Folders made for an output ([`MadeFolders::make`]): removed again, those still empty, when dropped before
+/// [`MadeFolders::keep`] (an output refused or stopped after its folders were made, or whose file could not be
+/// written), and by [`abandon_partial_files`].
+#[derive(Debug, Default)]
+pub(crate) struct MadeFolders(Vec<PathBuf>);
+
+impl MadeFolders {
+    /// Makes `folder` and the folders above it that are missing.
+    pub(crate) fn make(folder: &Path) -> std::io::Result<MadeFolders> {
+        let missing = |a: &&Path| !a.as_os_str().is_empty() && std::fs::symlink_metadata(a).is_err();
+        let made = MadeFolders(folder.ancestors().take_while(missing).map(Path::to_owned).collect());
+        open_partials().folders.extend(made.0.iter().cloned());
+        // On an error the drop removes those made.
+        std::fs::create_dir_all(folder)?;
+        Ok(made)
+    }
+
+    /// The output is written: its folders stay.
+    pub(crate) fn keep(mut self) {
+        let mut open = open_partials();
+        for folder in self.0.drain(..) {
+            closed(&mut open.folders, &folder);
+        }
+    }
+}
+
+impl Drop for MadeFolders {
+    fn drop(&mut self) {
+        if self.0.is_empty() {
+            return;
+        }
+        let mut open = open_partials();
+        // Deepest first; only an empty folder is removed.
+        for folder in &self.0 {
+            let _ = std::fs::remove_dir(folder);
+            closed(&mut open.folders, folder);
+        }
+    }
 }
 
 /// Creates a new partial file beside `path`, never one that exists: two writers of one target (two runs here, or
@@ -56,7 +107,7 @@ fn create_partial(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
         let partial = partial_path(path);
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&partial) {
             Ok(file) => {
-                open.push(partial.clone());
+                open.partials.push(partial.clone());
                 return Ok((partial, file));
             }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => taken = Some(e),
@@ -66,9 +117,9 @@ fn create_partial(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
     Err(taken.expect("the loop ran"))
 }
 
-/// Takes `partial` off the list of open partial files (it was renamed or removed).
-fn closed(open: &mut Vec<PathBuf>, partial: &Path) {
-    open.retain(|p| p != partial);
+/// Takes `path` off a list of [`Open`] (it was renamed, kept or removed).
+fn closed(open: &mut Vec<PathBuf>, path: &Path) {
+    open.retain(|p| p != path);
 }
 
 /// Writes `bytes` to `path` whole, or leaves nothing (not even the partial file) and returns the error. The partial
@@ -98,14 +149,16 @@ pub(crate) struct PartialFile {
     file: Option<std::fs::File>,
     /// Renamed to the target: the drop has nothing to remove.
     renamed: bool,
+    /// The target's folders this file made (removed with it, unless it is renamed into place).
+    made: MadeFolders,
 }
 
 impl PartialFile {
     /// Creates the partial file of `target`, and its folder if it is missing.
     pub(crate) fn create(target: &Path) -> std::io::Result<PartialFile> {
-        std::fs::create_dir_all(folder(target))?;
+        let made = MadeFolders::make(folder(target))?;
         let (partial, file) = create_partial(target)?;
-        Ok(PartialFile { partial, target: target.to_owned(), file: Some(file), renamed: false })
+        Ok(PartialFile { partial, target: target.to_owned(), file: Some(file), renamed: false, made })
     }
 
     /// Syncs what was written to the disk: a full disk is an error here, not a short file later.
@@ -125,8 +178,10 @@ impl PartialFile {
             drop(open);
             return Err(e);
         }
-        closed(&mut open, &self.partial);
+        closed(&mut open.partials, &self.partial);
+        drop(open);
         self.renamed = true;
+        std::mem::take(&mut self.made).keep();
         Ok(())
     }
 
@@ -151,8 +206,9 @@ impl Drop for PartialFile {
         if !self.renamed {
             let mut open = open_partials();
             let _ = std::fs::remove_file(&self.partial);
-            closed(&mut open, &self.partial);
+            closed(&mut open.partials, &self.partial);
         }
+        // Then `made` is dropped: the folders go too, unless renamed.
     }
 }
 
@@ -165,9 +221,13 @@ fn folder(path: &Path) -> &Path {
 /// if that is missing, the probe goes to the nearest existing folder above it, where the missing ones would be
 /// made (a file there, or anything not a folder, is an error here rather than when the file is written).
 pub(crate) fn check_creatable(path: &Path) -> std::io::Result<()> {
-    let existing = folder(path).ancestors().find(|a| a.as_os_str().is_empty() || std::fs::metadata(a).is_ok());
+    let existing = folder(path).ancestors().find(|a| a.as_os_str().is_empty() || std::fs::symlink_metadata(a).is_ok());
     let existing = existing.filter(|a| !a.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !std::fs::metadata(existing)?.is_dir() {
+    let Ok(meta) = std::fs::metadata(existing) else {
+        let message = format!("{} is a symbolic link to nothing", existing.display());
+        return Err(std::io::Error::new(std::io::ErrorKind::NotFound, message));
+    };
+    if !meta.is_dir() {
         let message = format!("{} is not a folder", existing.display());
         return Err(std::io::Error::new(std::io::ErrorKind::NotADirectory, message));
     }
@@ -176,7 +236,7 @@ pub(crate) fn check_creatable(path: &Path) -> std::io::Result<()> {
     let (partial, _) = create_partial(&probe)?;
     let mut open = open_partials();
     let removed = std::fs::remove_file(&partial);
-    closed(&mut open, &partial);
+    closed(&mut open.partials, &partial);
     removed
 }
 

@@ -454,23 +454,14 @@ fn recording_name(index: usize) -> String {
 #[derive(Debug)]
 pub struct OutputLock {
     folder: std::fs::File,
-    /// The folders `prepare_output` made, deepest first; none once kept.
-    made: Vec<PathBuf>,
+    /// The folders `prepare_output` made.
+    made: crate::files::MadeFolders,
 }
 
 impl OutputLock {
     /// The batch writes its output: its folders stay.
     pub fn keep(&mut self) {
-        self.made.clear();
-    }
-}
-
-impl Drop for OutputLock {
-    fn drop(&mut self) {
-        for folder in &self.made {
-            // Only an empty folder is removed: one something was written into stays.
-            let _ = std::fs::remove_dir(folder);
-        }
+        std::mem::take(&mut self.made).keep();
     }
 }
 
@@ -485,11 +476,9 @@ pub fn prepare_output(dir: &Path) -> Result<OutputLock, Error> {
         let message = "is a symbolic link; a batch replaces the recordings in it";
         return Err(unwritable(std::io::Error::new(std::io::ErrorKind::InvalidInput, message)));
     }
-    let missing = |a: &&Path| !a.as_os_str().is_empty() && std::fs::symlink_metadata(a).is_err();
-    let made: Vec<PathBuf> = failed.ancestors().take_while(missing).map(Path::to_owned).collect();
-    std::fs::create_dir_all(&failed).map_err(unwritable)?;
+    // A refusal from here on removes the folders just made.
+    let made = crate::files::MadeFolders::make(&failed).map_err(unwritable)?;
     let folder = std::fs::File::open(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
-    // From here on, a refusal removes the folders just made.
     let lock = OutputLock { folder, made };
     match lock.folder.try_lock() {
         Ok(()) => {}

@@ -901,7 +901,8 @@ fn a_recording_that_cannot_be_written_whole_is_an_error_after_the_report_and_lea
     // A file-size limit of 32 KB (64 blocks of 512 bytes) stands in for a full disk: the recording (about 350 KB
     // for an episode knocked at once) cannot be written, and with SIGXFSZ ignored the write fails with EFBIG.
     let dir = temp_dir("file-size-limit");
-    let out = dir.join("x.rrd");
+    // In a folder the run makes: it is removed with the partial file.
+    let out = dir.join("new").join("x.rrd");
     let command = format!(
         "trap '' XFSZ; ulimit -f 64; exec \"$0\" run specs/task1.toml --knock-limit 1e-9 --json --out {:?}",
         out.to_str().unwrap()
@@ -917,7 +918,7 @@ fn a_recording_that_cannot_be_written_whole_is_an_error_after_the_report_and_lea
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("the report comes first");
     assert_eq!(report["success"], false);
     assert_eq!(report["recording"], serde_json::Value::Null);
-    assert!(!out.exists() && crate::partial_files(&dir).is_empty(), "nothing is left");
+    assert!(!dir.join("new").exists() && crate::partial_files(&dir).is_empty(), "nothing is left");
     std::fs::remove_dir_all(&dir).ok();
 }
 
