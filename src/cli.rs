@@ -349,7 +349,7 @@ struct FormulaArgError {
 /// SIGINT and SIGTERM. Until [`Signals::arm`], either ends the process at once with 130 or 143 (translation and
 /// search do not poll, and nothing has been written yet). Once armed, they are flags: the first stops a run at its
 /// next control tick (its recording closed whole, exit 130 or 143); a second one ends the process at once, leaving
-/// no partial file ([`ltl_twin::abandon_partial_files`]).
+/// no partial file ([`ltl_twin::abandon_unfinished_outputs`]).
 ///
 /// On Unix a thread of its own counts them, so that removing files is not work for a signal handler: each
 /// delivery's handler sends one byte on a socket the thread reads (signal-hook's self-pipe), so two deliveries are
@@ -398,7 +398,7 @@ impl Signals {
             let mut byte = [0];
             while received.read_exact(&mut byte).is_ok() {
                 if idle.load(SeqCst) || stop.swap(true, SeqCst) {
-                    ltl_twin::abandon_partial_files();
+                    ltl_twin::abandon_unfinished_outputs();
                     std::process::exit(if term.load(SeqCst) { 143 } else { 130 });
                 }
             }

@@ -28,27 +28,33 @@ fn partial_path(path: &Path) -> PathBuf {
 }
 
 /// The partial files and the output folders this process has made and neither kept nor removed yet, for
-/// [`abandon_partial_files`]. Each is made, renamed and removed with the lock held, so none is missed.
-#[derive(Default)]
+/// [`abandon_unfinished_outputs`]. Each is made, renamed and removed with the lock held, so none is missed.
 struct Open {
     partials: Vec<PathBuf>,
+    /// Removed with what they hold ([`StagingFolder`]).
+    staging: Vec<PathBuf>,
+    /// Removed if empty ([`MadeFolders`]).
     folders: Vec<PathBuf>,
 }
 
-static OPEN: std::sync::Mutex<Open> = std::sync::Mutex::new(Open { partials: Vec::new(), folders: Vec::new() });
+static OPEN: std::sync::Mutex<Open> =
+    std::sync::Mutex::new(Open { partials: Vec::new(), staging: Vec::new(), folders: Vec::new() });
 
 fn open_partials() -> std::sync::MutexGuard<'static, Open> {
     OPEN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Removes the partial files this process has open and the output folders it made that are still empty, and keeps
-/// the lock, so that no other is made or renamed into place: for a process that ends at once (a second SIGINT, or
-/// a signal while it translates or plans), so that it leaves nothing behind. Call it only just before the process
-/// ends: every writer of a whole file blocks from then on.
-pub fn abandon_partial_files() {
+/// Removes the partial files this process has open, its staging folders and the output folders it made that are
+/// still empty, and keeps the lock, so that no other is made or renamed into place: for a process that ends at once
+/// (a second SIGINT, or a signal while it translates or plans), so that it leaves nothing behind. Call it only just
+/// before the process ends: every writer of a whole file blocks from then on.
+pub fn abandon_unfinished_outputs() {
     let mut open = open_partials();
     for partial in &open.partials {
         let _ = std::fs::remove_file(partial);
+    }
+    for folder in &open.staging {
+        let _ = std::fs::remove_dir_all(folder);
     }
     open.folders.sort_by_key(|f| std::cmp::Reverse(f.components().count()));
     for folder in &open.folders {
@@ -59,7 +65,7 @@ pub fn abandon_partial_files() {
 
 /// Folders made for an output ([`MadeFolders::make`]): removed again, those still empty, when dropped before
 /// [`MadeFolders::keep`] (an output refused or stopped after its folders were made, or whose file could not be
-/// written), and by [`abandon_partial_files`].
+/// written), and by [`abandon_unfinished_outputs`].
 #[derive(Debug, Default)]
 pub(crate) struct MadeFolders(Vec<PathBuf>);
 
@@ -94,6 +100,33 @@ impl Drop for MadeFolders {
             let _ = std::fs::remove_dir(folder);
             closed(&mut open.folders, folder);
         }
+    }
+}
+
+/// A folder made to gather an output's files in before they are moved into place (a merge's): removed, with what
+/// is left in it, when dropped, and by [`abandon_unfinished_outputs`].
+#[derive(Debug)]
+pub(crate) struct StagingFolder(PathBuf);
+
+impl StagingFolder {
+    /// Makes the folder `path` (which must not exist).
+    pub(crate) fn make(path: &Path) -> std::io::Result<StagingFolder> {
+        let mut open = open_partials();
+        std::fs::create_dir(path)?;
+        open.staging.push(path.to_owned());
+        Ok(StagingFolder(path.to_owned()))
+    }
+
+    pub(crate) fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for StagingFolder {
+    fn drop(&mut self) {
+        let mut open = open_partials();
+        let _ = std::fs::remove_dir_all(&self.0);
+        closed(&mut open.staging, &self.0);
     }
 }
 

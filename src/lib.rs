@@ -14,4 +14,4 @@ pub mod scene;
 pub mod sim;
 pub mod task;
 
-pub use files::abandon_partial_files;
+pub use files::abandon_unfinished_outputs;

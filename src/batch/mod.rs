@@ -486,6 +486,11 @@ pub fn prepare_output(dir: &Path) -> Result<OutputLock, Error> {
         Err(std::fs::TryLockError::Error(source)) => return Err(Error::Write { path: dir.to_owned(), source }),
     }
     crate::files::check_creatable(&failed_recording(dir, usize::MAX)).map_err(unwritable)?;
+    // The lock keeps other merges out: a staging folder there is a merge's that was killed.
+    let staging = dir.join(STAGING_DIR);
+    if std::fs::symlink_metadata(&staging).is_ok() {
+        std::fs::remove_dir_all(&staging).map_err(|source| Error::Write { path: staging, source })?;
+    }
     Ok(lock)
 }
 
@@ -738,16 +743,13 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
         return Err(Error::IntoShard { out: dir.to_owned(), shard: shard.clone() });
     }
     let mut lock = prepare_output(dir)?;
-    // The lock keeps other merges out: a staging folder there is a killed merge's.
-    let staging = dir.join(STAGING_DIR);
     let write_error = |path: &Path| {
         let path = path.to_owned();
         move |source| Error::Write { path, source }
     };
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(write_error(&staging))?;
-    }
-    std::fs::create_dir(&staging).map_err(write_error(&staging))?;
+    let staging_folder = dir.join(STAGING_DIR);
+    let staging_folder = crate::files::StagingFolder::make(&staging_folder).map_err(write_error(&staging_folder))?;
+    let staging = staging_folder.path();
     let stage = || -> Result<Option<Vec<usize>>, Error> {
         let mut recorded = Vec::new();
         for line in merged.lines.iter().filter(|l| !l.success) {
@@ -761,15 +763,13 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
                 recorded.push(line.index);
             }
         }
-        write(&staging, &merged.lines, &merged.summary)?;
+        write(staging, &merged.lines, &merged.summary)?;
         Ok((!stopped()).then_some(recorded))
     };
     let recorded = match stage() {
         Ok(Some(recorded)) => recorded,
-        other => {
-            let _ = std::fs::remove_dir_all(&staging);
-            return other.map(|_| None);
-        }
+        // The staging folder is removed when dropped.
+        other => return other.map(|_| None),
     };
     // Moved into place, the summary last: until then there is none to pass for this merge.
     lock.keep();
@@ -786,7 +786,7 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
         let from = staging.join(target.file_name().expect("a file name"));
         std::fs::rename(&from, &target).map_err(write_error(&target))?;
     }
-    std::fs::remove_dir_all(&staging).map_err(write_error(&staging))?;
+    drop(staging_folder);
     Ok(Some(recordings))
 }
 

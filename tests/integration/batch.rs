@@ -328,10 +328,14 @@ fn a_batch_refused_for_its_plan_leaves_an_earlier_batchs_recordings_in_its_folde
     let out = temp("refused-batch");
     std::fs::create_dir_all(out.join("failed")).unwrap();
     std::fs::write(out.join("failed/episode-3.rrd"), "an earlier batch's recording").unwrap();
+    // A merge killed outright leaves its staging folder; whatever next locks the folder removes it.
+    std::fs::create_dir_all(out.join(".merging")).unwrap();
+    std::fs::write(out.join(".merging/episode-1.rrd"), "a killed merge's copy").unwrap();
     let args = ["batch", "specs/task2.toml", "--episodes", "2", "--max-nodes", "10", "--out", out.to_str().unwrap()];
     let refused = ltl_twin(&args);
     assert_eq!(refused.status.code(), Some(2), "{}", String::from_utf8_lossy(&refused.stderr));
     assert!(out.join("failed/episode-3.rrd").exists(), "the earlier recording was removed");
+    assert!(!out.join(".merging").exists(), "the killed merge's staging folder is left");
     std::fs::remove_dir_all(&out).ok();
 }
 
