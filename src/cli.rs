@@ -794,7 +794,11 @@ fn parse_disturbances(args: &RunArgs, scene: &Scene, plan: &Plan) -> Result<Vec<
         let action = parse_action("--drop", text, text, "ACTION, e.g. --drop 6")?;
         out.push(("--drop", text, Disturbance { action, interference: Interference::Drop }));
     }
+    for (flag, text, d) in &out {
+        d.check_values(scene).map_err(|reason| anyhow::anyhow!("{flag} `{text}`: {reason}"))?;
+    }
     let disturbances: Vec<Disturbance> = out.iter().map(|(_, _, d)| *d).collect();
+    // What is left is about the plan's actions.
     if let Err((i, reason)) = episode::check_all(scene, plan, &disturbances) {
         let (flag, text, _) = out[i];
         anyhow::bail!("{flag} `{text}`: {reason} (`ltl-twin plan` lists the plan's actions)");

@@ -53,6 +53,27 @@ impl Disturbance {
         }
     }
 
+    /// The checks of [`Disturbance::check`] that hold in any world, whatever the plan: a nudge is finite, upward or
+    /// level, and smaller than the table; a moved object fits its region.
+    pub fn check_values(&self, scene: &Scene) -> Result<(), String> {
+        let table = &scene.table;
+        match self.interference {
+            Interference::Nudge { delta, .. } if delta.iter().any(|d| !d.is_finite()) => {
+                Err("the displacement must be finite".into())
+            }
+            Interference::Nudge { delta, .. } if delta[2] < 0.0 => {
+                Err("the displacement must not point down into the table".into())
+            }
+            Interference::Nudge { delta, .. } if delta[0].hypot(delta[1]) > table.size[0].hypot(table.size[1]) => {
+                Err("the displacement is larger than the table".into())
+            }
+            Interference::Move { object, region } if !scene.object(object).fits(scene.region(region)) => {
+                Err(format!("{} does not fit {}", scene.object(object).name, scene.region(region).name))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Checks the disturbance before anything runs. Always: a nudge is finite, upward or level, and small
     /// enough to stay on the table; a moved object fits its region. When the world is `Predictable` (no earlier
     /// action was interfered with), also against `node`, the world the plan expects as the action starts (with any
@@ -61,20 +82,8 @@ impl Disturbance {
     /// carry. Returns why not. At run time the world may differ (after a replan): an interference that no longer
     /// applies is skipped, with an event.
     pub fn check(&self, scene: &Scene, plan: &Plan, world: Foresight, node: &mut AbstractNode) -> Result<(), String> {
-        let table = &scene.table;
+        self.check_values(scene)?;
         match self.interference {
-            Interference::Nudge { delta, .. } if delta.iter().any(|d| !d.is_finite()) => {
-                return Err("the displacement must be finite".into());
-            }
-            Interference::Nudge { delta, .. } if delta[2] < 0.0 => {
-                return Err("the displacement must not point down into the table".into());
-            }
-            Interference::Nudge { delta, .. } if delta[0].hypot(delta[1]) > table.size[0].hypot(table.size[1]) => {
-                return Err("the displacement is larger than the table".into());
-            }
-            Interference::Move { object, region } if !scene.object(object).fits(scene.region(region)) => {
-                return Err(format!("{} does not fit {}", scene.object(object).name, scene.region(region).name));
-            }
             Interference::MoveAny { .. } => return Ok(()),
             _ if world == Foresight::AfterInterference => return Ok(()),
             _ => {}
