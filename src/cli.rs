@@ -72,13 +72,13 @@ struct BatchArgs {
     #[arg(long)]
     scene: Option<PathBuf>,
     /// Episodes in the whole batch (all shards together).
-    #[arg(long, required = true, value_name = "N")]
+    #[arg(long, required = true, value_name = "N", value_parser = whole::<usize>)]
     episodes: Option<usize>,
     /// The batch's seed: episode i has seed S + i.
-    #[arg(long, default_value_t = 0, value_name = "S")]
+    #[arg(long, default_value_t = 0, value_name = "S", value_parser = whole::<u64>)]
     seed: u64,
     /// Worker threads. Default: one per core.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = whole::<usize>)]
     threads: Option<usize>,
     /// Run only shard K of M (0-based): the episodes i with i mod M = K.
     #[arg(long, value_name = "K/M")]
@@ -95,7 +95,7 @@ struct BatchArgs {
     #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
     /// At most this many replans per episode.
-    #[arg(long, default_value_t = 8, value_name = "N")]
+    #[arg(long, default_value_t = 8, value_name = "N", value_parser = whole::<usize>)]
     max_replans: usize,
     /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
     #[arg(long, default_value_t = 0.01, value_name = "M")]
@@ -178,7 +178,7 @@ struct RunArgs {
     #[arg(long, conflicts_with = "max_replans")]
     no_replan: bool,
     /// At most this many replans per episode.
-    #[arg(long, default_value_t = 8, value_name = "N")]
+    #[arg(long, default_value_t = 8, value_name = "N", value_parser = whole::<usize>)]
     max_replans: usize,
     /// A cuboid no action moved that moves farther than this fails the run as `knocked` (m).
     #[arg(long, default_value_t = 0.01, value_name = "M")]
@@ -218,15 +218,15 @@ struct PlanArgs {
 #[derive(clap::Args, Clone, Copy, Debug)]
 struct TranslateBudgets {
     /// Stop translating the formula past this many DFA states (exit 2).
-    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N")]
+    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N", value_parser = whole::<usize>)]
     max_states: usize,
     /// Stop translating once the DFA states found × letters (2^propositions) pass this many transition-table
     /// entries (exit 2); 20 million take about 240 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N")]
+    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N", value_parser = whole::<usize>)]
     max_table: usize,
     /// Stop translating once the formula's residuals hold this many BDD nodes (exit 2); 4 million take about
     /// 320 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N")]
+    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N", value_parser = whole::<usize>)]
     max_bdd_nodes: usize,
 }
 
@@ -250,7 +250,7 @@ struct Budgets {
     #[command(flatten)]
     translate: TranslateBudgets,
     /// Stop the product search past this many product nodes (exit 2); 50 million take about 3 GB.
-    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N")]
+    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N", value_parser = whole::<usize>)]
     max_nodes: usize,
 }
 
@@ -309,6 +309,11 @@ enum DfaFormat {
     Stats,
     Dot,
     Hoa,
+}
+
+/// A count or seed: a whole number from 0 (clap's own message for `-1` or `2.5` is "invalid digit found in string").
+fn whole<T: std::str::FromStr>(text: &str) -> Result<T, String> {
+    text.parse().map_err(|_| "expected a whole number: 0, 1, 2, … (at most 2^64 - 1)".to_string())
 }
 
 /// The command line with each negative number given as a flag's value joined to its flag (`--knock-limit -1e-3` →

@@ -116,7 +116,7 @@ pub enum Error {
     )]
     TooLarge { states: usize, letters: usize, max_states: usize, max_table: usize },
     #[error(
-        "the formula's residuals grow past their budget ({nodes} BDD nodes after {states} DFA states found; at most {max}, {}): the automaton of this formula is very large; raise --max-bdd-nodes, or write it with fewer nested U/M",
+        "the formula's residuals grow past their budget ({nodes} BDD nodes after {states} DFA states found; at most {max}, {}): raise --max-bdd-nodes, or write the formula with fewer nested U/M (its automaton may be very large)",
         memory(*.max, BYTES_PER_BDD_NODE)
     )]
     TooManyBddNodes { nodes: usize, states: usize, max: usize },
