@@ -40,7 +40,7 @@ struct Open {
 static OPEN: std::sync::Mutex<Open> =
     std::sync::Mutex::new(Open { partials: Vec::new(), staging: Vec::new(), folders: Vec::new() });
 
-fn open_partials() -> std::sync::MutexGuard<'static, Open> {
+fn open_outputs() -> std::sync::MutexGuard<'static, Open> {
     OPEN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
@@ -49,7 +49,7 @@ fn open_partials() -> std::sync::MutexGuard<'static, Open> {
 /// (a second SIGINT, or a signal while it translates or plans), so that it leaves nothing behind. Call it only just
 /// before the process ends: every writer of a whole file blocks from then on.
 pub fn abandon_unfinished_outputs() {
-    let mut open = open_partials();
+    let mut open = open_outputs();
     for partial in &open.partials {
         let _ = std::fs::remove_file(partial);
     }
@@ -74,7 +74,7 @@ impl MadeFolders {
     pub(crate) fn make(folder: &Path) -> std::io::Result<MadeFolders> {
         let missing = |a: &&Path| !a.as_os_str().is_empty() && std::fs::symlink_metadata(a).is_err();
         let made = MadeFolders(folder.ancestors().take_while(missing).map(Path::to_owned).collect());
-        open_partials().folders.extend(made.0.iter().cloned());
+        open_outputs().folders.extend(made.0.iter().cloned());
         // On an error the drop removes those made.
         std::fs::create_dir_all(folder)?;
         Ok(made)
@@ -82,7 +82,7 @@ impl MadeFolders {
 
     /// The output is written: its folders stay.
     pub(crate) fn keep(mut self) {
-        let mut open = open_partials();
+        let mut open = open_outputs();
         for folder in self.0.drain(..) {
             closed(&mut open.folders, &folder);
         }
@@ -94,7 +94,7 @@ impl Drop for MadeFolders {
         if self.0.is_empty() {
             return;
         }
-        let mut open = open_partials();
+        let mut open = open_outputs();
         // Deepest first; only an empty folder is removed.
         for folder in &self.0 {
             let _ = std::fs::remove_dir(folder);
@@ -111,7 +111,7 @@ pub(crate) struct StagingFolder(PathBuf);
 impl StagingFolder {
     /// Makes the folder `path` (which must not exist).
     pub(crate) fn make(path: &Path) -> std::io::Result<StagingFolder> {
-        let mut open = open_partials();
+        let mut open = open_outputs();
         std::fs::create_dir(path)?;
         open.staging.push(path.to_owned());
         Ok(StagingFolder(path.to_owned()))
@@ -124,7 +124,7 @@ impl StagingFolder {
 
 impl Drop for StagingFolder {
     fn drop(&mut self) {
-        let mut open = open_partials();
+        let mut open = open_outputs();
         let _ = std::fs::remove_dir_all(&self.0);
         closed(&mut open.staging, &self.0);
     }
@@ -134,7 +134,7 @@ impl Drop for StagingFolder {
 /// two machines or containers with the same process ids on a shared folder) never write into, rename or remove each
 /// other's partial file; the last rename wins, and each file renamed into place is whole.
 fn create_partial(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
-    let mut open = open_partials();
+    let mut open = open_outputs();
     let mut taken = None;
     for _ in 0..1000 {
         let partial = partial_path(path);
@@ -205,7 +205,7 @@ impl PartialFile {
         let file = self.file.take().expect("open until the commit");
         file.sync_all()?;
         drop(file);
-        let mut open = open_partials();
+        let mut open = open_outputs();
         if let Err(e) = std::fs::rename(&self.partial, &self.target) {
             // Released first: the drop takes it to remove the partial file.
             drop(open);
@@ -237,7 +237,7 @@ impl Drop for PartialFile {
     fn drop(&mut self) {
         self.file = None;
         if !self.renamed {
-            let mut open = open_partials();
+            let mut open = open_outputs();
             let _ = std::fs::remove_file(&self.partial);
             closed(&mut open.partials, &self.partial);
         }
@@ -267,7 +267,7 @@ pub(crate) fn check_creatable(path: &Path) -> std::io::Result<()> {
     let probe =
         if existing == folder(path) { path.to_owned() } else { existing.join(path.file_name().unwrap_or_default()) };
     let (partial, _) = create_partial(&probe)?;
-    let mut open = open_partials();
+    let mut open = open_outputs();
     let removed = std::fs::remove_file(&partial);
     closed(&mut open.partials, &partial);
     removed

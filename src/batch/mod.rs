@@ -669,7 +669,10 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, Error> {
             knock_limit,
             search,
         } = c;
-        let checks: [(&'static str, String, String); 12] = [
+        let RandomizeParams { start_offset, start_yaw, mass_scale, friction_scale, interference_rate } = randomize;
+        let r = &reference.randomize;
+        let replans = |m: &Option<usize>| m.map_or_else(|| "none (no replanning)".to_string(), |n| n.to_string());
+        let checks: [(&'static str, String, String); 16] = [
             ("search", format!("{search:?}"), format!("{:?}", reference.search)),
             ("task", task.clone(), reference.task.clone()),
             ("scene", scene.clone(), reference.scene.clone()),
@@ -680,8 +683,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, Error> {
             ("seed", seed.to_string(), reference.seed.to_string()),
             ("episodes", episodes.to_string(), reference.episodes.to_string()),
             ("shard count", count.to_string(), reference.shard.count.to_string()),
-            ("randomisation", format!("{randomize:?}"), format!("{:?}", reference.randomize)),
-            ("replan limit", format!("{max_replans:?}"), format!("{:?}", reference.max_replans)),
+            ("randomize.start_offset", start_offset.to_string(), r.start_offset.to_string()),
+            ("randomize.start_yaw", start_yaw.to_string(), r.start_yaw.to_string()),
+            ("randomize.mass_scale", format!("{mass_scale:?}"), format!("{:?}", r.mass_scale)),
+            ("randomize.friction_scale", format!("{friction_scale:?}"), format!("{:?}", r.friction_scale)),
+            ("randomize.interference_rate", interference_rate.to_string(), r.interference_rate.to_string()),
+            ("replan limit", replans(max_replans), replans(&reference.max_replans)),
         ];
         for (what, ours, theirs) in checks {
             if ours != theirs {

@@ -1,8 +1,8 @@
 //! The recording's sink: rerun's encoder writing the stream, as it comes, into the recording's partial file
 //! ([`crate::files::PartialFile`]), so that the recording is not held in memory (only the encoder's index of its
-//! chunks, for the footer, grows with the episode). Rerun's own
-//! file sink writes in a thread of its own and keeps its write errors there; this one keeps the first error, fails
-//! every flush after it, and hands it to [`Recorder::finish`](super::Recorder::finish).
+//! chunks, for the footer, grows with the episode). Rerun's own file sink writes in a thread of its own and keeps
+//! its write errors there; this one keeps the first error, fails every flush after it, and hands it to
+//! [`Recorder::finish`](super::Recorder::finish).
 
 use std::io::BufWriter;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -17,7 +17,6 @@ use crate::files::PartialFile;
 type FileEncoder = Encoder<BufWriter<PartialFile>>;
 
 /// What the sink and the recorder share.
-#[derive(Default)]
 struct State {
     /// `None` once [`Output::close`] took it.
     encoder: Option<FileEncoder>,

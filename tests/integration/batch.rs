@@ -262,6 +262,8 @@ fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
         ("edited-task", digest.as_str(), "0123456789abcdef", "a task file of digest"),
         ("old-format", "\"task_digest\"", "\"some_digest\"", "written by an earlier ltl-twin"),
         ("negative-knock", "\"knock_limit\": 0.01", "\"knock_limit\": -1.0", "`config.knock_limit` -1"),
+        // The differing parameter is named, not the whole randomisation printed as a struct.
+        ("other-offset", "\"start_offset\": 0.", "\"start_offset\": 0.0", "has randomize.start_offset "),
     ] {
         let refused = edited(name, from, to);
         let stderr = String::from_utf8_lossy(&refused.stderr);
