@@ -478,18 +478,18 @@ pub fn prepare_output(dir: &Path) -> Result<OutputLock, Error> {
     }
     // A refusal from here on removes the folders just made.
     let made = crate::files::MadeFolders::make(&failed).map_err(unwritable)?;
-    let folder = std::fs::File::open(dir).map_err(|source| Error::Write { path: dir.to_owned(), source })?;
+    let folder = std::fs::File::open(dir).map_err(write_error(dir))?;
     let lock = OutputLock { folder, made };
     match lock.folder.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => return Err(Error::Busy { path: dir.to_owned() }),
-        Err(std::fs::TryLockError::Error(source)) => return Err(Error::Write { path: dir.to_owned(), source }),
+        Err(std::fs::TryLockError::Error(source)) => return Err(write_error(dir)(source)),
     }
     crate::files::check_creatable(&failed_recording(dir, usize::MAX)).map_err(unwritable)?;
     // The lock keeps other merges out: a staging folder there is a merge's that was killed.
     let staging = dir.join(STAGING_DIR);
     if std::fs::symlink_metadata(&staging).is_ok() {
-        std::fs::remove_dir_all(&staging).map_err(|source| Error::Write { path: staging, source })?;
+        std::fs::remove_dir_all(&staging).map_err(write_error(&staging))?;
     }
     Ok(lock)
 }
@@ -510,7 +510,7 @@ pub fn clear_recordings(dir: &Path) -> Result<(), Error> {
     let failed = recordings_dir(dir);
     let entries = match std::fs::read_dir(&failed) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        entries => entries.map_err(|source| Error::Write { path: failed.clone(), source })?,
+        entries => entries.map_err(write_error(&failed))?,
     };
     for entry in entries.flatten() {
         let path = entry.path();
@@ -519,6 +519,18 @@ pub fn clear_recordings(dir: &Path) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// The error of writing `path` (for `map_err`).
+fn write_error(path: &Path) -> impl FnOnce(std::io::Error) -> Error + use<> {
+    let path = path.to_owned();
+    move |source| Error::Write { path, source }
+}
+
+/// The error of reading `path` (for `map_err`).
+fn read_error(path: &Path) -> impl FnOnce(std::io::Error) -> Error + use<> {
+    let path = path.to_owned();
+    move |source| Error::Read { path, source }
 }
 
 /// Removes `path` if it is there.
@@ -547,15 +559,11 @@ pub fn write(dir: &Path, lines: &[EpisodeLine], summary: &Summary) -> Result<(),
         file.sync()?;
         Ok(file)
     };
-    let error = |path: &Path| {
-        let path = path.to_owned();
-        move |source| Error::Write { path, source }
-    };
-    let episodes = filled(&episodes_path, &text).map_err(error(&episodes_path))?;
-    let summary = filled(&summary_path, &summary).map_err(error(&summary_path))?;
+    let episodes = filled(&episodes_path, &text).map_err(write_error(&episodes_path))?;
+    let summary = filled(&summary_path, &summary).map_err(write_error(&summary_path))?;
     remove_file(summary_path.clone())?;
-    episodes.commit().map_err(error(&episodes_path))?;
-    summary.commit().map_err(error(&summary_path)).inspect_err(|_| {
+    episodes.commit().map_err(write_error(&episodes_path))?;
+    summary.commit().map_err(write_error(&summary_path)).inspect_err(|_| {
         let _ = std::fs::remove_file(&episodes_path);
     })
 }
@@ -565,10 +573,6 @@ pub fn write(dir: &Path, lines: &[EpisodeLine], summary: &Summary) -> Result<(),
 pub fn read(dir: &Path) -> Result<(Summary, Vec<EpisodeLine>), Error> {
     use std::io::{BufRead, Read};
     let path = dir.join(SUMMARY_FILE);
-    let read_error = |path: &Path| {
-        let path = path.to_owned();
-        move |source| Error::Read { path, source }
-    };
     crate::files::open_regular(&path).map_err(read_error(&path))?;
     let text = crate::files::read_input(&path).map_err(read_error(&path))?;
     let bad_summary = |message: String| Error::BadSummary { path: path.clone(), message };
@@ -750,10 +754,6 @@ pub fn write_merged(dir: &Path, merged: &Merged, stopped: &dyn Fn() -> bool) -> 
         return Err(Error::IntoShard { out: dir.to_owned(), shard: shard.clone() });
     }
     let mut lock = prepare_output(dir)?;
-    let write_error = |path: &Path| {
-        let path = path.to_owned();
-        move |source| Error::Write { path, source }
-    };
     let staging_folder = dir.join(STAGING_DIR);
     let staging_folder = crate::files::StagingFolder::make(&staging_folder).map_err(write_error(&staging_folder))?;
     let staging = staging_folder.path();
