@@ -218,15 +218,15 @@ struct PlanArgs {
 #[derive(clap::Args, Clone, Copy, Debug)]
 struct TranslateBudgets {
     /// Stop translating the formula past this many DFA states (exit 2).
-    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N", value_parser = whole::<usize>)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N", value_parser = budget)]
     max_states: usize,
     /// Stop translating once the DFA states found × letters (2^propositions) pass this many transition-table
     /// entries (exit 2); 20 million take about 240 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N", value_parser = whole::<usize>)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N", value_parser = budget)]
     max_table: usize,
     /// Stop translating once the formula's residuals hold this many BDD nodes (exit 2); 4 million take about
     /// 320 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N", value_parser = whole::<usize>)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N", value_parser = budget)]
     max_bdd_nodes: usize,
 }
 
@@ -250,7 +250,7 @@ struct Budgets {
     #[command(flatten)]
     translate: TranslateBudgets,
     /// Stop the product search past this many product nodes (exit 2); 50 million take about 3 GB.
-    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N", value_parser = whole::<usize>)]
+    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N", value_parser = budget)]
     max_nodes: usize,
 }
 
@@ -316,12 +316,23 @@ fn whole<T: std::str::FromStr>(text: &str) -> Result<T, String> {
     text.parse().map_err(|_| "expected a whole number: 0, 1, 2, … (at most 2^64 - 1)".to_string())
 }
 
+/// A budget: a whole number from 1 (a budget of 0 refuses every input).
+fn budget(text: &str) -> Result<usize, String> {
+    match whole::<usize>(text) {
+        Ok(0) => Err("expected a whole number from 1 (a budget of 0 refuses every input)".to_string()),
+        Ok(n) => Ok(n),
+        Err(_) => Err("expected a whole number from 1 (at most 2^64 - 1)".to_string()),
+    }
+}
+
 /// The command line with each negative number given as a flag's value joined to its flag (`--knock-limit -1e-3` →
 /// `--knock-limit=-1e-3`, also `-1,2` and `-1/2`), so that it reaches the flag's own check, which names the flag
 /// and its range. Clap takes a value starting with `-` for a flag, and suggests `-- -1`, which makes it a
-/// positional argument instead. Nothing after a bare `--` is touched.
+/// positional argument instead. Only flags that take a value are joined (`--json -1` stays two arguments, and
+/// clap says that `-1` is unexpected). Nothing after a bare `--` is touched.
 pub fn join_negative_values(args: impl IntoIterator<Item = std::ffi::OsString>) -> Vec<std::ffi::OsString> {
-    let long_flag = |a: &str| a.len() > 2 && a.starts_with("--") && !a.contains('=');
+    let takes_value = value_flags(&<Cli as clap::CommandFactory>::command());
+    let long_flag = |a: &str| a.strip_prefix("--").is_some_and(|name| takes_value.iter().any(|f| f == name));
     let negative = |v: &str| v.starts_with('-') && v.split([',', '/']).all(|part| part.parse::<f64>().is_ok());
     let mut joined = Vec::new();
     let mut args = args.into_iter().peekable();
@@ -341,6 +352,14 @@ pub fn join_negative_values(args: impl IntoIterator<Item = std::ffi::OsString>) 
         }
     }
     joined
+}
+
+/// The long names of the flags that take a value, in `command` and its subcommands.
+fn value_flags(command: &clap::Command) -> Vec<String> {
+    let own = command.get_arguments().filter(|a| a.get_action().takes_values() && !a.is_positional());
+    let mut names: Vec<String> = own.filter_map(|a| a.get_long().map(str::to_owned)).collect();
+    names.extend(command.get_subcommands().flat_map(value_flags));
+    names
 }
 
 /// A formula given on the command line that does not parse or is not co-safe.
@@ -1472,9 +1491,12 @@ mod tests {
         assert_eq!(joined(&["--start-yaw", "-.5", "--json"]), ["--start-yaw=-.5", "--json"]);
         assert_eq!(joined(&["--mass-scale", "-1,2", "--shard", "-1/2"]), ["--mass-scale=-1,2", "--shard=-1/2"]);
         assert_eq!(joined(&["--tolerance", "-inf"]), ["--tolerance=-inf"]);
-        // A flag after a flag, a value that is no number, a flag with its value, a short flag, after `--`: as given.
+        // A flag after a flag, a value that is no number, a flag with its value, a short flag, after `--`, a flag
+        // that takes no value, a flag that does not exist: as given.
         for args in [
             &["--knock-limit", "--json"][..],
+            &["--json", "-1"],
+            &["--no-such-flag", "-1"],
             &["--nudge", "-salad@5:0,0,0"],
             &["--out=x", "-1"],
             &["-h", "-1"],
