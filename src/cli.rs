@@ -1026,7 +1026,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     );
     for o in &report.final_objects {
         let p = o.position;
-        let region = o.region.as_deref().unwrap_or("no region");
+        let region = o.region.as_deref().unwrap_or(if o.held { "gripper" } else { "no region" });
         println!("  {:<6} {region:<11} at ({:.3}, {:.3}, {:.3})", o.name, p[0], p[1], p[2]);
     }
     if let Some(r) = &recording {
@@ -1425,7 +1425,8 @@ fn shell_quoted(path: &Path) -> String {
     format!("'{}'", text.replace('\'', r"'\''"))
 }
 
-/// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it), or says how to get one.
+/// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it to close, but telling a viewer
+/// that exits at once with an error), or says how to get one.
 fn open_viewer(recording: &std::path::Path) {
     // The first `rerun` on PATH that can run, as the shell would pick it (a file without execute permission is
     // passed over).
@@ -1448,15 +1449,33 @@ fn open_viewer(recording: &std::path::Path) {
         );
         return;
     };
-    match std::process::Command::new(viewer)
+    let started = std::process::Command::new(viewer)
         .arg(recording)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
-        .spawn()
-    {
-        Ok(_) => eprintln!("--view: opened {} in the Rerun viewer", recording.display()),
-        Err(e) => eprintln!("--view: could not start `rerun`: {e}"),
+        .spawn();
+    let mut child = match started {
+        Ok(child) => child,
+        Err(e) => return eprintln!("--view: could not start `rerun`: {e}"),
+    };
+    // A viewer that cannot open a window (no display) exits at once: wait a moment to tell that apart.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_millis(1500);
+    let status = loop {
+        match child.try_wait() {
+            Ok(None) if std::time::Instant::now() < deadline => {
+                std::thread::sleep(std::time::Duration::from_millis(50))
+            }
+            Ok(status) => break status,
+            Err(_) => break None,
+        }
+    };
+    match status {
+        Some(status) if !status.success() => eprintln!(
+            "--view: the Rerun viewer exited at once ({status}); run `rerun {}` to see why (is there a display?)",
+            shell_quoted(recording)
+        ),
+        _ => eprintln!("--view: opened {} in the Rerun viewer", recording.display()),
     }
 }
 

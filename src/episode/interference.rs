@@ -64,7 +64,9 @@ impl Disturbance {
             Interference::Nudge { delta, .. } if delta[2] < 0.0 => {
                 Err("the displacement must not point down into the table".into())
             }
-            Interference::Nudge { delta, .. } if delta[0].hypot(delta[1]) > table.size[0].hypot(table.size[1]) => {
+            Interference::Nudge { delta, .. }
+                if delta[0].hypot(delta[1]).hypot(delta[2]) > table.size[0].hypot(table.size[1]) =>
+            {
                 Err("the displacement is larger than the table".into())
             }
             Interference::Move { object, region } if !scene.object(object).fits(scene.region(region)) => {
@@ -93,18 +95,15 @@ impl Disturbance {
         };
         match self.interference {
             Interference::Nudge { object, delta } => {
-                if node.held == Some(object) {
-                    return Err(format!("{} is in the gripper then", scene.object(object).name));
-                }
-                let Location::Region(r) = node.object_location(object) else { return Ok(()) };
-                let c = scene.region(r).centre;
-                if !scene.on_table([c[0] + delta[0], c[1] + delta[1]]) {
-                    return Err(format!("{} would leave the table", scene.object(object).name));
-                }
-                Ok(())
+                let from = match node.object_location(object) {
+                    Location::Region(r) => Some(scene.region(r).centre),
+                    _ => None,
+                };
+                nudge_blocker(scene, node.held, object, from, delta)
             }
             Interference::Move { object, region } => {
-                move_blocker(scene, node.held, |r| node.object_at(r), object, region)?;
+                let under_hand = |r| node.end_effector == Location::Region(r);
+                move_blocker(scene, node.held, |r| node.object_at(r), under_hand, object, region)?;
                 let mut locations = node.object_locations().to_vec();
                 locations[object.index()] = Location::Region(region);
                 *node = Abstraction::new(scene).node(node.action, node.end_effector, node.held, &locations);
@@ -123,11 +122,32 @@ impl Disturbance {
     }
 }
 
-/// Why a person cannot set `object` down in `region` when `held` is in the gripper and `occupant(r)` lies in `r`.
+/// Why `object` cannot slide by `delta` when `held` is in the gripper and the object lies at `from` (horizontally;
+/// `None` when that is not known).
+pub(crate) fn nudge_blocker(
+    scene: &Scene,
+    held: Option<ObjectId>,
+    object: ObjectId,
+    from: Option<[f64; 2]>,
+    delta: [f64; 3],
+) -> Result<(), String> {
+    let name = &scene.object(object).name;
+    if held == Some(object) {
+        return Err(format!("{name} is in the gripper then"));
+    }
+    match from {
+        Some(c) if !scene.on_table([c[0] + delta[0], c[1] + delta[1]]) => Err(format!("{name} would leave the table")),
+        _ => Ok(()),
+    }
+}
+
+/// Why a person cannot set `object` down in `region` when `held` is in the gripper, `occupant(r)` lies in `r`
+/// and `under_hand(r)` says whether the hand is over `r` (a cuboid set down there would be set into the hand).
 pub(crate) fn move_blocker(
     scene: &Scene,
     held: Option<ObjectId>,
     occupant: impl Fn(RegionId) -> Option<ObjectId>,
+    under_hand: impl Fn(RegionId) -> bool,
     object: ObjectId,
     region: RegionId,
 ) -> Result<(), String> {
@@ -140,8 +160,17 @@ pub(crate) fn move_blocker(
     }
     match occupant(region) {
         Some(other) if other != object => Err(format!("{} is occupied by {} then", r.name, scene.object(other).name)),
+        _ if under_hand(region) => Err(format!("the hand is over {} then", r.name)),
         _ => Ok(()),
     }
+}
+
+/// Is the hand, at `tool`, over `region` or within `clearance` of it: its centre nearer the tool, horizontally,
+/// than half its diagonal plus `clearance`?
+pub(crate) fn near_hand(scene: &Scene, region: RegionId, tool: [f64; 3], clearance: f64) -> bool {
+    let r = scene.region(region);
+    let reach = r.size[0].hypot(r.size[1]) / 2.0 + clearance;
+    (r.centre[0] - tool[0]).hypot(r.centre[1] - tool[1]) < reach
 }
 
 /// The move a `MoveAny { pick }` stands for when the world is `node`, `attached` is in the gripper and the tool is
@@ -156,17 +185,13 @@ pub(crate) fn resolve_move_any(
     clearance: f64,
     pick: u64,
 ) -> Option<Interference> {
-    let near_hand = |r: RegionId| {
-        let region = scene.region(r);
-        let reach = region.size[0].hypot(region.size[1]) / 2.0 + clearance;
-        (region.centre[0] - tool[0]).hypot(region.centre[1] - tool[1]) < reach
-    };
+    let under_hand = |r| near_hand(scene, r, tool, clearance);
     let pairs: Vec<Interference> = scene
         .object_ids()
-        .filter(|&o| Some(o) != attached)
         .flat_map(|object| scene.region_ids().map(move |region| (object, region)))
         .filter(|&(object, region)| {
-            node.object_at(region).is_none() && scene.object(object).fits(scene.region(region)) && !near_hand(region)
+            node.object_at(region).is_none()
+                && move_blocker(scene, attached, |r| node.object_at(r), under_hand, object, region).is_ok()
         })
         .map(|(object, region)| Interference::Move { object, region })
         .collect();
@@ -325,15 +350,20 @@ mod tests {
         let scene = paper_scene();
         let cool = region(&scene, "cool");
         let nobody = |_: RegionId| None;
-        assert_eq!(move_blocker(&scene, None, nobody, MEAT, cool), Ok(()));
-        assert_eq!(move_blocker(&scene, Some(MEAT), nobody, MEAT, cool), err("meat is in the gripper then"));
-        assert_eq!(move_blocker(&scene, Some(BOOK), nobody, MEAT, cool), Ok(()));
-        assert_eq!(move_blocker(&scene, None, |_| Some(SALAD), MEAT, cool), err("cool is occupied by salad then"));
-        assert_eq!(move_blocker(&scene, None, |_| Some(MEAT), MEAT, cool), Ok(()));
+        let away = |_: RegionId| false;
+        assert_eq!(move_blocker(&scene, None, nobody, away, MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, Some(MEAT), nobody, away, MEAT, cool), err("meat is in the gripper then"));
+        assert_eq!(move_blocker(&scene, Some(BOOK), nobody, away, MEAT, cool), Ok(()));
+        assert_eq!(
+            move_blocker(&scene, None, |_| Some(SALAD), away, MEAT, cool),
+            err("cool is occupied by salad then")
+        );
+        assert_eq!(move_blocker(&scene, None, |_| Some(MEAT), away, MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, None, nobody, |r| r == cool, MEAT, cool), err("the hand is over cool then"));
         let small = paper_scene_edited(|t| {
             t.replace("centre = [0.05, 0.50]\nsize = [0.12, 0.12]", "centre = [0.05, 0.50]\nsize = [0.12, 0.05]")
         });
-        assert_eq!(move_blocker(&small, None, nobody, MEAT, cool), err("meat does not fit cool"));
+        assert_eq!(move_blocker(&small, None, nobody, away, MEAT, cool), err("meat does not fit cool"));
     }
 
     #[test]

@@ -149,7 +149,7 @@ pub struct EpisodeOptions {
     /// Per object (by id), how it starts and what it is made of; empty (the default) for the scene as written.
     pub variation: Vec<ObjectVariation>,
     /// A random interference (`MoveAny`) sets no cuboid down in a region whose footprint comes within this
-    /// distance of the tool (m). Default 0.1.
+    /// distance of the tool (m). Default 0.1. (A given `Move` is skipped only when the tool is over the region.)
     pub hand_clearance: f64,
     /// Default `On { limit: 8 }`.
     pub replanning: Replanning,
@@ -669,9 +669,14 @@ impl<'a, O: Observer> Episode<'a, O> {
     fn resolve_move_any(&mut self, pick: u64) -> Option<Interference> {
         let (observed, _) = self.observed_state();
         let obs = self.sim.observe();
+        let (tool, clearance) = (self.tool_now(&obs), self.options.hand_clearance);
+        interference::resolve_move_any(self.setup.scene, &observed.node, obs.attached, tool, clearance, pick)
+    }
+
+    /// Where the tool is in `obs` (the kinematics brought up to date).
+    fn tool_now(&mut self, obs: &Observation) -> [f64; 3] {
         robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
-        let clearance = self.options.hand_clearance;
-        interference::resolve_move_any(self.setup.scene, &observed.node, obs.attached, self.tool(), clearance, pick)
+        self.tool()
     }
 
     /// Records disturbance `i` as applied (`None`) or skipped (with why), once, as an event and in the report.
@@ -711,15 +716,25 @@ impl<'a, O: Observer> Episode<'a, O> {
             }
             let skipped = match d.interference {
                 Interference::Nudge { object, delta } => {
-                    self.sim.nudge(object, delta);
-                    self.watch.moved_by_person(object);
-                    None
+                    let obs = self.sim.observe();
+                    let p = obs.objects[object.index()].position;
+                    match interference::nudge_blocker(scene, obs.attached, object, Some([p[0], p[1]]), delta) {
+                        Ok(()) => {
+                            self.sim.nudge(object, delta);
+                            self.watch.moved_by_person(object);
+                            None
+                        }
+                        Err(reason) => Some(reason),
+                    }
                 }
                 Interference::Move { object, region } => {
                     let (observed, _) = self.observed_state();
-                    let held = self.sim.observe().attached;
+                    let obs = self.sim.observe();
+                    let tool = self.tool_now(&obs);
                     let occupant = |r| observed.node.object_at(r);
-                    match interference::move_blocker(scene, held, occupant, object, region) {
+                    // Over the region itself: a given move is the user's choice, so no margin around it.
+                    let under_hand = |r| interference::near_hand(scene, r, tool, 0.0);
+                    match interference::move_blocker(scene, obs.attached, occupant, under_hand, object, region) {
                         Ok(()) => {
                             let c = scene.region(region).centre;
                             let pose = ObjectPose { position: [c[0], c[1], scene.resting_height(object)], yaw: 0.0 };
@@ -952,6 +967,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             .map(|o| FinalObject {
                 name: scene.object(o).name.clone(),
                 region: observed.node.object_location(o).region().map(|r| scene.region(r).name.clone()),
+                held: obs.attached == Some(o),
                 position: obs.objects[o.index()].position,
                 yaw: obs.objects[o.index()].yaw,
             })

@@ -152,6 +152,8 @@ pub struct FinalObject {
     pub name: String,
     /// The region it rests in, if any.
     pub region: Option<String>,
+    /// In the gripper when the episode ended (a failed episode can end holding a cuboid).
+    pub held: bool,
     pub position: [f64; 3],
     pub yaw: f64,
 }

@@ -78,6 +78,7 @@ pub fn report_ending(objects: &[(&str, Option<&str>, [f64; 3])]) -> super::Episo
             .map(|&(name, region, position)| super::FinalObject {
                 name: name.into(),
                 region: region.map(str::to_string),
+                held: false,
                 position,
                 yaw: 0.0,
             })

@@ -711,11 +711,13 @@ impl Residuals {
         };
         let (low, high) = (self.bdd.low(id), self.bdd.high(id));
         let and = |a: Formula, b: Formula| match (&a, &b) {
+            (_, Formula::Bool(false)) | (Formula::Bool(false), _) => Formula::Bool(false),
             (_, Formula::Bool(true)) => a,
             (Formula::Bool(true), _) => b,
             _ => Formula::binary(BinaryOp::And, a, b),
         };
         let or = |a: Formula, b: Formula| match (&a, &b) {
+            (_, Formula::Bool(true)) | (Formula::Bool(true), _) => Formula::Bool(true),
             (_, Formula::Bool(false)) => a,
             (Formula::Bool(false), _) => b,
             _ => Formula::binary(BinaryOp::Or, a, b),
@@ -1001,6 +1003,18 @@ mod tests {
 
     fn dfa(s: &str) -> Dfa {
         Dfa::translate(&parse_co_safe(s).unwrap(), &TranslateOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn residuals_are_written_without_constant_branches() {
+        // `ite(a, true, false)` was written `a | !a & false`.
+        let names = |f: &str| {
+            let d = dfa(f);
+            (0..d.state_count() as u32).map(|s| d.residual(StateId(s)).to_string()).collect::<Vec<_>>()
+        };
+        assert_eq!(names("a"), ["a", "true", "false"]);
+        assert_eq!(names("!a & X a"), ["!a & X a", "a", "true", "false"]);
+        assert_eq!(names("X X a"), ["X X a", "X a", "a", "true", "false"]);
     }
 
     #[test]

@@ -8,7 +8,7 @@ pub mod model;
 use std::path::PathBuf;
 
 pub use kinematics::{KinematicsData, forward_kinematics, jacobian, jacobian_into, point_in_world};
-pub use model::{Joint, JointId, JointKind, Link, LinkId, LinkShape, RobotModel, Shape};
+pub use model::{Joint, JointId, JointKind, Link, LinkId, LinkShape, MAX_LINKS, RobotModel, Shape};
 
 /// The pose of a robot mounted at `position` and turned by `yaw` about the world's z axis.
 pub fn mount_pose(position: [f64; 3], yaw: f64) -> nalgebra::Isometry3<f64> {

@@ -7,6 +7,9 @@ use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use super::Error;
 use crate::files::{MAX_MAGNITUDE, MIN_POSITIVE};
 
+/// The most links, and the most joints, a URDF may have (an arm has tens; ids are 16-bit).
+pub const MAX_LINKS: usize = 1024;
+
 /// A link of the model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct LinkId(pub u16);
@@ -136,11 +139,23 @@ impl RobotModel {
         RobotModel::from_urdf_str(&text, path)
     }
 
-    /// Parses URDF text; `path` names it in errors.
+    /// Parses and checks URDF text (at most [`MAX_LINKS`] links and as many joints, names unique, every number in
+    /// range); `path` names it in errors.
     pub fn from_urdf_str(text: &str, path: &Path) -> Result<RobotModel, Error> {
         let urdf = urdf_rs::read_from_string(text)
             .map_err(|e| Error::Urdf { path: path.to_owned(), message: e.to_string() })?;
         let invalid = |message: String| Error::Invalid { path: path.to_owned(), message };
+        if urdf.links.len() > MAX_LINKS || urdf.joints.len() > MAX_LINKS {
+            return Err(invalid(format!(
+                "the URDF has {} links and {} joints; at most {MAX_LINKS} of each are supported",
+                urdf.links.len(),
+                urdf.joints.len()
+            )));
+        }
+        let mut names = std::collections::HashSet::new();
+        if let Some(j) = urdf.joints.iter().find(|j| !names.insert(&j.name)) {
+            return Err(invalid(format!("joint `{}` is defined twice", j.name)));
+        }
         let materials: Vec<(String, [f32; 4])> = urdf
             .materials
             .iter()

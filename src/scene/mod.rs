@@ -256,6 +256,11 @@ impl Scene {
     /// Validates a scene description (see [`Error`] for what is checked).
     pub fn from_file(file: file::SceneFile, path: &Path) -> Result<Scene, Error> {
         let v = Validator { path };
+        // Names first: the keys of the checks below hold them (`wall.NAME.centre`), and a name with control
+        // characters must not reach the terminal.
+        v.unique("wall", file.walls.iter().map(|w| &w.name))?;
+        v.unique("region", file.regions.iter().map(|r| &r.name))?;
+        v.unique("object", file.objects.iter().map(|o| &o.name))?;
         // Every number is finite before anything computes with it (a NaN silently turns comparisons off).
         let t = &file.table;
         v.bounded("table.top_height", &[t.top_height])?;
@@ -310,9 +315,6 @@ impl Scene {
         for w in &file.walls {
             v.positive(&format!("wall.{}.size", w.name), &w.size)?;
         }
-        v.unique("wall", file.walls.iter().map(|w| &w.name))?;
-        v.unique("region", file.regions.iter().map(|r| &r.name))?;
-        v.unique("object", file.objects.iter().map(|o| &o.name))?;
         if file.regions.len() > MAX_REGIONS {
             return Err(Error::TooMany {
                 path: path.into(),

@@ -552,6 +552,29 @@ fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_h
 }
 
 #[test]
+fn a_nudge_of_the_held_cuboid_or_a_move_under_the_hand_due_after_a_replan_is_skipped_saying_why() {
+    // After the pen's move, only what holds in any world is checked before the run. As action 3 starts, the salad
+    // is in the gripper and the hand is down in the waiting area: the salad was nudged with the hand (183 mm of
+    // slip) and the book set into the fingers (25 mm deep), and both runs reported success.
+    let report = run_task("specs/task1.toml", |s, o| {
+        o.disturbances.extend([
+            moved(s, "pen", 2, "cool"),
+            moved(s, "book", 3, "wait"),
+            nudged(s, "salad", 3, [0.3, 0.0, 0.0]),
+        ])
+    });
+    assert!(report.success, "{:?}", report.failure);
+    let reason = |text: &str| {
+        let i = report.interferences.iter().find(|i| i.text.starts_with(text));
+        i.and_then(|i| i.skipped.clone()).unwrap_or_else(|| panic!("{text}: {:?}", report.interferences))
+    };
+    assert_eq!(reason("book moved to wait"), "the hand is over wait then");
+    assert_eq!(reason("salad slid by"), "salad is in the gripper then");
+    assert!(report.contacts.max_penetration_m < 0.002, "{:?}", report.contacts);
+    assert!(report.contacts.max_grasp_slip_m < 0.001, "{:?}", report.contacts);
+}
+
+#[test]
 fn a_person_undoing_finished_work_has_it_done_again() {
     // Task 2 serves the salad in its eighth action; as the ninth starts, the salad goes back to the waiting area.
     let report = run_task("specs/task2.toml", |s, o| o.disturbances.push(moved(s, "salad", 9, "wait")));
@@ -670,6 +693,27 @@ fn log_entries(recording: &serde_json::Value, needle: &str) -> Vec<String> {
         .map(|e| format!("{} {}", e[0].as_str().unwrap(), e[1].as_str().unwrap()))
         .filter(|e| e.contains(needle))
         .collect()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_viewer_that_exits_at_once_is_reported_not_said_to_have_opened() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = temp_dir("viewer");
+    let viewer = dir.join("rerun");
+    std::fs::write(&viewer, "#!/bin/sh\necho 'no display' >&2\nexit 1\n").unwrap();
+    std::fs::set_permissions(&viewer, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let out = dir.join("v.rrd");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
+        .args(["run", "tests/data/tasks/pen_to_person.toml", "--out", out.to_str().unwrap(), "--view"])
+        .env("PATH", &dir)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("--view: the Rerun viewer exited at once (exit status: 1)"), "{stderr}");
+    assert!(!stderr.contains("opened"), "{stderr}");
 }
 
 #[test]

@@ -180,6 +180,20 @@ fn malformed_urdfs_are_refused_with_the_file_named() {
     let two_roots = "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/></robot>";
     let err = RobotModel::from_urdf_str(two_roots, path).unwrap_err();
     assert!(err.to_string().contains("exactly one root"), "{err}");
+    // Link ids are 16-bit, and a huge file of links made the checks quadratic: refused past MAX_LINKS.
+    let links: String = (0..=ltl_twin::robot::MAX_LINKS).map(|i| format!("<link name=\"l{i}\"/>")).collect();
+    let err = RobotModel::from_urdf_str(&format!("<robot name=\"r\">{links}</robot>"), path).unwrap_err();
+    assert!(err.to_string().contains("has 1025 links and 0 joints; at most 1024"), "{err}");
+    let joint = |name: &str, child: &str| {
+        format!("<joint name=\"{name}\" type=\"fixed\"><parent link=\"a\"/><child link=\"{child}\"/></joint>")
+    };
+    let twice = format!(
+        "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/><link name=\"c\"/>{}{}</robot>",
+        joint("j", "b"),
+        joint("j", "c")
+    );
+    let err = RobotModel::from_urdf_str(&twice, path).unwrap_err();
+    assert!(err.to_string().contains("joint `j` is defined twice"), "{err}");
     let (model, _) = jaco();
     let gripper = GripperNames {
         fingers: Vec::new(),
