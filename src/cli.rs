@@ -72,7 +72,7 @@ struct BatchArgs {
     #[arg(long)]
     scene: Option<PathBuf>,
     /// Episodes in the whole batch (all shards together).
-    #[arg(long, required = true, value_name = "N", value_parser = whole::<usize>)]
+    #[arg(long, required = true, value_name = "N", value_parser = from_one)]
     episodes: Option<usize>,
     /// The batch's seed: episode i has seed S + i.
     #[arg(long, default_value_t = 0, value_name = "S", value_parser = whole::<u64>)]
@@ -218,15 +218,15 @@ struct PlanArgs {
 #[derive(clap::Args, Clone, Copy, Debug)]
 struct TranslateBudgets {
     /// Stop translating the formula past this many DFA states (exit 2).
-    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N", value_parser = budget)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_states, value_name = "N", value_parser = from_one)]
     max_states: usize,
     /// Stop translating once the DFA states found × letters (2^propositions) pass this many transition-table
     /// entries (exit 2); 20 million take about 240 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N", value_parser = budget)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_table, value_name = "N", value_parser = from_one)]
     max_table: usize,
     /// Stop translating once the formula's residuals hold this many BDD nodes (exit 2); 4 million take about
     /// 320 MB.
-    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N", value_parser = budget)]
+    #[arg(long, default_value_t = TranslateOptions::default().max_bdd_nodes, value_name = "N", value_parser = from_one)]
     max_bdd_nodes: usize,
 }
 
@@ -250,7 +250,7 @@ struct Budgets {
     #[command(flatten)]
     translate: TranslateBudgets,
     /// Stop the product search past this many product nodes (exit 2); 50 million take about 3 GB.
-    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N", value_parser = budget)]
+    #[arg(long, default_value_t = PlanOptions::default().max_nodes, value_name = "N", value_parser = from_one)]
     max_nodes: usize,
 }
 
@@ -287,12 +287,13 @@ impl From<SearchArg> for Search {
 }
 
 #[derive(clap::Args, Debug)]
+#[group(id = "input", required = true, multiple = false)]
 struct DfaArgs {
     /// A task file (TOML); its formula is translated.
-    #[arg(required_unless_present = "formula", conflicts_with = "formula")]
+    #[arg(group = "input")]
     task: Option<PathBuf>,
     /// A formula in Spot syntax, instead of a task file.
-    #[arg(long)]
+    #[arg(long, group = "input")]
     formula: Option<String>,
     /// What to print.
     #[arg(long, value_enum, default_value_t = DfaFormat::Stats)]
@@ -316,12 +317,11 @@ fn whole<T: std::str::FromStr>(text: &str) -> Result<T, String> {
     text.parse().map_err(|_| "expected a whole number: 0, 1, 2, … (at most 2^64 - 1)".to_string())
 }
 
-/// A budget: a whole number from 1 (a budget of 0 refuses every input).
-fn budget(text: &str) -> Result<usize, String> {
+/// A budget or an episode count: a whole number from 1 (a budget of 0 would refuse every input).
+fn from_one(text: &str) -> Result<usize, String> {
     match whole::<usize>(text) {
-        Ok(0) => Err("expected a whole number from 1 (a budget of 0 refuses every input)".to_string()),
-        Ok(n) => Ok(n),
-        Err(_) => Err("expected a whole number from 1 (at most 2^64 - 1)".to_string()),
+        Ok(n) if n > 0 => Ok(n),
+        _ => Err("expected a whole number from 1".to_string()),
     }
 }
 
@@ -455,28 +455,13 @@ pub fn run(cli: &Cli, signals: &Signals) -> Result<ExitCode> {
         Some(Command::Dfa(args)) => dfa(args),
         Some(Command::Plan(args)) => plan(args),
         Some(Command::Run(args)) => run_episode(args, signals),
-        None => run_episode(
-            &RunArgs {
-                task: None,
-                scene: None,
-                out: None,
-                no_record: false,
-                view: false,
-                search: SearchArg::Astar,
-                budgets: Budgets::default(),
-                json: false,
-                nudge: Vec::new(),
-                moves: Vec::new(),
-                drops: Vec::new(),
-                no_replan: false,
-                max_replans: 8,
-                knock_limit: 0.01,
-                write_golden: None,
-                expect: None,
-                tolerance: 0.005,
-            },
-            signals,
-        ),
+        None => {
+            // `ltl-twin run` with every default, as clap gives them (so that they are written once).
+            let Cli { command: Some(Command::Run(defaults)) } = Cli::parse_from(["ltl-twin", "run"]) else {
+                unreachable!("`run` parses as the run command")
+            };
+            run_episode(&defaults, signals)
+        }
         Some(Command::Batch(args)) => match &args.merge {
             Some(BatchCommand::Merge(m)) => batch_merge(m, signals),
             None => batch(args, signals),
@@ -687,8 +672,8 @@ fn plan(args: &PlanArgs) -> Result<ExitCode> {
     println!("final:  {}", finals.join(", "));
     println!("dfa:    {} states, {} edges, {dfa_us:.0} µs", dfa_stats.states, dfa_stats.edges);
     println!(
-        "search: {:?}, {} product nodes generated, {} settled, {:.2} ms, {:.1} MiB",
-        options.search,
+        "search: {}, {} product nodes generated, {} settled, {:.2} ms, {:.1} MiB",
+        options.search.name(),
         plan.stats.product_nodes_generated,
         plan.stats.product_nodes_settled,
         search_us / 1e3,
@@ -884,11 +869,7 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     if golden_target.is_some() && golden_target == out.as_deref().and_then(canonical_target) {
         anyhow::bail!("--write-golden: the same path as --out (the golden would replace the recording)");
     }
-    let (model, arm) = if builtin_scene {
-        episode::robot_for(&scene, ltl_twin::robot::RobotModel::from_urdf_str(BUILTIN_URDF, &scene.robot.urdf)?)?
-    } else {
-        episode::load_robot(&scene)?
-    };
+    let (model, arm) = scene_robot(&scene, builtin_scene)?;
     let planning = Instant::now();
     let dfa = translate_task(&task, &args.budgets)?;
     let plan = plan_task(&task, &scene, &bindings, &dfa, &args.budgets.plan(args.search))?;
@@ -1150,7 +1131,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         );
     }
     let knock = knock_limit(args.knock_limit)?;
-    let (model, arm) = episode::load_robot(&scene)?;
+    let (model, arm) = scene_robot(&scene, false)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", file_name(&task.name))));
     let mut lock = batch::prepare_output(&out)?;
     let inputs = [
@@ -1320,14 +1301,19 @@ fn print_summary(s: &ltl_twin::batch::Summary, out: &std::path::Path, json: bool
     let c = &s.config;
     let shard = if c.shard.count > 1 { format!(", shard {}/{}", c.shard.index, c.shard.count) } else { String::new() };
     println!("batch:     {} on {}, seed {}, {} episodes{shard}", c.task, c.scene, c.seed, s.episodes);
-    println!(
-        "success:   {}/{} = {:.1} % (95 % Wilson interval {:.1}–{:.1} %)",
-        s.successes,
-        s.episodes,
-        s.success_rate * 100.0,
-        s.success_rate_95[0] * 100.0,
-        s.success_rate_95[1] * 100.0
-    );
+    match s.success_rate {
+        Some(rate) => println!(
+            "success:   {}/{} = {:.1} % (95 % Wilson interval {:.1}–{:.1} %)",
+            s.successes,
+            s.episodes,
+            rate * 100.0,
+            s.success_rate_95[0] * 100.0,
+            s.success_rate_95[1] * 100.0
+        ),
+        None => {
+            println!("success:   no episodes in this shard ({} episodes over {} shards)", c.episodes, c.shard.count)
+        }
+    }
     for (kind, n) in &s.failures_by_kind {
         println!("  failed:  {n} × {kind}");
     }
@@ -1423,6 +1409,16 @@ fn shell_quoted(path: &Path) -> String {
         return text;
     }
     format!("'{}'", text.replace('\'', r"'\''"))
+}
+
+/// The scene's robot: its URDF (the one built into the binary for the built-in scene; an error names the scene's
+/// key that names the file) and the arm resolved from the scene's names.
+fn scene_robot(scene: &Scene, builtin: bool) -> Result<(ltl_twin::robot::RobotModel, ltl_twin::robot::Arm)> {
+    use ltl_twin::robot::RobotModel;
+    let urdf = &scene.robot.urdf;
+    let model = if builtin { RobotModel::from_urdf_str(BUILTIN_URDF, urdf) } else { RobotModel::from_urdf(urdf) };
+    let model = model.with_context(|| format!("{}: `robot.urdf`: the URDF the scene names", scene.path.display()))?;
+    Ok(episode::robot_for(scene, model)?)
 }
 
 /// Opens `recording` in the Rerun viewer if one is on PATH (without waiting for it to close, but telling a viewer

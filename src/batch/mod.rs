@@ -189,7 +189,8 @@ pub struct Summary {
     pub config: BatchConfig,
     pub episodes: usize,
     pub successes: usize,
-    pub success_rate: f64,
+    /// `None` without episodes (a shard of more shards than episodes).
+    pub success_rate: Option<f64>,
     /// 95 % Wilson score interval of the success rate.
     pub success_rate_95: [f64; 2],
     pub failures_by_kind: BTreeMap<String, usize>,
@@ -406,7 +407,7 @@ pub fn summarize(
         config: config.clone(),
         episodes,
         successes,
-        success_rate: if episodes == 0 { 0.0 } else { successes as f64 / episodes as f64 },
+        success_rate: (episodes > 0).then(|| successes as f64 / episodes as f64),
         success_rate_95: wilson_95(successes, episodes),
         failures_by_kind,
         placement_error_m: Percentiles {
@@ -677,7 +678,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, Error> {
         let r = &reference.randomize;
         let replans = |m: &Option<usize>| m.map_or_else(|| "none (no replanning)".to_string(), |n| n.to_string());
         let checks: [(&'static str, String, String); 16] = [
-            ("search", format!("{search:?}"), format!("{:?}", reference.search)),
+            ("search", search.name().to_string(), reference.search.name().to_string()),
             ("task", task.clone(), reference.task.clone()),
             ("scene", scene.clone(), reference.scene.clone()),
             ("a task file of digest", task_digest.clone(), reference.task_digest.clone()),

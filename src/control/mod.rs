@@ -45,7 +45,8 @@
 //! **Outcomes.** A solved QP gives the velocities; an infeasible or failed one (or any non-finite input) gives zero
 //! velocities — a safe stop — and its status in the [`Tick`]. No NaN leaves the controller.
 //!
-//! [`skills`] turns plan actions into the sequence of targets (rise, enter, descend, grasp, place).
+//! [`skills`] turns plan actions into the sequence of targets (rise, via the transit point, enter, descend, close or
+//! open the gripper).
 
 pub mod controller;
 pub mod primitives;

@@ -2,7 +2,7 @@
 //!
 //! `min ½ xᵀ P x + cᵀ x  subject to  A x ≤ b`, with `P` symmetric positive semi-definite, passed to Clarabel as
 //! `A x + s = b, s ∈ ℝ₊ᵐ` (its nonnegative cone), `P` as its upper triangle. Dense inputs, compressed each tick:
-//! the problem is small (7 variables, ~40 rows).
+//! the problem is small (7 variables, ~23 rows once the rows no velocity can violate are left out: see `control`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};

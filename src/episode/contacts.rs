@@ -103,6 +103,8 @@ impl ContactWatch {
         r.unplanned_touches += new.len();
         self.touching = unplanned;
         self.current = 0.0;
+        // The cuboid knocked farthest beyond the limit this tick (the first tick to have one fails the action).
+        let mut worst: Option<(ObjectId, f64)> = None;
         for (i, pose) in obs.objects.iter().enumerate() {
             let o = ObjectId(i as u8);
             if obs.attached == Some(o) || self.about.contains(&o) {
@@ -114,10 +116,11 @@ impl ContactWatch {
                 r.max_knock_m = d;
                 r.knocked_object = Some(names(o));
             }
-            if d > self.limit && self.knocked.is_none() {
-                self.knocked = Some((o, d));
+            if d > self.limit && worst.is_none_or(|(_, w)| d > w) {
+                worst = Some((o, d));
             }
         }
+        self.knocked = self.knocked.or(worst);
         new
     }
 
@@ -240,6 +243,13 @@ mod tests {
         watch.observe(&obs, name);
         assert_eq!(watch.current_knock(), 0.0);
         assert_eq!((watch.report().max_knock_m, watch.report().knocked_object.as_deref()), (1.0, Some("book")));
+        // Two past the limit in one tick: the farther is the knock (the failure and `knocked_object` agree).
+        let mut watch = ContactWatch::new(&obs, 0.25);
+        obs.objects[book].position[0] = 0.875;
+        obs.objects[pen].position[0] = 1.0;
+        watch.observe(&obs, name);
+        assert_eq!(watch.knocked(), Some((PEN, 0.5)));
+        assert_eq!(watch.report().knocked_object.as_deref(), Some("pen"));
     }
 
     #[test]

@@ -277,6 +277,7 @@ pub enum Event {
 
 /// One control tick, as observers see it.
 pub struct Frame<'a> {
+    /// The time of `observation`, the world the tick was computed from (s); its physics steps follow.
     pub time: f64,
     pub observation: &'a Observation,
     pub kinematics: &'a KinematicsData,
@@ -284,7 +285,7 @@ pub struct Frame<'a> {
     pub tick: &'a Tick,
     pub action: usize,
     pub phase: Phase,
-    /// The largest displacement of a cuboid no action moved, now (m).
+    /// The largest displacement of a cuboid no action moved, after the tick's physics steps (m).
     pub knock: f64,
 }
 
@@ -572,7 +573,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         }
         self.stats.record(&tick);
         let frame = Frame {
-            time: self.sim.time(),
+            time: obs.time,
             observation: &obs,
             kinematics: &self.kinematics,
             target: &target,

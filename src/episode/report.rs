@@ -5,6 +5,11 @@ use crate::control::skills::Phase;
 use crate::robot::Sides;
 
 /// Why an episode failed. Serialised with a machine-readable `kind` beside the sentence (`text`).
+/// A distance for a message: in mm to 0.1 mm, below that in µm (a knock limit can be set far below a millimetre).
+fn small_distance(metres: f64) -> String {
+    if metres >= 1e-4 { format!("{:.1} mm", metres * 1e3) } else { format!("{:.2} µm", metres * 1e6) }
+}
+
 #[derive(Clone, Debug, PartialEq, serde::Serialize, thiserror::Error)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Failure {
@@ -16,8 +21,8 @@ pub enum Failure {
     )]
     GraspMissed { action: usize, text: String, object: String, untouched: Sides, offset: [f64; 3] },
     #[error(
-        "action {action} ({text}): the {object} was knocked {:.1} mm though no action moved it",
-        displacement_m * 1000.0
+        "action {action} ({text}): the {object} was knocked {} though no action moved it",
+        small_distance(*displacement_m)
     )]
     Knocked { action: usize, text: String, object: String, displacement_m: f64 },
     #[error("action {action} ({text}): {object} slipped from the gripper")]
@@ -245,6 +250,9 @@ mod tests {
             knocked["failure"]["text"],
             "action 3 (grasp meat at prep): the pen was knocked 12.3 mm though no action moved it"
         );
+        // Below a tenth of a millimetre (a --knock-limit of 1e-6), in µm rather than "0.0 mm".
+        assert_eq!(small_distance(4.96e-6), "4.96 µm");
+        assert_eq!(small_distance(1e-4), "0.1 mm");
         assert_eq!(serde_json::to_string(&WithFailure { failure: None }).unwrap(), r#"{"failure":null}"#);
     }
 

@@ -319,12 +319,14 @@ impl Nnf {
                 self,
                 "`G` (always) is never satisfied by a finite prefix: only an infinite run can show it holds",
             )),
-            NnfKind::Binary(BinaryOp::WeakUntil, ..) => {
-                Some((self, "`a W b` (weak until) also holds when `a` holds forever, which no finite prefix can show"))
-            }
-            NnfKind::Binary(BinaryOp::Release, ..) => {
-                Some((self, "`a R b` (release) also holds when `b` holds forever, which no finite prefix can show"))
-            }
+            NnfKind::Binary(BinaryOp::WeakUntil, ..) => Some((
+                self,
+                "`W` (weak until) also holds when its left side holds forever, which no finite prefix can show",
+            )),
+            NnfKind::Binary(BinaryOp::Release, ..) => Some((
+                self,
+                "`R` (release) also holds when its right side holds forever, which no finite prefix can show",
+            )),
             NnfKind::Next(g) | NnfKind::Finally(g) => g.first_non_co_safe(),
             NnfKind::Binary(_, l, r) => l.first_non_co_safe().or_else(|| r.first_non_co_safe()),
         }

@@ -89,7 +89,12 @@ impl fmt::Display for ParseErrorKind {
             ParseErrorKind::UnclosedParenthesis => write!(f, "this `(` is never closed"),
             ParseErrorKind::UnmatchedParenthesis => write!(f, "this `)` has no matching `(`"),
             ParseErrorKind::TooDeep { max } => {
-                write!(f, "the formula nests deeper than {max} levels here; write it flatter (at most {max})")
+                write!(
+                    f,
+                    "the formula nests deeper than {max} levels here: each operator inside another counts, and so \
+                     does each `&` or `|` of a chain (`a & b & c` is `(a & b) & c`); write it flatter, or group a long \
+                     chain in parentheses (`(a & b) & (c & d)`)"
+                )
             }
             ParseErrorKind::TrailingInput { found } => {
                 write!(f, "the formula is complete but {found} follows; is an operator missing?")

@@ -241,7 +241,7 @@ impl Default for ControllerParams {
 #[derive(Clone, Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimulationParams {
-    /// Physics step (s). Default 0.002.
+    /// Physics step (s). Default 0.008, one step per control period (ARCHITECTURE.md, decisions).
     pub physics_step: f64,
     /// Control period (s), a multiple of the physics step. Default 0.008.
     pub control_period: f64,
@@ -249,7 +249,7 @@ pub struct SimulationParams {
 
 impl Default for SimulationParams {
     fn default() -> Self {
-        SimulationParams { physics_step: 0.002, control_period: 0.008 }
+        SimulationParams { physics_step: 0.008, control_period: 0.008 }
     }
 }
 

@@ -170,9 +170,9 @@ impl<'a> Abstraction<'a> {
         self.scene
     }
 
-    /// The spot of object `o`, if it has one.
+    /// The spot of object `o`, if it has one (`None` too for an object the scene does not have).
     pub fn spot(&self, o: ObjectId) -> Option<Spot> {
-        self.spots[o.index()].map(|(s, _)| s)
+        self.spots.get(o.index()).copied().flatten().map(|(s, _)| s)
     }
 
     /// `MOVE` at `Transit` with an empty gripper, every object in its start region.

@@ -19,10 +19,21 @@ pub(crate) use search::Labeller;
 pub use search::{PlanOptions, Search, SearchStats, Start, plan, plan_from};
 pub use verify::{VerifyError, verify, verify_from};
 
+fn no_plan(explored: usize) -> String {
+    if explored == 0 {
+        "no plan: the scene's start already rules the task out (reading it leaves the DFA no way to accept: the \
+         formula is unsatisfiable, or asks of the start what does not hold there)"
+            .to_string()
+    } else {
+        format!("no plan: no reachable state of the scene satisfies the task (explored {explored} product nodes)")
+    }
+}
+
 /// Errors of planning. "No plan" is an error that says how much was explored.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum Error {
-    #[error("no plan: no reachable state of the scene satisfies the task (explored {explored} product nodes)")]
+    /// `explored` is 0 when the start itself leaves the DFA no way to accept.
+    #[error("{}", no_plan(*explored))]
     NoPlan { explored: usize, settled: usize },
     #[error("proposition `{name}` of the DFA has no binding")]
     UnboundProposition { name: String },

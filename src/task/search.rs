@@ -16,6 +16,7 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::collections::hash_map::Entry as MapEntry;
 
 use rustc_hash::FxHashMap;
 
@@ -37,13 +38,23 @@ pub enum Search {
     AStar,
 }
 
+impl Search {
+    /// As the CLI and the JSON spell it: `dijkstra`, `astar`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Search::Dijkstra => "dijkstra",
+            Search::AStar => "astar",
+        }
+    }
+}
+
 /// Options of [`plan`].
 #[derive(Clone, Copy, Debug)]
 pub struct PlanOptions {
     /// Default: [`Search::AStar`].
     pub search: Search,
-    /// The search stops with [`Error::Budget`] once it has generated this many product nodes. Default
-    /// 50 000 000 (about 3 GB of tables).
+    /// The search stops with [`Error::Budget`] once it has generated this many product nodes (at most
+    /// 2^32 - 1 count: node ids are 32-bit). Default 50 000 000 (about 3 GB of tables).
     pub max_nodes: usize,
     /// Called with the search's figures so far every [`PROGRESS_EVERY`] settled nodes (a long search shows it is
     /// alive). Default none.
@@ -205,6 +216,8 @@ fn search(
     let Start { node: start, dfa_state: z0 } = start;
     let mut records = Vec::new();
     let mut index: FxHashMap<u128, u32> = FxHashMap::default();
+    // Record ids are 32-bit, `NO_PARENT` excepted.
+    let max_nodes = options.max_nodes.min(NO_PARENT as usize);
     let mut queue = BinaryHeap::new();
     let mut settled = 0;
     let stats = |records: &Vec<Record>, index: &FxHashMap<u128, u32>, queue: &BinaryHeap<Entry>, settled| SearchStats {
@@ -259,13 +272,21 @@ fn search(
             }
             let next_key = product_key(abstraction.encode(next), z_next);
             let next_cost = cost + edge_cost;
-            if records.len() >= options.max_nodes {
-                return Err(Error::Budget { explored: records.len(), max: options.max_nodes, search: options.search });
-            }
-            let id = *index.entry(next_key).or_insert_with(|| {
-                records.push(Record { key: next_key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });
-                (records.len() - 1) as u32
-            });
+            let id = match index.entry(next_key) {
+                MapEntry::Occupied(e) => *e.get(),
+                // Only a new node counts against the budget (a cheaper path to a known one costs no memory).
+                MapEntry::Vacant(_) if records.len() >= max_nodes => {
+                    return Err(Error::Budget {
+                        explored: records.len(),
+                        max: options.max_nodes,
+                        search: options.search,
+                    });
+                }
+                MapEntry::Vacant(e) => {
+                    records.push(Record { key: next_key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });
+                    *e.insert((records.len() - 1) as u32)
+                }
+            };
             let target = &mut records[id as usize];
             // A settled node that gets cheaper is reopened: the relaxed heuristic is admissible, not consistent.
             if next_cost < target.cost {

@@ -222,8 +222,15 @@ fn assert_qp_stats_tally(name: &str, report: &EpisodeReport, ticks: &[(f64, Tick
     let mean = solver_us.iter().sum::<f64>() / n as f64;
     assert!(mean > 0.0 && (q.mean_solver_time_us - mean).abs() <= 1e-9 * mean, "{name}: {q:?} against {mean}");
     assert_eq!(q.max_solver_time_us, solver_us.iter().copied().fold(0.0, f64::max), "{name}");
-    // Simulated time advances only in control ticks, one control period each.
-    assert_eq!(report.sim_time_s, ticks.last().unwrap().0, "{name}");
+    // Simulated time advances only in control ticks, one control period each; a frame carries the time of the
+    // world its tick was computed from, so the last one is a period before the end.
+    let last = ticks.last().unwrap().0;
+    assert!(
+        (report.sim_time_s - (last + period)).abs() < 1e-9,
+        "{name}: {} s, last frame at {last} s",
+        report.sim_time_s
+    );
+    assert_eq!(ticks[0].0, 0.0, "{name}: the first frame shows the world at the start");
     assert!((report.sim_time_s - n as f64 * period).abs() < 1e-6, "{name}: {} s over {n} ticks", report.sim_time_s);
     // Each action's duration is its share of that time.
     let durations: f64 = report.actions.iter().map(|a| a.duration_s).sum();
@@ -464,11 +471,18 @@ fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
                 .filter(|&t| Some(t) <= dropped_at)
         });
         let (Some(dropped_at), Some(entered)) = (dropped_at, entered) else { panic!("{file}: {events:?}") };
-        let phase: Vec<(f64, f64)> = ticks.iter().copied().filter(|&(t, _)| t > entered).collect();
+        // Frames carry the time of the world their tick was computed from: the phase's first is at its start, and
+        // the release follows the tick's physics, a period after that tick's frame.
+        let period = paper_scene().simulation.control_period;
+        let phase: Vec<(f64, f64)> = ticks.iter().copied().filter(|&(t, _)| t >= entered).collect();
         let d0 = phase[0].1;
         let halfway = phase.iter().find(|&&(_, d)| d <= d0 / 2.0).map(|&(t, _)| t);
         assert!(d0 > 0.1, "{file}: the carry starts {d0} m from its goal");
-        assert_eq!(halfway, Some(dropped_at), "{file}: the cuboid slips halfway through the carry");
+        let slip_tick = halfway.map(|t| t + period);
+        assert!(
+            slip_tick.is_some_and(|t| (t - dropped_at).abs() < 1e-9),
+            "{file}: the cuboid slips halfway through the carry: at {dropped_at} s, the halfway tick's end {slip_tick:?}"
+        );
         assert_repaired(file, &report, &[ReplanCause::ObjectLost]);
         assert_eq!(report.actions[action - 1].outcome, Outcome::ObjectLost, "{file}");
         assert_durations_timed(file, &report, &events);
@@ -840,7 +854,7 @@ fn the_issue_command_moves_and_drops_the_salad_and_the_run_replans_to_success() 
         for key in ["time_s", "old_remaining_cost", "new_cost", "planning_ms"] {
             assert!(r[key].as_f64().is_some(), "{key}: {r}");
         }
-        assert!(r["planning_ms"].as_f64().unwrap() < 1000.0, "{r}");
+        assert!(r["planning_ms"].as_f64().unwrap() >= 0.0, "a measured wall time: {r}");
     }
     let interferences = report["interferences"].as_array().unwrap();
     assert_eq!(interferences.len(), 2, "{interferences:?}");

@@ -467,3 +467,16 @@ fn a_task_naming_an_object_or_label_the_scene_lacks_is_refused() {
     assert!(matches!(task("meat", "oven"), scene::Error::UnknownLabel { name, .. } if name == "oven"));
     assert!(task("meat", "oven").to_string().contains("specs/t.toml"));
 }
+
+#[test]
+fn a_start_node_naming_what_the_scene_does_not_have_is_refused_not_a_panic() {
+    let (_, scene, bindings, dfa) = paper("specs/task1.toml");
+    let abstraction = Abstraction::new(&scene);
+    let start = abstraction.start();
+    let locations: Vec<Location> = scene.object_ids().map(|o| start.object_location(o)).collect();
+    // The end effector at the spot of a 41st object (it indexed past the spots).
+    let node = abstraction.node(task::ActionKind::Move, Location::Spot(ObjectId(40)), None, &locations);
+    let from = task::Start { node, dfa_state: dfa.start() };
+    let err = task::plan_from(&abstraction, &bindings, &dfa, from, &PlanOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("the end effector is at a spot that is not there"), "{err}");
+}
