@@ -32,7 +32,7 @@ use crate::episode::{
     ObjectVariation, Observer, Setup,
 };
 use crate::scene::{RandomizeParams, Scene};
-use crate::task::Plan;
+use crate::task::{Action, Plan};
 
 /// Errors of a batch: bad options, unreadable or mismatched shard outputs, files that cannot be written.
 #[derive(Debug, thiserror::Error)]
@@ -304,7 +304,11 @@ fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> Episode
 /// Horizontal distance from its region's centre of every cuboid a completed place action put down, by name.
 fn placement_errors(scene: &Scene, report: &EpisodeReport) -> BTreeMap<String, f64> {
     let placed = |o: &FinalObject| {
-        report.actions.iter().any(|a| a.completed && a.text.starts_with(&format!("place {} at ", o.name)))
+        let object = scene.find_object(&o.name);
+        report
+            .actions
+            .iter()
+            .any(|a| a.completed && matches!(a.action, Action::Place { object: p, .. } if Some(p) == object))
     };
     report
         .final_objects

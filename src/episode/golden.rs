@@ -113,9 +113,8 @@ impl Golden {
             .iter()
             .map(|(name, expected)| {
                 let got = report.final_objects.iter().find(|o| &o.name == name);
-                let distance_m = got.map_or(f64::INFINITY, |g| {
-                    (0..3).map(|i| (g.position[i] - expected.position[i]).powi(2)).sum::<f64>().sqrt()
-                });
+                let distance_m =
+                    got.map_or(f64::INFINITY, |g| super::contacts::distance(g.position, expected.position));
                 let same_region = got.is_some_and(|g| g.region == expected.region);
                 PlacementCheck {
                     object: name.clone(),

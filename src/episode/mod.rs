@@ -789,6 +789,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             self.settle_disturbance(i, Some(reason.to_string()));
         }
         self.actions.push(ActionReport {
+            action: *action,
             text,
             completed: outcome == ActionOutcome::Finished,
             outcome: outcome_kind(&outcome),

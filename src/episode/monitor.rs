@@ -37,13 +37,7 @@ impl<'a> Monitor<'a> {
 
     /// The propositions of `letter`, by name, in the DFA's order.
     pub fn names(&self, letter: Letter) -> Vec<String> {
-        self.dfa
-            .propositions()
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| letter.contains(*i))
-            .map(|(_, p)| p.clone())
-            .collect()
+        self.dfa.names(letter)
     }
 
     pub fn state(&self) -> StateId {

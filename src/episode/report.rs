@@ -3,6 +3,7 @@
 use super::contacts::ContactReport;
 use crate::control::skills::Phase;
 use crate::robot::Sides;
+use crate::task::Action;
 
 /// Why an episode failed. Serialised with a machine-readable `kind` beside the sentence (`text`).
 /// A distance for a message: in mm to 0.1 mm, below that in µm (a knock limit can be set far below a millimetre).
@@ -143,6 +144,9 @@ pub enum Outcome {
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ActionReport {
+    /// What ran (not in the JSON, which has `text`).
+    #[serde(skip)]
+    pub action: Action,
     pub text: String,
     /// The action finished as planned.
     pub completed: bool,

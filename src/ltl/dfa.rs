@@ -251,6 +251,11 @@ impl Dfa {
         &self.propositions
     }
 
+    /// The propositions `letter` makes true, by name, in the DFA's order.
+    pub fn names(&self, letter: Letter) -> Vec<String> {
+        self.propositions.iter().enumerate().filter(|(i, _)| letter.contains(*i)).map(|(_, p)| p.clone()).collect()
+    }
+
     /// The letter of a valuation (the propositions it makes true).
     pub fn letter<V: Valuation + ?Sized>(&self, valuation: &V) -> Letter {
         let bits = self.propositions.iter().enumerate().filter(|(_, p)| valuation.holds(p)).map(|(i, _)| 1 << i);

@@ -174,7 +174,7 @@ pub struct Region {
 impl Region {
     /// Is the point `[x, y]` inside the footprint (boundary included)?
     pub fn contains_xy(&self, p: [f64; 2]) -> bool {
-        (0..2).all(|i| (p[i] - self.centre[i]).abs() <= self.size[i] / 2.0)
+        in_footprint(self.centre, self.size, p)
     }
 
     /// `[min_x, min_y, max_x, max_y]`

@@ -18,10 +18,10 @@
 //! from every accepting state; tasks whose relaxed graph would be too large fall back to `⌈d/2⌉ · c`
 //! ([`super::search`]).
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::abstraction::{AbstractNode, ActionKind, Location};
+use super::search::MinFirst;
 use crate::ltl::{Dfa, Letter, StateId};
 use crate::scene::{ObjectId, Scene};
 
@@ -101,23 +101,6 @@ impl Model<'_> {
     }
 }
 
-#[derive(PartialEq)]
-struct Entry(f64, usize);
-
-impl Eq for Entry {}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then_with(|| other.1.cmp(&self.1))
-    }
-}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
 impl RelaxedCosts {
     /// `bits[o][r]`: the letter bits object `o` sets when lying in region `r`. `None` when too large to build.
     pub(crate) fn build(scene: &Scene, dfa: &Dfa, bits: &[Vec<u32>], leg: f64) -> Option<RelaxedCosts> {
@@ -187,13 +170,13 @@ impl RelaxedCosts {
                     let from = model.index(z, letter, mode);
                     if dfa.is_accepting(z) {
                         cost[from] = 0.0;
-                        queue.push(Entry(0.0, from));
+                        queue.push(MinFirst { priority: 0.0, item: from });
                     }
                     model.transitions(z, letter, mode, |to, c| reverse[to].push((from as u32, c)));
                 }
             }
         }
-        while let Some(Entry(c, state)) = queue.pop() {
+        while let Some(MinFirst { priority: c, item: state }) = queue.pop() {
             if c > cost[state] {
                 continue;
             }
@@ -201,7 +184,7 @@ impl RelaxedCosts {
                 let candidate = c + step;
                 if candidate < cost[from as usize] {
                     cost[from as usize] = candidate;
-                    queue.push(Entry(candidate, from as usize));
+                    queue.push(MinFirst { priority: candidate, item: from as usize });
                 }
             }
         }

@@ -75,14 +75,7 @@ impl Plan {
         let nodes = path
             .into_iter()
             .map(|(node, dfa_state, _)| {
-                let letter = labeller.letter(&node);
-                let label = dfa
-                    .propositions()
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| letter.contains(*i))
-                    .map(|(_, p)| p.clone())
-                    .collect();
+                let label = dfa.names(labeller.letter(&node));
                 PlanNode { node, dfa_state, label }
             })
             .collect::<Vec<_>>();

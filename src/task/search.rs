@@ -129,26 +129,30 @@ struct Record {
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// An entry of a `BinaryHeap` (a max-heap) that pops the lowest priority first, the lowest item among ties (the
+/// oldest record, in the search).
 #[derive(PartialEq)]
-struct Entry {
-    priority: f64,
-    record: u32,
+pub(crate) struct MinFirst<T> {
+    pub(crate) priority: f64,
+    pub(crate) item: T,
 }
 
-impl Eq for Entry {}
+impl<T: Ord> Eq for MinFirst<T> {}
 
-impl Ord for Entry {
-    /// A max-heap on this order pops the lowest priority first, the oldest record among ties.
+impl<T: Ord> Ord for MinFirst<T> {
     fn cmp(&self, other: &Self) -> Ordering {
-        other.priority.total_cmp(&self.priority).then_with(|| other.record.cmp(&self.record))
+        other.priority.total_cmp(&self.priority).then_with(|| other.item.cmp(&self.item))
     }
 }
 
-impl PartialOrd for Entry {
+impl<T: Ord> PartialOrd for MinFirst<T> {
     fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
         Some(self.cmp(other))
     }
 }
+
+/// The search's queue entry: a record's priority (cost, plus the heuristic under A*).
+type Entry = MinFirst<u32>;
 
 const NODE_MASK: u128 = (1 << NODE_KEY_BITS) - 1;
 
@@ -231,10 +235,10 @@ fn search(
         let key = product_key(abstraction.encode(&start), z0);
         records.push(Record { key, cost: 0.0, parent: NO_PARENT, settled: false });
         index.insert(key, 0);
-        queue.push(Entry { priority: heuristic(&start, z0, labeller.letter(&start)), record: 0 });
+        queue.push(Entry { priority: heuristic(&start, z0, labeller.letter(&start)), item: 0 });
     }
     let mut successors = Vec::new();
-    while let Some(Entry { record, .. }) = queue.pop() {
+    while let Some(Entry { item: record, .. }) = queue.pop() {
         let current = &mut records[record as usize];
         if current.settled {
             continue;
@@ -296,7 +300,7 @@ fn search(
                 }
                 target.cost = next_cost;
                 target.parent = record;
-                queue.push(Entry { priority: next_cost + heuristic(next, z_next, letter), record: id });
+                queue.push(Entry { priority: next_cost + heuristic(next, z_next, letter), item: id });
             }
         }
     }
