@@ -312,6 +312,11 @@ enum DfaFormat {
     Hoa,
 }
 
+/// A duration in µs, to the nanosecond (`32.337`, where `as_secs_f64() * 1e6` printed `32.336999999999996`).
+fn micros(d: std::time::Duration) -> f64 {
+    d.as_nanos() as f64 / 1e3
+}
+
 /// A count or seed: a whole number from 0 (clap's own message for `-1` or `2.5` is "invalid digit found in string").
 fn whole<T: std::str::FromStr>(text: &str) -> Result<T, String> {
     text.parse().map_err(|_| "expected a whole number: 0, 1, 2, … (at most 2^64 - 1)".to_string())
@@ -485,7 +490,7 @@ fn dfa(args: &DfaArgs) -> Result<ExitCode> {
     let started = Instant::now();
     let dfa = Dfa::translate(&formula, &args.budgets.options())
         .with_context(|| format!("{source}: translating its formula"))?;
-    let translate_us = started.elapsed().as_secs_f64() * 1e6;
+    let translate_us = micros(started.elapsed());
     let stats = dfa.stats();
     let rendered = match args.format {
         DfaFormat::Stats => None,
@@ -605,11 +610,13 @@ fn plan(args: &PlanArgs) -> Result<ExitCode> {
     let (task, scene, bindings) = load_problem(&args.task, args.scene.as_deref())?;
     let started = Instant::now();
     let dfa = translate_task(&task, &args.budgets)?;
-    let dfa_us = started.elapsed().as_secs_f64() * 1e6;
+    let dfa_time = started.elapsed();
+    let dfa_us = micros(dfa_time);
     let options = args.budgets.plan(args.search);
     let searched = Instant::now();
     let plan = plan_task(&task, &scene, &bindings, &dfa, &options)?;
-    let search_us = searched.elapsed().as_secs_f64() * 1e6;
+    let search_time = searched.elapsed();
+    let search_us = micros(search_time);
     task::verify(&scene, &bindings, &task.formula, &plan).context("the plan failed its own verification (a bug)")?;
     let abstraction_nodes = match args.full_abstraction {
         false => None,
@@ -645,7 +652,7 @@ fn plan(args: &PlanArgs) -> Result<ExitCode> {
                 "abstraction_nodes": abstraction_nodes,
                 "dfa_us": dfa_us,
                 "search_us": search_us,
-                "plan_us": dfa_us + search_us,
+                "plan_us": micros(dfa_time + search_time),
             },
         });
         println!("{out}");
