@@ -94,16 +94,19 @@ impl Disturbance {
             return Err(format!("the plan has actions 1 to {}", plan.actions.len()));
         };
         match self.interference {
+            // Where the hand will be, and how low, is known only as it happens: that is checked at run time.
             Interference::Nudge { object, delta } => {
                 let from = match node.object_location(object) {
-                    Location::Region(r) => Some(scene.region(r).centre),
+                    Location::Region(r) => {
+                        let c = scene.region(r).centre;
+                        Some([c[0], c[1], scene.resting_height(object)])
+                    }
                     _ => None,
                 };
-                nudge_blocker(scene, node.held, object, from, delta)
+                nudge_blocker(scene, node.held, None, object, from, delta)
             }
             Interference::Move { object, region } => {
-                let under_hand = |r| node.end_effector == Location::Region(r);
-                move_blocker(scene, node.held, |r| node.object_at(r), under_hand, object, region)?;
+                move_blocker(scene, node.held, |r| node.object_at(r), None, object, region)?;
                 let mut locations = node.object_locations().to_vec();
                 locations[object.index()] = Location::Region(region);
                 *node = Abstraction::new(scene).node(node.action, node.end_effector, node.held, &locations);
@@ -122,32 +125,56 @@ impl Disturbance {
     }
 }
 
-/// Why `object` cannot slide by `delta` when `held` is in the gripper and the object lies at `from` (horizontally;
-/// `None` when that is not known).
+/// The hand as an interference finds it at run time: the tool point, and how far below it the hand reaches (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Hand {
+    pub(crate) tool: [f64; 3],
+    pub(crate) depth: f64,
+}
+
+impl Hand {
+    /// Would `object`, with its centre at `centre`, be in the hand: the tool over its footprint's circumcircle and
+    /// the hand reaching below its top? (A cuboid beside the hand, or under a hand that hovers, is not.)
+    pub(crate) fn holds_in(&self, scene: &Scene, object: ObjectId, centre: [f64; 3]) -> bool {
+        let size = scene.object(object).size;
+        let near = (centre[0] - self.tool[0]).hypot(centre[1] - self.tool[1]) < size[0].hypot(size[1]) / 2.0;
+        near && self.tool[2] - self.depth < centre[2] + size[2] / 2.0
+    }
+}
+
+/// Why `object` cannot slide by `delta` when `held` is in the gripper, the hand is `hand` (`None` before the run)
+/// and the object lies at `from` (its centre; `None` when that is not known). A cuboid already in the open hand
+/// may be pushed within it (a grasp that then misses is what such a nudge tests).
 pub(crate) fn nudge_blocker(
     scene: &Scene,
     held: Option<ObjectId>,
+    hand: Option<Hand>,
     object: ObjectId,
-    from: Option<[f64; 2]>,
+    from: Option<[f64; 3]>,
     delta: [f64; 3],
 ) -> Result<(), String> {
     let name = &scene.object(object).name;
     if held == Some(object) {
         return Err(format!("{name} is in the gripper then"));
     }
-    match from {
-        Some(c) if !scene.on_table([c[0] + delta[0], c[1] + delta[1]]) => Err(format!("{name} would leave the table")),
-        _ => Ok(()),
+    let Some(from) = from else { return Ok(()) };
+    let to = [from[0] + delta[0], from[1] + delta[1], from[2] + delta[2]];
+    if !scene.on_table([to[0], to[1]]) {
+        Err(format!("{name} would leave the table"))
+    } else if hand.is_some_and(|h| h.holds_in(scene, object, to) && !h.holds_in(scene, object, from)) {
+        Err(format!("{name} would be pushed into the hand"))
+    } else {
+        Ok(())
     }
 }
 
-/// Why a person cannot set `object` down in `region` when `held` is in the gripper, `occupant(r)` lies in `r`
-/// and `under_hand(r)` says whether the hand is over `r` (a cuboid set down there would be set into the hand).
+/// Why a person cannot set `object` down in `region` when `held` is in the gripper, `occupant(r)` lies in `r` and
+/// the hand is `hand` (`None` before the run).
 pub(crate) fn move_blocker(
     scene: &Scene,
     held: Option<ObjectId>,
     occupant: impl Fn(RegionId) -> Option<ObjectId>,
-    under_hand: impl Fn(RegionId) -> bool,
+    hand: Option<Hand>,
     object: ObjectId,
     region: RegionId,
 ) -> Result<(), String> {
@@ -158,40 +185,40 @@ pub(crate) fn move_blocker(
     if !o.fits(r) {
         return Err(format!("{} does not fit {}", o.name, r.name));
     }
+    let centre = [r.centre[0], r.centre[1], scene.resting_height(object)];
     match occupant(region) {
         Some(other) if other != object => Err(format!("{} is occupied by {} then", r.name, scene.object(other).name)),
-        _ if under_hand(region) => Err(format!("the hand is over {} then", r.name)),
+        _ if hand.is_some_and(|h| h.holds_in(scene, object, centre)) => Err(format!("the hand is in {} then", r.name)),
         _ => Ok(()),
     }
 }
 
-/// Is the hand, at `tool`, over `region` or within `clearance` of it: its centre nearer the tool, horizontally,
-/// than half its diagonal plus `clearance`?
-pub(crate) fn near_hand(scene: &Scene, region: RegionId, tool: [f64; 3], clearance: f64) -> bool {
+/// Is the tool, horizontally, within `clearance` of the circle around `region`'s footprint?
+fn near_hand(scene: &Scene, region: RegionId, tool: [f64; 3], clearance: f64) -> bool {
     let r = scene.region(region);
     let reach = r.size[0].hypot(r.size[1]) / 2.0 + clearance;
     (r.centre[0] - tool[0]).hypot(r.centre[1] - tool[1]) < reach
 }
 
-/// The move a `MoveAny { pick }` stands for when the world is `node`, `attached` is in the gripper and the tool is
-/// at `tool`: pair `pick % n` of the `n` (cuboid, region) pairs, cuboids outer and regions inner in id order, whose
-/// cuboid is out of the gripper and fits the region, and whose region is free and clear of the hand (its centre
-/// farther from the tool, horizontally, than half its diagonal plus `clearance`). `None` when there is no such pair.
+/// The move a `MoveAny { pick }` stands for when the world is `node`, `attached` is in the gripper and the hand is
+/// `hand`: pair `pick % n` of the `n` (cuboid, region) pairs, cuboids outer and regions inner in id order, that
+/// [`move_blocker`] allows into a free region clear of the hand (its centre farther from the tool, horizontally,
+/// than half its diagonal plus `clearance`). `None` when there is no such pair.
 pub(crate) fn resolve_move_any(
     scene: &Scene,
     node: &AbstractNode,
     attached: Option<ObjectId>,
-    tool: [f64; 3],
+    hand: Hand,
     clearance: f64,
     pick: u64,
 ) -> Option<Interference> {
-    let under_hand = |r| near_hand(scene, r, tool, clearance);
     let pairs: Vec<Interference> = scene
         .object_ids()
         .flat_map(|object| scene.region_ids().map(move |region| (object, region)))
         .filter(|&(object, region)| {
             node.object_at(region).is_none()
-                && move_blocker(scene, attached, |r| node.object_at(r), under_hand, object, region).is_ok()
+                && !near_hand(scene, region, hand.tool, clearance)
+                && move_blocker(scene, attached, |r| node.object_at(r), Some(hand), object, region).is_ok()
         })
         .map(|(object, region)| Interference::Move { object, region })
         .collect();
@@ -350,20 +377,35 @@ mod tests {
         let scene = paper_scene();
         let cool = region(&scene, "cool");
         let nobody = |_: RegionId| None;
-        let away = |_: RegionId| false;
-        assert_eq!(move_blocker(&scene, None, nobody, away, MEAT, cool), Ok(()));
-        assert_eq!(move_blocker(&scene, Some(MEAT), nobody, away, MEAT, cool), err("meat is in the gripper then"));
-        assert_eq!(move_blocker(&scene, Some(BOOK), nobody, away, MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, None, nobody, None, MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, Some(MEAT), nobody, None, MEAT, cool), err("meat is in the gripper then"));
+        assert_eq!(move_blocker(&scene, Some(BOOK), nobody, None, MEAT, cool), Ok(()));
         assert_eq!(
-            move_blocker(&scene, None, |_| Some(SALAD), away, MEAT, cool),
+            move_blocker(&scene, None, |_| Some(SALAD), None, MEAT, cool),
             err("cool is occupied by salad then")
         );
-        assert_eq!(move_blocker(&scene, None, |_| Some(MEAT), away, MEAT, cool), Ok(()));
-        assert_eq!(move_blocker(&scene, None, nobody, |r| r == cool, MEAT, cool), err("the hand is over cool then"));
+        assert_eq!(move_blocker(&scene, None, |_| Some(MEAT), None, MEAT, cool), Ok(()));
+        // The hand down in cool (its lowest point on the table) blocks it; hovering above the meat's top, or
+        // beside the meat's footprint, it does not.
+        let top = scene.table.top_height;
+        let down = Hand { tool: [0.06, 0.51, top + 0.05], depth: 0.06 };
+        let hovering = Hand { tool: [0.06, 0.51, top + 0.2], depth: 0.06 };
+        let beside = Hand { tool: [0.05, 0.55, top + 0.05], depth: 0.06 };
+        assert_eq!(move_blocker(&scene, None, nobody, Some(down), MEAT, cool), err("the hand is in cool then"));
+        assert_eq!(move_blocker(&scene, None, nobody, Some(hovering), MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, None, nobody, Some(beside), MEAT, cool), Ok(()));
+        // A nudge is held to the same test where it ends.
+        let from = Some([0.05, 0.45, scene.resting_height(MEAT)]);
+        let into = nudge_blocker(&scene, None, Some(down), MEAT, from, [0.01, 0.06, 0.0]);
+        assert_eq!(into, err("meat would be pushed into the hand"));
+        assert_eq!(nudge_blocker(&scene, None, Some(down), MEAT, from, [0.0, -0.06, 0.0]), Ok(()));
+        let inside = Some([0.06, 0.5, scene.resting_height(MEAT)]);
+        assert_eq!(nudge_blocker(&scene, None, Some(down), MEAT, inside, [0.02, 0.0, 0.0]), Ok(()), "within the hand");
+        assert_eq!(nudge_blocker(&scene, None, None, MEAT, from, [0.01, 0.06, 0.0]), Ok(()), "before the run");
         let small = paper_scene_edited(|t| {
             t.replace("centre = [0.05, 0.50]\nsize = [0.12, 0.12]", "centre = [0.05, 0.50]\nsize = [0.12, 0.05]")
         });
-        assert_eq!(move_blocker(&small, None, nobody, away, MEAT, cool), err("meat does not fit cool"));
+        assert_eq!(move_blocker(&small, None, nobody, None, MEAT, cool), err("meat does not fit cool"));
     }
 
     #[test]
@@ -376,9 +418,11 @@ mod tests {
             }
             other => format!("{other:?}"),
         };
+        // High above the table: only the clearance around the tool keeps cuboids away.
+        let hand = |tool| Hand { tool, depth: 0.0 };
         let all = |attached, tool, clearance| {
             (0..40)
-                .map(|pick| name(resolve_move_any(&scene, &start, attached, tool, clearance, pick)))
+                .map(|pick| name(resolve_move_any(&scene, &start, attached, hand(tool), clearance, pick)))
                 .collect::<Vec<_>>()
         };
         // At the transit point, every region is clear of the hand: the free ones are heat, cool, book and
@@ -403,7 +447,9 @@ mod tests {
             t.replace("centre = [-0.12, 0.40]\nsize = [0.12, 0.12]", "centre = [-0.12, 0.40]\nsize = [0.05, 0.05]")
         });
         let start = Abstraction::new(&small).start();
-        let picks: Vec<_> = (0..12).map(|pick| resolve_move_any(&small, &start, None, transit, 0.1, pick)).collect();
+        let picks: Vec<_> = (0..12)
+            .map(|pick| resolve_move_any(&small, &start, None, Hand { tool: transit, depth: 0.0 }, 0.1, pick))
+            .collect();
         assert!(
             picks
                 .iter()
@@ -412,8 +458,8 @@ mod tests {
         // The only cuboid in the gripper: no move.
         let one = synthetic::scene(1, 2).unwrap();
         let first = Abstraction::new(&one).start();
-        assert_eq!(resolve_move_any(&one, &first, Some(ObjectId(0)), transit, 0.1, 3), None);
-        assert!(resolve_move_any(&one, &first, None, [0.0, 0.0, 1.0], 0.0, 3).is_some());
+        assert_eq!(resolve_move_any(&one, &first, Some(ObjectId(0)), Hand { tool: transit, depth: 0.0 }, 0.1, 3), None);
+        assert!(resolve_move_any(&one, &first, None, Hand { tool: [0.0, 0.0, 1.0], depth: 0.0 }, 0.0, 3).is_some());
     }
 
     #[test]

@@ -149,7 +149,8 @@ pub struct EpisodeOptions {
     /// Per object (by id), how it starts and what it is made of; empty (the default) for the scene as written.
     pub variation: Vec<ObjectVariation>,
     /// A random interference (`MoveAny`) sets no cuboid down in a region whose footprint comes within this
-    /// distance of the tool (m). Default 0.1. (A given `Move` is skipped only when the tool is over the region.)
+    /// distance of the tool (m). Default 0.1. (No move or nudge sets a cuboid into the hand: one that would is
+    /// skipped.)
     pub hand_clearance: f64,
     /// Default `On { limit: 8 }`.
     pub replanning: Replanning,
@@ -285,7 +286,7 @@ pub struct Frame<'a> {
     pub tick: &'a Tick,
     pub action: usize,
     pub phase: Phase,
-    /// The largest displacement of a cuboid no action moved, after the tick's physics steps (m).
+    /// The largest displacement of a cuboid no action moved, in `observation` (m).
     pub knock: f64,
 }
 
@@ -564,6 +565,8 @@ impl<'a, O: Observer> Episode<'a, O> {
         for _ in 0..self.substeps {
             self.sim.step();
         }
+        // The knock in `obs`, the world the frame shows (the watch last observed it after the previous tick).
+        let knock = self.watch.current_knock();
         let after = self.sim.observe();
         let scene = self.setup.scene;
         let name = |o: ObjectId| scene.object(o).name.clone();
@@ -580,7 +583,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             tick: &tick,
             action: number,
             phase,
-            knock: self.watch.current_knock(),
+            knock,
         };
         self.observer.on_tick(&frame);
         self.edited = false;
@@ -670,14 +673,15 @@ impl<'a, O: Observer> Episode<'a, O> {
     fn resolve_move_any(&mut self, pick: u64) -> Option<Interference> {
         let (observed, _) = self.observed_state();
         let obs = self.sim.observe();
-        let (tool, clearance) = (self.tool_now(&obs), self.options.hand_clearance);
-        interference::resolve_move_any(self.setup.scene, &observed.node, obs.attached, tool, clearance, pick)
+        let (hand, clearance) = (self.hand_now(&obs), self.options.hand_clearance);
+        interference::resolve_move_any(self.setup.scene, &observed.node, obs.attached, hand, clearance, pick)
     }
 
-    /// Where the tool is in `obs` (the kinematics brought up to date).
-    fn tool_now(&mut self, obs: &Observation) -> [f64; 3] {
+    /// The hand in `obs`: where the tool is and how far below it the hand reaches (the kinematics brought up to
+    /// date).
+    fn hand_now(&mut self, obs: &Observation) -> interference::Hand {
         robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
-        self.tool()
+        interference::Hand { tool: self.tool(), depth: self.controller.hand_depth(&self.kinematics) }
     }
 
     /// Records disturbance `i` as applied (`None`) or skipped (with why), once, as an event and in the report.
@@ -718,8 +722,8 @@ impl<'a, O: Observer> Episode<'a, O> {
             let skipped = match d.interference {
                 Interference::Nudge { object, delta } => {
                     let obs = self.sim.observe();
-                    let p = obs.objects[object.index()].position;
-                    match interference::nudge_blocker(scene, obs.attached, object, Some([p[0], p[1]]), delta) {
+                    let (hand, from) = (self.hand_now(&obs), obs.objects[object.index()].position);
+                    match interference::nudge_blocker(scene, obs.attached, Some(hand), object, Some(from), delta) {
                         Ok(()) => {
                             self.sim.nudge(object, delta);
                             self.watch.moved_by_person(object);
@@ -731,11 +735,11 @@ impl<'a, O: Observer> Episode<'a, O> {
                 Interference::Move { object, region } => {
                     let (observed, _) = self.observed_state();
                     let obs = self.sim.observe();
-                    let tool = self.tool_now(&obs);
+                    // A cuboid already in the open hand may be set down again there (re-centred).
+                    let now = obs.objects[object.index()].position;
+                    let hand = Some(self.hand_now(&obs)).filter(|h| !h.holds_in(scene, object, now));
                     let occupant = |r| observed.node.object_at(r);
-                    // Over the region itself: a given move is the user's choice, so no margin around it.
-                    let under_hand = |r| interference::near_hand(scene, r, tool, 0.0);
-                    match interference::move_blocker(scene, obs.attached, occupant, under_hand, object, region) {
+                    match interference::move_blocker(scene, obs.attached, occupant, hand, object, region) {
                         Ok(()) => {
                             let c = scene.region(region).centre;
                             let pose = ObjectPose { position: [c[0], c[1], scene.resting_height(object)], yaw: 0.0 };

@@ -5,12 +5,12 @@ use crate::control::skills::Phase;
 use crate::robot::Sides;
 use crate::task::Action;
 
-/// Why an episode failed. Serialised with a machine-readable `kind` beside the sentence (`text`).
 /// A distance for a message: in mm to 0.1 mm, below that in µm (a knock limit can be set far below a millimetre).
 fn small_distance(metres: f64) -> String {
     if metres >= 1e-4 { format!("{:.1} mm", metres * 1e3) } else { format!("{:.2} µm", metres * 1e6) }
 }
 
+/// Why an episode failed. Serialised with a machine-readable `kind` beside the sentence (`text`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, thiserror::Error)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Failure {

@@ -21,8 +21,8 @@ pub use verify::{VerifyError, verify, verify_from};
 
 fn no_plan(explored: usize) -> String {
     if explored == 0 {
-        "no plan: the scene's start already rules the task out (reading it leaves the DFA no way to accept: the \
-         formula is unsatisfiable, or asks of the start what does not hold there)"
+        "no plan: the start already rules the task out (reading it leaves the DFA no way to accept: the formula \
+         is unsatisfiable, or asks of the start what does not hold there)"
             .to_string()
     } else {
         format!("no plan: no reachable state of the scene satisfies the task (explored {explored} product nodes)")

@@ -280,11 +280,7 @@ fn search(
                 MapEntry::Occupied(e) => *e.get(),
                 // Only a new node counts against the budget (a cheaper path to a known one costs no memory).
                 MapEntry::Vacant(_) if records.len() >= max_nodes => {
-                    return Err(Error::Budget {
-                        explored: records.len(),
-                        max: options.max_nodes,
-                        search: options.search,
-                    });
+                    return Err(Error::Budget { explored: records.len(), max: max_nodes, search: options.search });
                 }
                 MapEntry::Vacant(e) => {
                     records.push(Record { key: next_key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });

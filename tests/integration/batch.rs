@@ -238,6 +238,14 @@ fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
             ltl_twin(&["batch", "specs/task1.toml", "--episodes", "1", "--shard", k, "--out", out.to_str().unwrap()]);
         assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
     }
+    // The empty one has no success rate (it said 0 %), and says why.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(e.join("summary.json")).unwrap()).unwrap();
+    assert_eq!((summary["episodes"].as_u64(), summary["success_rate"].is_null()), (Some(0), true), "{summary}");
+    let text =
+        ltl_twin(&["batch", "specs/task1.toml", "--episodes", "1", "--shard", "1/2", "--out", e.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&text.stdout);
+    assert!(stdout.contains("success:   no episodes in this shard (1 episodes over 2 shards)"), "{stdout}");
     let empty =
         ltl_twin(&["batch", "merge", d.to_str().unwrap(), e.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
     assert_eq!(empty.status.code(), Some(0), "{}", String::from_utf8_lossy(&empty.stderr));

@@ -566,15 +566,16 @@ fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_h
 }
 
 #[test]
-fn a_nudge_of_the_held_cuboid_or_a_move_under_the_hand_due_after_a_replan_is_skipped_saying_why() {
+fn a_nudge_of_the_held_cuboid_or_a_cuboid_set_into_the_hand_is_skipped_saying_why() {
     // After the pen's move, only what holds in any world is checked before the run. As action 3 starts, the salad
     // is in the gripper and the hand is down in the waiting area: the salad was nudged with the hand (183 mm of
-    // slip) and the book set into the fingers (25 mm deep), and both runs reported success.
+    // slip), the book set (25 mm deep) or pushed into the fingers, and each run reported success.
     let report = run_task("specs/task1.toml", |s, o| {
         o.disturbances.extend([
             moved(s, "pen", 2, "cool"),
             moved(s, "book", 3, "wait"),
             nudged(s, "salad", 3, [0.3, 0.0, 0.0]),
+            nudged(s, "book", 3, [-0.23, 0.52, 0.0]),
         ])
     });
     assert!(report.success, "{:?}", report.failure);
@@ -582,8 +583,9 @@ fn a_nudge_of_the_held_cuboid_or_a_move_under_the_hand_due_after_a_replan_is_ski
         let i = report.interferences.iter().find(|i| i.text.starts_with(text));
         i.and_then(|i| i.skipped.clone()).unwrap_or_else(|| panic!("{text}: {:?}", report.interferences))
     };
-    assert_eq!(reason("book moved to wait"), "the hand is over wait then");
+    assert_eq!(reason("book moved to wait"), "the hand is in wait then");
     assert_eq!(reason("salad slid by"), "salad is in the gripper then");
+    assert_eq!(reason("book slid by"), "book would be pushed into the hand");
     assert!(report.contacts.max_penetration_m < 0.002, "{:?}", report.contacts);
     assert!(report.contacts.max_grasp_slip_m < 0.001, "{:?}", report.contacts);
 }
