@@ -955,7 +955,10 @@ fn run_episode(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
         let finals: serde_json::Map<String, serde_json::Value> = report
             .final_objects
             .iter()
-            .map(|o| (o.name.clone(), json!({"region": o.region, "position": o.position, "yaw": o.yaw})))
+            .map(|o| {
+                let placement = json!({"region": o.region, "held": o.held, "position": o.position, "yaw": o.yaw});
+                (o.name.clone(), placement)
+            })
             .collect();
         let mut value = serde_json::to_value(&report)?;
         value["task"] = task.name.clone().into();

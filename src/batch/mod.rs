@@ -179,6 +179,9 @@ pub struct EpisodeLine {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FinalPlacement {
     pub region: Option<String>,
+    /// In the gripper as the episode ended (lines written before this field read as `false`).
+    #[serde(default)]
+    pub held: bool,
     pub position: [f64; 3],
     pub yaw: f64,
 }
@@ -351,7 +354,12 @@ pub fn run_episode<O: Observer>(
         final_objects: report
             .final_objects
             .iter()
-            .map(|o| (o.name.clone(), FinalPlacement { region: o.region.clone(), position: o.position, yaw: o.yaw }))
+            .map(|o| {
+                (
+                    o.name.clone(),
+                    FinalPlacement { region: o.region.clone(), held: o.held, position: o.position, yaw: o.yaw },
+                )
+            })
             .collect(),
         placement_errors_m: placement_errors(setup.scene, &report),
         min_clearance_m: Some(report.min_constraint_distance_m).filter(|c| c.is_finite()),

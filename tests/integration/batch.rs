@@ -173,6 +173,12 @@ fn randomised_batches_of_both_paper_tasks_succeed_in_every_episode() {
         assert!(summary["placement_error_m"]["max"].as_f64().unwrap() < 0.05, "{summary}");
         let lines = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
         assert_eq!(lines.lines().count(), 16);
+        // Every episode succeeded: nothing is left in the gripper.
+        for line in lines.lines() {
+            let line: serde_json::Value = serde_json::from_str(line).unwrap();
+            let objects = line["final_objects"].as_object().unwrap();
+            assert!(objects.values().all(|o| o["held"] == false && o["region"].is_string()), "{line}");
+        }
         let written: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         assert_eq!(written["successes"], 16);

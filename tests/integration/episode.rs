@@ -925,6 +925,21 @@ fn a_missed_grasp_without_replanning_fails_the_run_with_exit_1_and_a_readable_re
 }
 
 #[test]
+fn a_run_that_fails_holding_a_cuboid_says_the_cuboid_is_in_the_gripper() {
+    // No replan allowed: the run ends as the salad's move is seen, with the book still in the hand.
+    let args = ["run", "specs/task2.toml", "--no-record", "--max-replans", "0", "--move", "salad@4:cool"];
+    let run = ltl_twin(&[&args[..], &["--json"]].concat());
+    assert_eq!(run.status.code(), Some(1), "{}", String::from_utf8_lossy(&run.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["failure"]["kind"], "replan_limit", "{}", report["failure"]);
+    let book = &report["final_objects"]["book"];
+    assert_eq!((&book["held"], &book["region"]), (&serde_json::json!(true), &serde_json::Value::Null), "{book}");
+    assert_eq!(report["final_objects"]["meat"]["held"], false);
+    let text = String::from_utf8_lossy(&ltl_twin(&args).stdout).into_owned();
+    assert!(text.contains("  book   gripper "), "{text}");
+}
+
+#[test]
 fn interference_flags_that_cannot_apply_are_refused_before_anything_runs() {
     let dir = temp_dir("badflags");
     let out = dir.join("never.rrd");
