@@ -24,7 +24,7 @@ const CASES: &[(&str, &str)] = &[
     ("task1", "--drop 7"),
     ("task1", "--drop 11"),
     ("task1", "--drop 14"),
-    ("task1", "--nudge salad@2:0.05,0,0"),
+    ("task1", "--nudge salad@2:0.04,0,0"),
     ("task1", "--nudge meat@10:0,0.04,0"),
     ("task2", "--move salad@4:cool"),
     ("task2", "--move salad@4:cool --drop 7"),
@@ -37,7 +37,7 @@ const CASES: &[(&str, &str)] = &[
     ("task2", "--drop 7"),
     ("task2", "--drop 11"),
     ("task2", "--drop 14"),
-    ("task2", "--nudge salad@6:0.05,0,0"),
+    ("task2", "--nudge salad@6:0,0.05,0"),
 ];
 
 fn parse(scene: &Scene, flags: &str) -> Vec<Disturbance> {

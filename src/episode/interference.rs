@@ -125,30 +125,31 @@ impl Disturbance {
     }
 }
 
-/// The hand as an interference finds it at run time: the tool point, and how far below it the hand reaches (m).
+/// How deep a cuboid reaches into the hand where it lies (`now`) and where an interference would put it (`then`), in
+/// metres, measured against the hand's colliders at run time ([`crate::sim::SimWorld::hand_overlap`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Hand {
-    pub(crate) tool: [f64; 3],
-    pub(crate) depth: f64,
+pub(crate) struct HandOverlap {
+    pub(crate) now: f64,
+    pub(crate) then: f64,
 }
 
-impl Hand {
-    /// Would `object`, with its centre at `centre`, be in the hand: the tool over its footprint's circumcircle and
-    /// the hand reaching below its top? (A cuboid beside the hand, or under a hand that hovers, is not.)
-    pub(crate) fn holds_in(&self, scene: &Scene, object: ObjectId, centre: [f64; 3]) -> bool {
-        let size = scene.object(object).size;
-        let near = (centre[0] - self.tool[0]).hypot(centre[1] - self.tool[1]) < size[0].hypot(size[1]) / 2.0;
-        near && self.tool[2] - self.depth < centre[2] + size[2] / 2.0
+impl HandOverlap {
+    /// Contact noise: a cuboid set against the fingers touches them by about this much.
+    const SLACK: f64 = 0.001;
+
+    /// Would the interference set the cuboid into the hand: deeper than contact noise, and deeper than it is in
+    /// the hand already (a cuboid in the open hand may be pushed within it)?
+    pub(crate) fn sets_into_hand(self) -> bool {
+        self.then > Self::SLACK && self.then > self.now + Self::SLACK
     }
 }
 
-/// Why `object` cannot slide by `delta` when `held` is in the gripper, the hand is `hand` (`None` before the run)
-/// and the object lies at `from` (its centre; `None` when that is not known). A cuboid already in the open hand
-/// may be pushed within it (a grasp that then misses is what such a nudge tests).
+/// Why `object` cannot slide by `delta` when `held` is in the gripper, the object's centre lies at `from` (`None`
+/// when that is not known) and `hand` says how deep it would reach into the hand (`None` before the run).
 pub(crate) fn nudge_blocker(
     scene: &Scene,
     held: Option<ObjectId>,
-    hand: Option<Hand>,
+    hand: Option<HandOverlap>,
     object: ObjectId,
     from: Option<[f64; 3]>,
     delta: [f64; 3],
@@ -158,23 +159,22 @@ pub(crate) fn nudge_blocker(
         return Err(format!("{name} is in the gripper then"));
     }
     let Some(from) = from else { return Ok(()) };
-    let to = [from[0] + delta[0], from[1] + delta[1], from[2] + delta[2]];
-    if !scene.on_table([to[0], to[1]]) {
+    if !scene.on_table([from[0] + delta[0], from[1] + delta[1]]) {
         Err(format!("{name} would leave the table"))
-    } else if hand.is_some_and(|h| h.holds_in(scene, object, to) && !h.holds_in(scene, object, from)) {
-        Err(format!("{name} would be pushed into the hand"))
+    } else if let Some(h) = hand.filter(|h| h.sets_into_hand()) {
+        Err(format!("{name} would be pushed {:.0} mm into the hand", h.then * 1e3))
     } else {
         Ok(())
     }
 }
 
 /// Why a person cannot set `object` down in `region` when `held` is in the gripper, `occupant(r)` lies in `r` and
-/// the hand is `hand` (`None` before the run).
+/// `hand` says how deep it would reach into the hand there (`None` before the run).
 pub(crate) fn move_blocker(
     scene: &Scene,
     held: Option<ObjectId>,
     occupant: impl Fn(RegionId) -> Option<ObjectId>,
-    hand: Option<Hand>,
+    hand: Option<HandOverlap>,
     object: ObjectId,
     region: RegionId,
 ) -> Result<(), String> {
@@ -185,11 +185,12 @@ pub(crate) fn move_blocker(
     if !o.fits(r) {
         return Err(format!("{} does not fit {}", o.name, r.name));
     }
-    let centre = [r.centre[0], r.centre[1], scene.resting_height(object)];
     match occupant(region) {
         Some(other) if other != object => Err(format!("{} is occupied by {} then", r.name, scene.object(other).name)),
-        _ if hand.is_some_and(|h| h.holds_in(scene, object, centre)) => Err(format!("the hand is in {} then", r.name)),
-        _ => Ok(()),
+        _ => match hand.filter(|h| h.sets_into_hand()) {
+            Some(h) => Err(format!("it would be set {:.0} mm into the hand, in {} then", h.then * 1e3, r.name)),
+            None => Ok(()),
+        },
     }
 }
 
@@ -200,15 +201,15 @@ fn near_hand(scene: &Scene, region: RegionId, tool: [f64; 3], clearance: f64) ->
     (r.centre[0] - tool[0]).hypot(r.centre[1] - tool[1]) < reach
 }
 
-/// The move a `MoveAny { pick }` stands for when the world is `node`, `attached` is in the gripper and the hand is
-/// `hand`: pair `pick % n` of the `n` (cuboid, region) pairs, cuboids outer and regions inner in id order, that
+/// The move a `MoveAny { pick }` stands for when the world is `node`, `attached` is in the gripper and the tool is
+/// at `tool`: pair `pick % n` of the `n` (cuboid, region) pairs, cuboids outer and regions inner in id order, that
 /// [`move_blocker`] allows into a free region clear of the hand (its centre farther from the tool, horizontally,
-/// than half its diagonal plus `clearance`). `None` when there is no such pair.
+/// than half its diagonal plus `clearance`: out of the fingers' reach). `None` when there is no such pair.
 pub(crate) fn resolve_move_any(
     scene: &Scene,
     node: &AbstractNode,
     attached: Option<ObjectId>,
-    hand: Hand,
+    tool: [f64; 3],
     clearance: f64,
     pick: u64,
 ) -> Option<Interference> {
@@ -217,8 +218,8 @@ pub(crate) fn resolve_move_any(
         .flat_map(|object| scene.region_ids().map(move |region| (object, region)))
         .filter(|&(object, region)| {
             node.object_at(region).is_none()
-                && !near_hand(scene, region, hand.tool, clearance)
-                && move_blocker(scene, attached, |r| node.object_at(r), Some(hand), object, region).is_ok()
+                && !near_hand(scene, region, tool, clearance)
+                && move_blocker(scene, attached, |r| node.object_at(r), None, object, region).is_ok()
         })
         .map(|(object, region)| Interference::Move { object, region })
         .collect();
@@ -385,22 +386,18 @@ mod tests {
             err("cool is occupied by salad then")
         );
         assert_eq!(move_blocker(&scene, None, |_| Some(MEAT), None, MEAT, cool), Ok(()));
-        // The hand down in cool (its lowest point on the table) blocks it; hovering above the meat's top, or
-        // beside the meat's footprint, it does not.
-        let top = scene.table.top_height;
-        let down = Hand { tool: [0.06, 0.51, top + 0.05], depth: 0.06 };
-        let hovering = Hand { tool: [0.06, 0.51, top + 0.2], depth: 0.06 };
-        let beside = Hand { tool: [0.05, 0.55, top + 0.05], depth: 0.06 };
-        assert_eq!(move_blocker(&scene, None, nobody, Some(down), MEAT, cool), err("the hand is in cool then"));
-        assert_eq!(move_blocker(&scene, None, nobody, Some(hovering), MEAT, cool), Ok(()));
-        assert_eq!(move_blocker(&scene, None, nobody, Some(beside), MEAT, cool), Ok(()));
+        // Set 4 mm into the fingers it is blocked; against them (contact noise) or in an open hand it already
+        // reaches into, it is not.
+        let overlap = |now, then| Some(HandOverlap { now, then });
+        let into = move_blocker(&scene, None, nobody, overlap(0.0, 0.004), MEAT, cool);
+        assert_eq!(into, err("it would be set 4 mm into the hand, in cool then"));
+        assert_eq!(move_blocker(&scene, None, nobody, overlap(0.0, 0.0008), MEAT, cool), Ok(()));
+        assert_eq!(move_blocker(&scene, None, nobody, overlap(0.004, 0.0045), MEAT, cool), Ok(()));
         // A nudge is held to the same test where it ends.
         let from = Some([0.05, 0.45, scene.resting_height(MEAT)]);
-        let into = nudge_blocker(&scene, None, Some(down), MEAT, from, [0.01, 0.06, 0.0]);
-        assert_eq!(into, err("meat would be pushed into the hand"));
-        assert_eq!(nudge_blocker(&scene, None, Some(down), MEAT, from, [0.0, -0.06, 0.0]), Ok(()));
-        let inside = Some([0.06, 0.5, scene.resting_height(MEAT)]);
-        assert_eq!(nudge_blocker(&scene, None, Some(down), MEAT, inside, [0.02, 0.0, 0.0]), Ok(()), "within the hand");
+        let pushed = nudge_blocker(&scene, None, overlap(0.0, 0.006), MEAT, from, [0.01, 0.06, 0.0]);
+        assert_eq!(pushed, err("meat would be pushed 6 mm into the hand"));
+        assert_eq!(nudge_blocker(&scene, None, overlap(0.0, 0.0), MEAT, from, [0.01, 0.06, 0.0]), Ok(()));
         assert_eq!(nudge_blocker(&scene, None, None, MEAT, from, [0.01, 0.06, 0.0]), Ok(()), "before the run");
         let small = paper_scene_edited(|t| {
             t.replace("centre = [0.05, 0.50]\nsize = [0.12, 0.12]", "centre = [0.05, 0.50]\nsize = [0.12, 0.05]")
@@ -418,11 +415,9 @@ mod tests {
             }
             other => format!("{other:?}"),
         };
-        // High above the table: only the clearance around the tool keeps cuboids away.
-        let hand = |tool| Hand { tool, depth: 0.0 };
         let all = |attached, tool, clearance| {
             (0..40)
-                .map(|pick| name(resolve_move_any(&scene, &start, attached, hand(tool), clearance, pick)))
+                .map(|pick| name(resolve_move_any(&scene, &start, attached, tool, clearance, pick)))
                 .collect::<Vec<_>>()
         };
         // At the transit point, every region is clear of the hand: the free ones are heat, cool, book and
@@ -447,9 +442,7 @@ mod tests {
             t.replace("centre = [-0.12, 0.40]\nsize = [0.12, 0.12]", "centre = [-0.12, 0.40]\nsize = [0.05, 0.05]")
         });
         let start = Abstraction::new(&small).start();
-        let picks: Vec<_> = (0..12)
-            .map(|pick| resolve_move_any(&small, &start, None, Hand { tool: transit, depth: 0.0 }, 0.1, pick))
-            .collect();
+        let picks: Vec<_> = (0..12).map(|pick| resolve_move_any(&small, &start, None, transit, 0.1, pick)).collect();
         assert!(
             picks
                 .iter()
@@ -458,8 +451,8 @@ mod tests {
         // The only cuboid in the gripper: no move.
         let one = synthetic::scene(1, 2).unwrap();
         let first = Abstraction::new(&one).start();
-        assert_eq!(resolve_move_any(&one, &first, Some(ObjectId(0)), Hand { tool: transit, depth: 0.0 }, 0.1, 3), None);
-        assert!(resolve_move_any(&one, &first, None, Hand { tool: [0.0, 0.0, 1.0], depth: 0.0 }, 0.0, 3).is_some());
+        assert_eq!(resolve_move_any(&one, &first, Some(ObjectId(0)), transit, 0.1, 3), None);
+        assert!(resolve_move_any(&one, &first, None, [0.0, 0.0, 1.0], 0.0, 3).is_some());
     }
 
     #[test]

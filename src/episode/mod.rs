@@ -149,8 +149,8 @@ pub struct EpisodeOptions {
     /// Per object (by id), how it starts and what it is made of; empty (the default) for the scene as written.
     pub variation: Vec<ObjectVariation>,
     /// A random interference (`MoveAny`) sets no cuboid down in a region whose footprint comes within this
-    /// distance of the tool (m). Default 0.1. (No move or nudge sets a cuboid into the hand: one that would is
-    /// skipped.)
+    /// distance of the tool (m), out of the fingers' reach. Default 0.1. (No move or nudge sets a cuboid into the
+    /// hand: one that would is skipped, [`interference::HandOverlap`].)
     pub hand_clearance: f64,
     /// Default `On { limit: 8 }`.
     pub replanning: Replanning,
@@ -673,15 +673,15 @@ impl<'a, O: Observer> Episode<'a, O> {
     fn resolve_move_any(&mut self, pick: u64) -> Option<Interference> {
         let (observed, _) = self.observed_state();
         let obs = self.sim.observe();
-        let (hand, clearance) = (self.hand_now(&obs), self.options.hand_clearance);
-        interference::resolve_move_any(self.setup.scene, &observed.node, obs.attached, hand, clearance, pick)
+        robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
+        let (tool, clearance) = (self.tool(), self.options.hand_clearance);
+        interference::resolve_move_any(self.setup.scene, &observed.node, obs.attached, tool, clearance, pick)
     }
 
-    /// The hand in `obs`: where the tool is and how far below it the hand reaches (the kinematics brought up to
-    /// date).
-    fn hand_now(&mut self, obs: &Observation) -> interference::Hand {
-        robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
-        interference::Hand { tool: self.tool(), depth: self.controller.hand_depth(&self.kinematics) }
+    /// How deep `object` reaches into the hand as it lies in `obs`, and would at `to`.
+    fn hand_overlap(&self, obs: &Observation, object: ObjectId, to: ObjectPose) -> interference::HandOverlap {
+        let now = self.sim.hand_overlap(object, obs.objects[object.index()]);
+        interference::HandOverlap { now, then: self.sim.hand_overlap(object, to) }
     }
 
     /// Records disturbance `i` as applied (`None`) or skipped (with why), once, as an event and in the report.
@@ -722,8 +722,11 @@ impl<'a, O: Observer> Episode<'a, O> {
             let skipped = match d.interference {
                 Interference::Nudge { object, delta } => {
                     let obs = self.sim.observe();
-                    let (hand, from) = (self.hand_now(&obs), obs.objects[object.index()].position);
-                    match interference::nudge_blocker(scene, obs.attached, Some(hand), object, Some(from), delta) {
+                    let from = obs.objects[object.index()];
+                    let p = from.position;
+                    let to = ObjectPose { position: [p[0] + delta[0], p[1] + delta[1], p[2] + delta[2]], ..from };
+                    let hand = Some(self.hand_overlap(&obs, object, to));
+                    match interference::nudge_blocker(scene, obs.attached, hand, object, Some(p), delta) {
                         Ok(()) => {
                             self.sim.nudge(object, delta);
                             self.watch.moved_by_person(object);
@@ -735,14 +738,12 @@ impl<'a, O: Observer> Episode<'a, O> {
                 Interference::Move { object, region } => {
                     let (observed, _) = self.observed_state();
                     let obs = self.sim.observe();
-                    // A cuboid already in the open hand may be set down again there (re-centred).
-                    let now = obs.objects[object.index()].position;
-                    let hand = Some(self.hand_now(&obs)).filter(|h| !h.holds_in(scene, object, now));
+                    let c = scene.region(region).centre;
+                    let pose = ObjectPose { position: [c[0], c[1], scene.resting_height(object)], yaw: 0.0 };
+                    let hand = Some(self.hand_overlap(&obs, object, pose));
                     let occupant = |r| observed.node.object_at(r);
                     match interference::move_blocker(scene, obs.attached, occupant, hand, object, region) {
                         Ok(()) => {
-                            let c = scene.region(region).centre;
-                            let pose = ObjectPose { position: [c[0], c[1], scene.resting_height(object)], yaw: 0.0 };
                             self.sim.set_object_pose(object, pose);
                             self.watch.moved_by_person(object);
                             None

@@ -650,6 +650,21 @@ impl SimWorld {
         body.set_linvel(Vector::ZERO, true);
     }
 
+    /// How deep `object`, were it at `pose`, would reach into the hand (palm and fingers) as the hand is now (m);
+    /// 0 when clear. For interference, which must not set a cuboid into the fingers.
+    pub fn hand_overlap(&self, object: ObjectId, pose: ObjectPose) -> f64 {
+        let shape = self.world.colliders[self.object_colliders[object.index()]].shape();
+        let isometry = Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw);
+        let at = convert::rapier_from_isometry(&isometry);
+        let hand = self.palm.iter().chain(self.fingers.iter().flat_map(|f| f.colliders.iter()));
+        hand.filter_map(|&c| {
+            let part = &self.world.colliders[c];
+            rapier3d::parry::query::contact(&at, shape, part.position(), part.shape(), 0.0).ok().flatten()
+        })
+        .map(|contact| -f64::from(contact.dist))
+        .fold(0.0, f64::max)
+    }
+
     /// Sets an object down at `pose`, upright and at rest (a person moving it, for tests and demonstrations).
     pub fn set_object_pose(&mut self, object: ObjectId, pose: ObjectPose) {
         let isometry = Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw);

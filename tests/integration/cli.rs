@@ -193,16 +193,17 @@ fn run_prints_its_report_and_with_no_record_writes_no_file() {
 
 #[test]
 fn an_action_that_times_out_fails_the_run_with_exit_1_and_its_kind() {
-    // The salad pushed against the open hand around the book: the fingers stop on it, the grasp misses, and the
-    // retry's approach is blocked by the salad's keep-out cylinder until the action's 40 s run out. (The shove
-    // knocks the salad about 12 mm: a 1 m knock limit keeps that from ending the run first.)
-    let args = ["run", "specs/task2.toml", "--nudge", "salad@2:0.23,-0.43,0", "--knock-limit", "1"];
+    // Open loop, with the salad moved back to the waiting area as Task 1's fifth action starts: the seventh
+    // carries the book to wait, where the salad now lies, and its descent never gets there in the action's 40 s.
+    // (A salad pushed into the open fingers did this before; such a nudge is skipped now.)
+    let args = ["run", "specs/task1.toml", "--move", "salad@5:wait", "--no-replan"];
     let out = ltl_twin(&[&args[..], &["--no-record", "--json"]].concat());
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["success"], false);
     assert_eq!(report["failure"]["kind"], "timed_out", "{}", report["failure"]);
-    assert_eq!(report["failure"]["action"], 2);
-    assert!(report["failure"]["text"].as_str().unwrap().contains("timed out in its"), "{}", report["failure"]);
-    assert_eq!(report["actions"][1]["outcome"], "timed_out");
+    assert_eq!(report["failure"]["action"], 7);
+    let text = report["failure"]["text"].as_str().unwrap();
+    assert!(text.contains("(carry book to wait) timed out in its Descend phase"), "{}", report["failure"]);
+    assert_eq!(report["actions"][6]["outcome"], "timed_out");
 }

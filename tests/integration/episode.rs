@@ -271,12 +271,13 @@ fn a_grasp_needs_a_finger_touching_each_side_so_a_pen_3_cm_off_to_either_side_is
 
 #[test]
 fn a_cuboid_shoved_against_the_open_hand_is_reported_knocked_and_fails_the_run_with_its_own_kind() {
-    // The person pushes the salad into the open fingers around the book as the book's grasp starts: the solid
-    // fingers push it back. With a 1 mm limit, that ends the run.
+    // The person pushes the salad against the open fingers around the book as the book's grasp starts: the solid
+    // fingers push it back. With a 1 mm limit, that ends the run. (4 cm nearer, -0.44, it would be pushed into a
+    // finger, and the nudge is skipped.)
     let report = run_task("specs/task2.toml", |scene, o| {
         o.replanning = Replanning::Off;
         o.knock_limit = 0.001;
-        o.disturbances = vec![nudged(scene, "salad", 2, [0.23, -0.44, 0.0])];
+        o.disturbances = vec![nudged(scene, "salad", 2, [0.23, -0.48, 0.0])];
     });
     let Some(Failure::Knocked { object, displacement_m, action, .. }) = report.failure.clone() else {
         panic!("{:?}", report.failure)
@@ -286,7 +287,7 @@ fn a_cuboid_shoved_against_the_open_hand_is_reported_knocked_and_fails_the_run_w
     let c = &report.contacts;
     assert!(c.unplanned_touches >= 1 && c.max_knock_m > 0.001, "{c:?}");
     assert_eq!(c.knocked_object.as_deref(), Some("salad"));
-    assert!(c.max_penetration_m > 0.002, "the shove drove the salad into a finger: {c:?}");
+    assert!(c.max_penetration_m < 0.002, "against the fingers, not into them: {c:?}");
     assert_eq!(report.failure.as_ref().unwrap().kind(), "knocked");
 }
 
@@ -494,10 +495,13 @@ fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
 
 #[test]
 fn a_grasp_that_misses_is_retried_once_from_a_fresh_approach_on_both_paper_tasks() {
-    // The cuboid slides 5 cm (still in its region) as the grasp starts: the closing hand misses it.
-    for (file, object, action) in [("specs/task1.toml", "salad", 2), ("specs/task2.toml", "salad", 6)] {
+    // The cuboid slides 4 or 5 cm (still in its region) as the grasp starts: the closing hand misses it. (5 cm
+    // along the closing axis of Task 1's grasp would push it into a finger of the open hand, and is skipped.)
+    let cases =
+        [("specs/task1.toml", "salad", 2, [0.04, 0.0, 0.0]), ("specs/task2.toml", "salad", 6, [0.0, 0.05, 0.0])];
+    for (file, object, action, delta) in cases {
         let (report, events) =
-            run_task_logged(file, |s, o| o.disturbances.push(nudged(s, object, action, [0.05, 0.0, 0.0])), |_, _| {});
+            run_task_logged(file, |s, o| o.disturbances.push(nudged(s, object, action, delta)), |_, _| {});
         assert_repaired(file, &report, &[]);
         let grasp = &report.actions[action - 1];
         assert!(grasp.retried && grasp.completed && grasp.outcome == Outcome::Finished, "{file}: {grasp:?}");
@@ -569,7 +573,8 @@ fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_h
 fn a_nudge_of_the_held_cuboid_or_a_cuboid_set_into_the_hand_is_skipped_saying_why() {
     // After the pen's move, only what holds in any world is checked before the run. As action 3 starts, the salad
     // is in the gripper and the hand is down in the waiting area: the salad was nudged with the hand (183 mm of
-    // slip), the book set (25 mm deep) or pushed into the fingers, and each run reported success.
+    // slip), the book set (25 mm deep) or pushed into the fingers, and each run reported success. How deep a
+    // cuboid would reach into the hand is measured against the hand's colliders as they are then.
     let report = run_task("specs/task1.toml", |s, o| {
         o.disturbances.extend([
             moved(s, "pen", 2, "cool"),
@@ -583,9 +588,10 @@ fn a_nudge_of_the_held_cuboid_or_a_cuboid_set_into_the_hand_is_skipped_saying_wh
         let i = report.interferences.iter().find(|i| i.text.starts_with(text));
         i.and_then(|i| i.skipped.clone()).unwrap_or_else(|| panic!("{text}: {:?}", report.interferences))
     };
-    assert_eq!(reason("book moved to wait"), "the hand is in wait then");
+    let (moved, pushed) = (reason("book moved to wait"), reason("book slid by"));
+    assert!(moved.starts_with("it would be set ") && moved.ends_with(" mm into the hand, in wait then"), "{moved}");
     assert_eq!(reason("salad slid by"), "salad is in the gripper then");
-    assert_eq!(reason("book slid by"), "book would be pushed into the hand");
+    assert!(pushed.starts_with("book would be pushed ") && pushed.ends_with(" mm into the hand"), "{pushed}");
     assert!(report.contacts.max_penetration_m < 0.002, "{:?}", report.contacts);
     assert!(report.contacts.max_grasp_slip_m < 0.001, "{:?}", report.contacts);
 }
@@ -901,12 +907,12 @@ fn a_task_made_unsatisfiable_fails_with_exit_1_its_kind_and_a_whole_recording() 
 fn a_missed_grasp_without_replanning_fails_the_run_with_exit_1_and_a_readable_recording() {
     let dir = temp_dir("fail");
     let out = dir.join("failed.rrd");
-    // The salad is pushed 5 cm away just as the hand closes on it; open loop, nothing repairs it.
+    // The salad is pushed 5 cm aside just as the hand closes on it; open loop, nothing repairs it.
     let run = ltl_twin(&[
         "run",
         "specs/task2.toml",
         "--nudge",
-        "salad@6:0.05,0,0",
+        "salad@6:0,0.05,0",
         "--no-replan",
         "--out",
         out.to_str().unwrap(),
