@@ -1130,7 +1130,7 @@ fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         randomize.interference_rate = v + 0.0;
     }
     randomize.check().map_err(|(key, why)| anyhow::anyhow!("--{}: {why}", key.replace('_', "-")))?;
-    if episodes == 0 || episodes > batch::MAX_EPISODES {
+    if episodes > batch::MAX_EPISODES {
         anyhow::bail!("--episodes {episodes}: expected 1 to {}", batch::MAX_EPISODES);
     }
     if args.seed.checked_add(episodes as u64 - 1).is_none() {

@@ -96,13 +96,7 @@ impl Disturbance {
         match self.interference {
             // Where the hand will be, and how low, is known only as it happens: that is checked at run time.
             Interference::Nudge { object, delta } => {
-                let from = match node.object_location(object) {
-                    Location::Region(r) => {
-                        let c = scene.region(r).centre;
-                        Some([c[0], c[1], scene.resting_height(object)])
-                    }
-                    _ => None,
-                };
+                let from = node.object_location(object).region().map(|r| scene.region(r).centre);
                 nudge_blocker(scene, node.held, None, object, from, delta)
             }
             Interference::Move { object, region } => {
@@ -137,21 +131,21 @@ impl HandOverlap {
     /// Contact noise: a cuboid set against the fingers touches them by about this much.
     const SLACK: f64 = 0.001;
 
-    /// Would the interference set the cuboid into the hand: deeper than contact noise, and deeper than it is in
-    /// the hand already (a cuboid in the open hand may be pushed within it)?
+    /// Would the interference set the cuboid into the hand: deeper, by more than contact noise, than it is in the
+    /// hand already (a cuboid in the open hand may be pushed within it; `now` is 0 for one clear of it)?
     pub(crate) fn sets_into_hand(self) -> bool {
-        self.then > Self::SLACK && self.then > self.now + Self::SLACK
+        self.then > self.now + Self::SLACK
     }
 }
 
-/// Why `object` cannot slide by `delta` when `held` is in the gripper, the object's centre lies at `from` (`None`
-/// when that is not known) and `hand` says how deep it would reach into the hand (`None` before the run).
+/// Why `object` cannot slide by `delta` when `held` is in the gripper, the object's centre lies at `from`
+/// (horizontally; `None` when that is not known) and `hand` says how deep it would reach into the hand (`None` before the run).
 pub(crate) fn nudge_blocker(
     scene: &Scene,
     held: Option<ObjectId>,
     hand: Option<HandOverlap>,
     object: ObjectId,
-    from: Option<[f64; 3]>,
+    from: Option<[f64; 2]>,
     delta: [f64; 3],
 ) -> Result<(), String> {
     let name = &scene.object(object).name;
@@ -394,7 +388,7 @@ mod tests {
         assert_eq!(move_blocker(&scene, None, nobody, overlap(0.0, 0.0008), MEAT, cool), Ok(()));
         assert_eq!(move_blocker(&scene, None, nobody, overlap(0.004, 0.0045), MEAT, cool), Ok(()));
         // A nudge is held to the same test where it ends.
-        let from = Some([0.05, 0.45, scene.resting_height(MEAT)]);
+        let from = Some([0.05, 0.45]);
         let pushed = nudge_blocker(&scene, None, overlap(0.0, 0.006), MEAT, from, [0.01, 0.06, 0.0]);
         assert_eq!(pushed, err("meat would be pushed 6 mm into the hand"));
         assert_eq!(nudge_blocker(&scene, None, overlap(0.0, 0.0), MEAT, from, [0.01, 0.06, 0.0]), Ok(()));

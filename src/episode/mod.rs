@@ -726,7 +726,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                     let p = from.position;
                     let to = ObjectPose { position: [p[0] + delta[0], p[1] + delta[1], p[2] + delta[2]], ..from };
                     let hand = Some(self.hand_overlap(&obs, object, to));
-                    match interference::nudge_blocker(scene, obs.attached, hand, object, Some(p), delta) {
+                    match interference::nudge_blocker(scene, obs.attached, hand, object, Some([p[0], p[1]]), delta) {
                         Ok(()) => {
                             self.sim.nudge(object, delta);
                             self.watch.moved_by_person(object);

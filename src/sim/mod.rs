@@ -654,8 +654,7 @@ impl SimWorld {
     /// 0 when clear. For interference, which must not set a cuboid into the fingers.
     pub fn hand_overlap(&self, object: ObjectId, pose: ObjectPose) -> f64 {
         let shape = self.world.colliders[self.object_colliders[object.index()]].shape();
-        let isometry = Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw);
-        let at = convert::rapier_from_isometry(&isometry);
+        let at = upright(pose);
         let hand = self.palm.iter().chain(self.fingers.iter().flat_map(|f| f.colliders.iter()));
         hand.filter_map(|&c| {
             let part = &self.world.colliders[c];
@@ -667,9 +666,8 @@ impl SimWorld {
 
     /// Sets an object down at `pose`, upright and at rest (a person moving it, for tests and demonstrations).
     pub fn set_object_pose(&mut self, object: ObjectId, pose: ObjectPose) {
-        let isometry = Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw);
         let body = &mut self.world.bodies[self.objects[object.index()]];
-        body.set_position(convert::rapier_from_isometry(&isometry), true);
+        body.set_position(upright(pose), true);
         body.set_linvel(Vector::ZERO, true);
         body.set_angvel(Vector::ZERO, true);
     }
@@ -686,6 +684,11 @@ impl SimWorld {
     pub fn time(&self) -> f64 {
         self.time
     }
+}
+
+/// An upright object pose (a position and a yaw about the world's z) as rapier's.
+fn upright(pose: ObjectPose) -> rapier3d::math::Pose {
+    convert::rapier_from_isometry(&Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw))
 }
 
 /// The smallest distance between the two colliders of `pair` over its contact points (negative: penetration);
