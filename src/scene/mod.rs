@@ -262,231 +262,30 @@ impl Scene {
         v.unique("region", file.regions.iter().map(|r| &r.name))?;
         v.unique("object", file.objects.iter().map(|o| &o.name))?;
         // Every number is finite before anything computes with it (a NaN silently turns comparisons off).
-        let t = &file.table;
-        v.bounded("table.top_height", &[t.top_height])?;
-        v.bounded("table.centre", &t.centre)?;
-        for w in &file.walls {
-            v.bounded(&format!("wall.{}.centre", w.name), &w.centre)?;
-        }
-        let r = &file.robot;
-        v.bounded("robot.base", &r.base)?;
-        v.bounded("robot.yaw", &[r.yaw])?;
-        v.bounded("robot.home", &r.home)?;
-        v.bounded("robot.reach", &[r.reach])?;
-        v.bounded("robot.min_reach", &[r.min_reach])?;
-        v.positive("robot.link_radius", &[r.link_radius])?;
-        v.positive("robot.fingertip_radius", &[r.fingertip_radius])?;
-        let g = &r.gripper;
-        v.bounded("robot.gripper.open", &g.open)?;
-        v.bounded("robot.gripper.closed", &g.closed)?;
-        v.positive("robot.gripper.speed", &[g.speed])?;
-        v.positive("robot.gripper.approach_axis", &[norm(&g.approach_axis)])?;
-        v.positive("robot.gripper.closing_axis", &[norm(&g.closing_axis)])?;
-        let cosine = dot(&g.approach_axis, &g.closing_axis) / (norm(&g.approach_axis) * norm(&g.closing_axis));
-        if cosine.abs() > 1e-6 {
-            return Err(v.bad("robot.gripper.closing_axis", "must be perpendicular to robot.gripper.approach_axis"));
-        }
-        if g.fingers.is_empty() {
-            return Err(v.bad("robot.gripper.finger", "needs at least one finger on each side of the closing axis"));
-        }
-        for (i, f) in g.fingers.iter().enumerate() {
-            if f.joints.len() != g.open.len() || f.joints.len() != g.closed.len() {
-                let message = format!(
-                    "finger {} has {} joints, but robot.gripper.open has {} values and closed {}; each finger needs \
-                     one open and one closed position per joint",
-                    i + 1,
-                    f.joints.len(),
-                    g.open.len(),
-                    g.closed.len()
-                );
-                return Err(v.bad("robot.gripper.finger", &message));
-            }
-        }
-        for region in &file.regions {
-            v.bounded(&format!("region.{}.centre", region.name), &region.centre)?;
-        }
-        v.bounded("planner.transit", &file.planner.transit)?;
-        v.bounded("controller.damping", &[file.controller.damping])?;
-        if file.robot.home.is_empty() {
-            return Err(v.bad("robot.home", "needs one joint position per arm joint (rad)"));
-        }
-        v.positive("table.size", &file.table.size)?;
-        v.positive("table.thickness", &[file.table.thickness])?;
-        for w in &file.walls {
-            v.positive(&format!("wall.{}.size", w.name), &w.size)?;
-        }
-        if file.regions.len() > MAX_REGIONS {
-            return Err(Error::TooMany {
-                path: path.into(),
-                what: "regions",
-                count: file.regions.len(),
-                max: MAX_REGIONS,
-            });
-        }
-        if file.objects.len() > MAX_OBJECTS {
-            return Err(Error::TooMany {
-                path: path.into(),
-                what: "objects",
-                count: file.objects.len(),
-                max: MAX_OBJECTS,
-            });
-        }
-        if file.robot.reach <= file.robot.min_reach || file.robot.min_reach < 0.0 {
-            return Err(v.bad("robot.reach", "must exceed robot.min_reach, which must not be negative"));
-        }
+        v.mount_numbers(&file)?;
+        v.gripper(&file.robot.gripper)?;
+        v.layout_numbers(&file)?;
+        v.counts(&file)?;
+        v.reach(&file)?;
         let base = [file.robot.base[0], file.robot.base[1], file.table.top_height];
-        if !in_footprint(file.table.centre, file.table.size, file.robot.base) {
-            return Err(v.bad(
-                "robot.base",
-                "the base must stand on the table top (its footprint `table.size` about `table.centre`)",
-            ));
-        }
-        let transit = file.planner.transit;
-        let from_base = horizontal_distance([transit[0], transit[1]], file.robot.base);
-        if !(file.robot.min_reach..=file.robot.reach).contains(&from_base) {
-            let message = format!(
-                "[x, y] lies {from_base:.3} m from the robot base, outside the arm's working band {:.3}..{:.3} m (the \
-                 hand passes through it between two locations)",
-                file.robot.min_reach, file.robot.reach
-            );
-            return Err(v.bad("planner.transit", &message));
-        }
-
-        let mut labels: Vec<String> = Vec::new();
-        let mut regions = Vec::with_capacity(file.regions.len());
-        for r in &file.regions {
-            let key = format!("region.{}", r.name);
-            if let Some(problem) = name_problem(&r.label) {
-                return Err(v.bad(&format!("{key}.label"), &format!("{:?}: labels {problem}", r.label)));
-            }
-            v.positive(&format!("{key}.size"), &r.size)?;
-            let label = match labels.iter().position(|l| *l == r.label) {
-                Some(i) => i,
-                None => {
-                    labels.push(r.label.clone());
-                    labels.len() - 1
-                }
-            };
-            let colour = v.colour(&format!("{key}.colour"), &r.colour)?;
-            let region =
-                Region { name: r.name.clone(), label: LabelId(label as u8), centre: r.centre, size: r.size, colour };
-            let [x0, y0, x1, y1] = region.bounds();
-            let on_table = |p| in_footprint(file.table.centre, file.table.size, p);
-            if !(on_table([x0, y0]) && on_table([x1, y1])) {
-                return Err(v.bad(&key, "the footprint does not lie on the table top"));
-            }
-            let distance = |x: f64, y: f64| horizontal_distance([x, y], file.robot.base);
-            let far = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)].iter().map(|&(x, y)| distance(x, y)).fold(0.0, f64::max);
-            let near = distance(base[0].clamp(x0, x1), base[1].clamp(y0, y1));
-            if far > file.robot.reach || near < file.robot.min_reach {
-                return Err(Error::OutOfReach {
-                    path: path.into(),
-                    region: r.name.clone(),
-                    span: [near, far],
-                    band: [file.robot.min_reach, file.robot.reach],
-                });
-            }
-            regions.push(region);
-        }
-        for (i, a) in regions.iter().enumerate() {
-            for b in &regions[i + 1..] {
-                let (p, q) = (a.bounds(), b.bounds());
-                if p[0] < q[2] && q[0] < p[2] && p[1] < q[3] && q[1] < p[3] {
-                    return Err(Error::OverlappingRegions {
-                        path: path.into(),
-                        regions: [a.name.clone(), b.name.clone()],
-                    });
-                }
-            }
-        }
-
-        let region_names: Vec<String> = regions.iter().map(|r| r.name.clone()).collect();
-        let mut objects: Vec<Object> = Vec::with_capacity(file.objects.len());
-        for o in &file.objects {
-            let key = format!("object.{}", o.name);
-            v.positive(&format!("{key}.size"), &o.size)?;
-            v.positive(&format!("{key}.mass"), &[o.mass])?;
-            if !(0.0..=MAX_MAGNITUDE).contains(&o.friction) {
-                return Err(v.bad(&format!("{key}.friction"), "must be a number from 0 to 1e6"));
-            }
-            let start = region_names.iter().position(|n| *n == o.start).ok_or_else(|| Error::UnknownRegion {
-                path: path.into(),
-                key: format!("{key}.start"),
-                name: o.start.clone(),
-                known: region_names.clone(),
-            })?;
-            if let Some(other) = objects.iter().find(|p| p.start.index() == start) {
-                return Err(Error::SharedStart {
-                    path: path.into(),
-                    region: o.start.clone(),
-                    objects: [other.name.clone(), o.name.clone()],
-                });
-            }
-            let colour = v.colour(&format!("{key}.colour"), &o.colour)?;
-            let object = Object {
-                name: o.name.clone(),
-                size: o.size,
-                mass: o.mass,
-                colour,
-                friction: o.friction,
-                start: RegionId(start as u8),
-            };
-            if !object.fits(&regions[start]) {
-                return Err(Error::ObjectTooLarge {
-                    path: path.into(),
-                    object: o.name.clone(),
-                    region: o.start.clone(),
-                    size: [o.size[0], o.size[1]],
-                    footprint: regions[start].size,
-                });
-            }
-            objects.push(object);
-        }
-
-        let p = &file.planner;
-        v.positive("planner", &[p.grasp_cost, p.place_cost])?;
-        v.positive("planner.transit", &[p.transit[2]])?;
-        let s = &file.simulation;
-        v.positive("simulation", &[s.physics_step, s.control_period])?;
-        if !(1e-4..=0.05).contains(&s.physics_step) {
-            return Err(v.bad("simulation.physics_step", "must lie between 0.0001 and 0.05 s"));
-        }
-        let ratio = s.control_period / s.physics_step;
-        if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 || ratio.round() > 1000.0 {
-            return Err(
-                v.bad("simulation.control_period", "must be a whole multiple (1 to 1000) of simulation.physics_step")
-            );
-        }
-        let p = &file.planner;
-        if p.transit[2] > 10.0 {
-            return Err(v.bad("planner.transit", "the transit height must stay below 10 m"));
-        }
-        let c = &file.controller;
-        v.positive(
-            "controller",
-            &[
-                c.task_gain,
-                c.constraint_gain,
-                c.safe_distance,
-                c.table_clearance,
-                c.joint_limit_gain,
-                c.orientation_weight,
-                c.yaw_weight,
-                c.slack_weight,
-                c.position_tolerance,
-                c.orientation_tolerance,
-                c.rest_speed,
-            ],
-        )?;
-        if c.constraint_gain * s.control_period >= 1.0 || c.task_gain * s.control_period >= 1.0 {
-            return Err(v.bad("controller", "gains times simulation.control_period must stay below 1"));
-        }
-        if c.damping < 0.0 {
-            return Err(v.bad("controller.damping", "must not be negative"));
-        }
-
+        let (regions, labels) = v.regions(&file, base)?;
+        v.no_overlaps(&regions)?;
+        let objects = v.objects(&file.objects, &regions)?;
+        v.params(&file)?;
         file.randomize.check().map_err(|(key, message)| v.bad(&format!("randomize.{key}"), &message))?;
+        Scene::assemble(file, path, base, regions, labels, objects)
+    }
 
+    /// The validated scene: the file's values with the robot's URDF resolved against the file's folder and the
+    /// base at table-top height, named by [`file_or_given_name`] (checked there).
+    fn assemble(
+        file: file::SceneFile,
+        path: &Path,
+        base: [f64; 3],
+        regions: Vec<Region>,
+        labels: Vec<String>,
+        objects: Vec<Object>,
+    ) -> Result<Scene, Error> {
         let folder = path.parent().unwrap_or(Path::new(""));
         let name = file_or_given_name(file.name, path, "scene")?;
         Ok(Scene {
@@ -706,5 +505,273 @@ impl Validator<'_> {
 
     fn colour(&self, key: &str, text: &str) -> Result<Colour, Error> {
         Colour::parse(text).ok_or_else(|| self.bad(key, &format!("`{text}` is not a colour; expected \"#rrggbb\"")))
+    }
+}
+
+/// The steps of [`Scene::from_file`], in the order it takes them (each returns the first problem it finds).
+impl Validator<'_> {
+    /// The table's, the walls' and the robot mount's numbers are finite, the controller's radii positive.
+    fn mount_numbers(&self, file: &file::SceneFile) -> Result<(), Error> {
+        let t = &file.table;
+        self.bounded("table.top_height", &[t.top_height])?;
+        self.bounded("table.centre", &t.centre)?;
+        for w in &file.walls {
+            self.bounded(&format!("wall.{}.centre", w.name), &w.centre)?;
+        }
+        let r = &file.robot;
+        self.bounded("robot.base", &r.base)?;
+        self.bounded("robot.yaw", &[r.yaw])?;
+        self.bounded("robot.home", &r.home)?;
+        self.bounded("robot.reach", &[r.reach])?;
+        self.bounded("robot.min_reach", &[r.min_reach])?;
+        self.positive("robot.link_radius", &[r.link_radius])?;
+        self.positive("robot.fingertip_radius", &[r.fingertip_radius])
+    }
+
+    /// The gripper's positions are finite, its speed and axes nonzero, the axes perpendicular, and every finger
+    /// has one open and one closed position per joint.
+    fn gripper(&self, g: &file::GripperFile) -> Result<(), Error> {
+        self.bounded("robot.gripper.open", &g.open)?;
+        self.bounded("robot.gripper.closed", &g.closed)?;
+        self.positive("robot.gripper.speed", &[g.speed])?;
+        self.positive("robot.gripper.approach_axis", &[norm(&g.approach_axis)])?;
+        self.positive("robot.gripper.closing_axis", &[norm(&g.closing_axis)])?;
+        let cosine = dot(&g.approach_axis, &g.closing_axis) / (norm(&g.approach_axis) * norm(&g.closing_axis));
+        if cosine.abs() > 1e-6 {
+            return Err(self.bad("robot.gripper.closing_axis", "must be perpendicular to robot.gripper.approach_axis"));
+        }
+        if g.fingers.is_empty() {
+            return Err(self.bad("robot.gripper.finger", "needs at least one finger on each side of the closing axis"));
+        }
+        for (i, f) in g.fingers.iter().enumerate() {
+            if f.joints.len() != g.open.len() || f.joints.len() != g.closed.len() {
+                let message = format!(
+                    "finger {} has {} joints, but robot.gripper.open has {} values and closed {}; each finger needs \
+                     one open and one closed position per joint",
+                    i + 1,
+                    f.joints.len(),
+                    g.open.len(),
+                    g.closed.len()
+                );
+                return Err(self.bad("robot.gripper.finger", &message));
+            }
+        }
+        Ok(())
+    }
+
+    /// The regions' centres, the transit point and the damping are finite, the robot has a home pose, and the
+    /// table and the walls have positive sizes.
+    fn layout_numbers(&self, file: &file::SceneFile) -> Result<(), Error> {
+        for region in &file.regions {
+            self.bounded(&format!("region.{}.centre", region.name), &region.centre)?;
+        }
+        self.bounded("planner.transit", &file.planner.transit)?;
+        self.bounded("controller.damping", &[file.controller.damping])?;
+        if file.robot.home.is_empty() {
+            return Err(self.bad("robot.home", "needs one joint position per arm joint (rad)"));
+        }
+        self.positive("table.size", &file.table.size)?;
+        self.positive("table.thickness", &[file.table.thickness])?;
+        for w in &file.walls {
+            self.positive(&format!("wall.{}.size", w.name), &w.size)?;
+        }
+        Ok(())
+    }
+
+    /// At most [`MAX_REGIONS`] regions and [`MAX_OBJECTS`] objects.
+    fn counts(&self, file: &file::SceneFile) -> Result<(), Error> {
+        if file.regions.len() > MAX_REGIONS {
+            return Err(Error::TooMany {
+                path: self.path.into(),
+                what: "regions",
+                count: file.regions.len(),
+                max: MAX_REGIONS,
+            });
+        }
+        if file.objects.len() > MAX_OBJECTS {
+            return Err(Error::TooMany {
+                path: self.path.into(),
+                what: "objects",
+                count: file.objects.len(),
+                max: MAX_OBJECTS,
+            });
+        }
+        Ok(())
+    }
+
+    /// The working band `min_reach..reach` is nonempty and not negative, the base stands on the table top, and the
+    /// transit point lies within the band.
+    fn reach(&self, file: &file::SceneFile) -> Result<(), Error> {
+        if file.robot.reach <= file.robot.min_reach || file.robot.min_reach < 0.0 {
+            return Err(self.bad("robot.reach", "must exceed robot.min_reach, which must not be negative"));
+        }
+        if !in_footprint(file.table.centre, file.table.size, file.robot.base) {
+            return Err(self.bad(
+                "robot.base",
+                "the base must stand on the table top (its footprint `table.size` about `table.centre`)",
+            ));
+        }
+        let transit = file.planner.transit;
+        let from_base = horizontal_distance([transit[0], transit[1]], file.robot.base);
+        if !(file.robot.min_reach..=file.robot.reach).contains(&from_base) {
+            let message = format!(
+                "[x, y] lies {from_base:.3} m from the robot base, outside the arm's working band {:.3}..{:.3} m (the \
+                 hand passes through it between two locations)",
+                file.robot.min_reach, file.robot.reach
+            );
+            return Err(self.bad("planner.transit", &message));
+        }
+        Ok(())
+    }
+
+    /// The regions, in file order, with their labels numbered in order of first use: each with a valid label, a
+    /// positive size, a colour, a footprint on the table top and within the working band about `base`.
+    fn regions(&self, file: &file::SceneFile, base: [f64; 3]) -> Result<(Vec<Region>, Vec<String>), Error> {
+        let mut labels: Vec<String> = Vec::new();
+        let mut regions = Vec::with_capacity(file.regions.len());
+        for r in &file.regions {
+            let key = format!("region.{}", r.name);
+            if let Some(problem) = name_problem(&r.label) {
+                return Err(self.bad(&format!("{key}.label"), &format!("{:?}: labels {problem}", r.label)));
+            }
+            self.positive(&format!("{key}.size"), &r.size)?;
+            let label = match labels.iter().position(|l| *l == r.label) {
+                Some(i) => i,
+                None => {
+                    labels.push(r.label.clone());
+                    labels.len() - 1
+                }
+            };
+            let colour = self.colour(&format!("{key}.colour"), &r.colour)?;
+            let region =
+                Region { name: r.name.clone(), label: LabelId(label as u8), centre: r.centre, size: r.size, colour };
+            let [x0, y0, x1, y1] = region.bounds();
+            let on_table = |p| in_footprint(file.table.centre, file.table.size, p);
+            if !(on_table([x0, y0]) && on_table([x1, y1])) {
+                return Err(self.bad(&key, "the footprint does not lie on the table top"));
+            }
+            let distance = |x: f64, y: f64| horizontal_distance([x, y], file.robot.base);
+            let far = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)].iter().map(|&(x, y)| distance(x, y)).fold(0.0, f64::max);
+            let near = distance(base[0].clamp(x0, x1), base[1].clamp(y0, y1));
+            if far > file.robot.reach || near < file.robot.min_reach {
+                return Err(Error::OutOfReach {
+                    path: self.path.into(),
+                    region: r.name.clone(),
+                    span: [near, far],
+                    band: [file.robot.min_reach, file.robot.reach],
+                });
+            }
+            regions.push(region);
+        }
+        Ok((regions, labels))
+    }
+
+    /// No two regions' footprints overlap (touching edges allowed).
+    fn no_overlaps(&self, regions: &[Region]) -> Result<(), Error> {
+        for (i, a) in regions.iter().enumerate() {
+            for b in &regions[i + 1..] {
+                let (p, q) = (a.bounds(), b.bounds());
+                if p[0] < q[2] && q[0] < p[2] && p[1] < q[3] && q[1] < p[3] {
+                    return Err(Error::OverlappingRegions {
+                        path: self.path.into(),
+                        regions: [a.name.clone(), b.name.clone()],
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The objects, in file order: each with a positive size and mass, a friction in range, a start region of its
+    /// own among `regions` whose footprint it fits, and a colour.
+    fn objects(&self, specs: &[file::ObjectFile], regions: &[Region]) -> Result<Vec<Object>, Error> {
+        let region_names: Vec<String> = regions.iter().map(|r| r.name.clone()).collect();
+        let mut objects: Vec<Object> = Vec::with_capacity(specs.len());
+        for o in specs {
+            let key = format!("object.{}", o.name);
+            self.positive(&format!("{key}.size"), &o.size)?;
+            self.positive(&format!("{key}.mass"), &[o.mass])?;
+            if !(0.0..=MAX_MAGNITUDE).contains(&o.friction) {
+                return Err(self.bad(&format!("{key}.friction"), "must be a number from 0 to 1e6"));
+            }
+            let start = region_names.iter().position(|n| *n == o.start).ok_or_else(|| Error::UnknownRegion {
+                path: self.path.into(),
+                key: format!("{key}.start"),
+                name: o.start.clone(),
+                known: region_names.clone(),
+            })?;
+            if let Some(other) = objects.iter().find(|p| p.start.index() == start) {
+                return Err(Error::SharedStart {
+                    path: self.path.into(),
+                    region: o.start.clone(),
+                    objects: [other.name.clone(), o.name.clone()],
+                });
+            }
+            let colour = self.colour(&format!("{key}.colour"), &o.colour)?;
+            let object = Object {
+                name: o.name.clone(),
+                size: o.size,
+                mass: o.mass,
+                colour,
+                friction: o.friction,
+                start: RegionId(start as u8),
+            };
+            if !object.fits(&regions[start]) {
+                return Err(Error::ObjectTooLarge {
+                    path: self.path.into(),
+                    object: o.name.clone(),
+                    region: o.start.clone(),
+                    size: [o.size[0], o.size[1]],
+                    footprint: regions[start].size,
+                });
+            }
+            objects.push(object);
+        }
+        Ok(objects)
+    }
+
+    /// The planner's costs and transit height, the simulation's steps (the control period a whole multiple of the
+    /// physics step) and the controller's gains (stable at that period) are in range.
+    fn params(&self, file: &file::SceneFile) -> Result<(), Error> {
+        let p = &file.planner;
+        self.positive("planner", &[p.grasp_cost, p.place_cost])?;
+        self.positive("planner.transit", &[p.transit[2]])?;
+        let s = &file.simulation;
+        self.positive("simulation", &[s.physics_step, s.control_period])?;
+        if !(1e-4..=0.05).contains(&s.physics_step) {
+            return Err(self.bad("simulation.physics_step", "must lie between 0.0001 and 0.05 s"));
+        }
+        let ratio = s.control_period / s.physics_step;
+        if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 || ratio.round() > 1000.0 {
+            let message = "must be a whole multiple (1 to 1000) of simulation.physics_step";
+            return Err(self.bad("simulation.control_period", message));
+        }
+        if p.transit[2] > 10.0 {
+            return Err(self.bad("planner.transit", "the transit height must stay below 10 m"));
+        }
+        let c = &file.controller;
+        self.positive(
+            "controller",
+            &[
+                c.task_gain,
+                c.constraint_gain,
+                c.safe_distance,
+                c.table_clearance,
+                c.joint_limit_gain,
+                c.orientation_weight,
+                c.yaw_weight,
+                c.slack_weight,
+                c.position_tolerance,
+                c.orientation_tolerance,
+                c.rest_speed,
+            ],
+        )?;
+        if c.constraint_gain * s.control_period >= 1.0 || c.task_gain * s.control_period >= 1.0 {
+            return Err(self.bad("controller", "gains times simulation.control_period must stay below 1"));
+        }
+        if c.damping < 0.0 {
+            return Err(self.bad("controller.damping", "must not be negative"));
+        }
+        Ok(())
     }
 }
