@@ -32,7 +32,7 @@ use std::path::PathBuf;
 use ::nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobotHandles};
 
 use crate::convert;
 use crate::robot::{self, Arm, KinematicsData, RobotModel, Side, Sides};
@@ -227,173 +227,236 @@ fn groups(member: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
 }
 
-impl SimWorld {
-    /// Builds the world with the arm at the scene's home configuration and the gripper open.
-    pub fn new(scene: &Scene, model: &RobotModel, arm: &Arm, options: SimOptions) -> Result<SimWorld, Error> {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -9.81);
-        world.integration_parameters.dt = options.physics_step as Real;
-        // Contacts stiff enough that the arm (whose joints may push with their full effort) cannot drive the hand
-        // into a light cuboid: see `SimOptions::solver_iterations`.
-        let p = &mut world.integration_parameters;
-        p.num_solver_iterations = options.solver_iterations;
-        p.contact_softness.natural_frequency = options.contact_frequency as Real;
-        p.static_contact_softness.natural_frequency = 2.0 * options.contact_frequency as Real;
-        let static_groups = groups(STATIC_GROUP, ARM_GROUP | HAND_GROUP | OBJECT_GROUP);
+/// An empty world with gravity, the physics step, and contacts stiff enough that the arm (whose joints may push
+/// with their full effort) cannot drive the hand into a light cuboid: see [`SimOptions::solver_iterations`].
+fn physics_world(options: &SimOptions) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -9.81);
+    world.integration_parameters.dt = options.physics_step as Real;
+    let p = &mut world.integration_parameters;
+    p.num_solver_iterations = options.solver_iterations;
+    p.contact_softness.natural_frequency = options.contact_frequency as Real;
+    p.static_contact_softness.natural_frequency = 2.0 * options.contact_frequency as Real;
+    world
+}
 
-        let mut roles = std::collections::HashMap::new();
-        let t = &scene.table;
-        let (_, table) = world.insert(
+/// Inserts the table and the walls as fixed cuboids (the table's top at its top height), with their roles.
+fn insert_table_and_walls(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    roles: &mut std::collections::HashMap<ColliderHandle, Role>,
+) {
+    let static_groups = groups(STATIC_GROUP, ARM_GROUP | HAND_GROUP | OBJECT_GROUP);
+    let t = &scene.table;
+    let (_, table) = world.insert(
+        RigidBodyBuilder::fixed().translation(Vector::new(
+            t.centre[0] as Real,
+            t.centre[1] as Real,
+            (t.top_height - t.thickness / 2.0) as Real,
+        )),
+        ColliderBuilder::cuboid((t.size[0] / 2.0) as Real, (t.size[1] / 2.0) as Real, (t.thickness / 2.0) as Real)
+            .friction(0.8)
+            .collision_groups(static_groups),
+    );
+    roles.insert(table, Role::Other(Body::Table));
+    for w in &scene.walls {
+        let (_, wall) = world.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(
-                t.centre[0] as Real,
-                t.centre[1] as Real,
-                (t.top_height - t.thickness / 2.0) as Real,
+                w.centre[0] as Real,
+                w.centre[1] as Real,
+                w.centre[2] as Real,
             )),
-            ColliderBuilder::cuboid((t.size[0] / 2.0) as Real, (t.size[1] / 2.0) as Real, (t.thickness / 2.0) as Real)
-                .friction(0.8)
+            ColliderBuilder::cuboid((w.size[0] / 2.0) as Real, (w.size[1] / 2.0) as Real, (w.size[2] / 2.0) as Real)
                 .collision_groups(static_groups),
         );
-        roles.insert(table, Role::Other(Body::Table));
-        for w in &scene.walls {
-            let (_, wall) = world.insert(
-                RigidBodyBuilder::fixed().translation(Vector::new(
-                    w.centre[0] as Real,
-                    w.centre[1] as Real,
-                    w.centre[2] as Real,
-                )),
-                ColliderBuilder::cuboid(
-                    (w.size[0] / 2.0) as Real,
-                    (w.size[1] / 2.0) as Real,
-                    (w.size[2] / 2.0) as Real,
-                )
-                .collision_groups(static_groups),
-            );
-            roles.insert(wall, Role::Other(Body::Wall));
-        }
-        let mut objects = Vec::new();
-        let mut object_colliders = Vec::new();
-        for (id, o) in scene.object_ids().zip(scene.objects()) {
-            let r = scene.region(o.start);
-            let (body, collider) = world.insert(
-                RigidBodyBuilder::dynamic()
-                    .translation(Vector::new(
-                        r.centre[0] as Real,
-                        r.centre[1] as Real,
-                        scene.resting_height(id) as Real,
-                    ))
-                    .can_sleep(false),
-                ColliderBuilder::cuboid(
-                    (o.size[0] / 2.0) as Real,
-                    (o.size[1] / 2.0) as Real,
-                    (o.size[2] / 2.0) as Real,
-                )
+        roles.insert(wall, Role::Other(Body::Wall));
+    }
+}
+
+/// Inserts every object as a dynamic cuboid resting upright at its start region's centre, with its role; returns
+/// the bodies and colliders in object order.
+fn insert_objects(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    roles: &mut std::collections::HashMap<ColliderHandle, Role>,
+) -> (Vec<RigidBodyHandle>, Vec<ColliderHandle>) {
+    let mut objects = Vec::new();
+    let mut object_colliders = Vec::new();
+    for (id, o) in scene.object_ids().zip(scene.objects()) {
+        let r = scene.region(o.start);
+        let (body, collider) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(r.centre[0] as Real, r.centre[1] as Real, scene.resting_height(id) as Real))
+                .can_sleep(false),
+            ColliderBuilder::cuboid((o.size[0] / 2.0) as Real, (o.size[1] / 2.0) as Real, (o.size[2] / 2.0) as Real)
                 .mass(o.mass as Real)
                 .friction(o.friction as Real)
                 .collision_groups(groups(OBJECT_GROUP, STATIC_GROUP | ARM_GROUP | HAND_GROUP | OBJECT_GROUP))
                 .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS),
-            );
-            roles.insert(collider, Role::Object(id));
-            objects.push(body);
-            object_colliders.push(collider);
+        );
+        roles.insert(collider, Role::Object(id));
+        objects.push(body);
+        object_colliders.push(collider);
+    }
+    (objects, object_colliders)
+}
+
+/// Inserts the arm from the model's parsed URDF (the file is read once per process, not once per episode) as a
+/// multibody with a fixed root at `world_from_root`, gravity-free, never sleeping, its links colliding with the
+/// table and the cuboids only; returns its handles and the URDF names of its joints and links, in handle order.
+fn insert_arm(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    model: &RobotModel,
+    world_from_root: &Isometry3<f64>,
+) -> (UrdfRobotHandles<Option<MultibodyJointHandle>>, Vec<String>, Vec<String>) {
+    let loader = UrdfLoaderOptions {
+        make_roots_fixed: true,
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().gravity_scale(0.0).can_sleep(false),
+        collider_blueprint: ColliderBuilder::default()
+            .density(0.0)
+            .collision_groups(groups(ARM_GROUP, STATIC_GROUP | OBJECT_GROUP)),
+        ..Default::default()
+    };
+    let urdf = model.urdf();
+    let mesh_dir = scene.robot.urdf.parent().unwrap_or(std::path::Path::new("."));
+    let mut urdf_robot = UrdfRobot::from_robot(urdf, loader, mesh_dir);
+    urdf_robot.append_transform(&convert::rapier_from_isometry(world_from_root));
+    let joint_names: Vec<String> =
+        urdf_robot.joints.iter().map(|j| urdf.joints[j.urdf_joint_index].name.clone()).collect();
+    let link_names: Vec<String> = urdf_robot.links.iter().map(|l| urdf.links[l.urdf_link_index].name.clone()).collect();
+    let handles = urdf_robot.insert_using_multibody_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.multibody_joints,
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    (handles, joint_names, link_names)
+}
+
+/// The hand's body and colliders, as [`hand_colliders`] finds them.
+struct HandColliders {
+    hand: RigidBodyHandle,
+    palm: Vec<ColliderHandle>,
+    /// Each finger's, in gripper order.
+    fingers: Vec<Vec<ColliderHandle>>,
+}
+
+/// Gives every arm collider its role and makes the hand and the fingers touch everything but the arm (see the
+/// module docs), recomputing each link's mass from its colliders.
+fn hand_colliders(
+    world: &mut PhysicsWorld,
+    model: &RobotModel,
+    arm: &Arm,
+    handles: &UrdfRobotHandles<Option<MultibodyJointHandle>>,
+    link_names: &[String],
+    roles: &mut std::collections::HashMap<ColliderHandle, Role>,
+    path: &std::path::Path,
+) -> Result<HandColliders, Error> {
+    let hand_link = model.joint(*arm.joints.last().expect("an arm has joints")).child;
+    let finger_of = |link| arm.gripper.fingers.iter().position(|f| f.links.contains(&link));
+    let mut hand = None;
+    let mut palm = Vec::new();
+    let mut finger_colliders = vec![Vec::new(); arm.gripper.fingers.len()];
+    for (link, name) in handles.links.iter().zip(link_names) {
+        let id = model.link_id(name);
+        let on_hand = id.is_some_and(|l| l == hand_link || is_descendant(model, l, hand_link));
+        if id == Some(hand_link) {
+            hand = Some(link.body);
         }
+        for c in &link.colliders {
+            let role = match id {
+                Some(l) if l == hand_link => {
+                    palm.push(c.handle);
+                    Role::Hand(HandPart::Palm)
+                }
+                Some(l) => match finger_of(l) {
+                    Some(f) => {
+                        finger_colliders[f].push(c.handle);
+                        Role::Hand(HandPart::Finger(f))
+                    }
+                    None => Role::Other(Body::Arm),
+                },
+                None => Role::Other(Body::Arm),
+            };
+            roles.insert(c.handle, role);
+            if on_hand {
+                world.colliders[c.handle].set_collision_groups(groups(HAND_GROUP, STATIC_GROUP | OBJECT_GROUP));
+            }
+        }
+        let body = &mut world.bodies[link.body];
+        body.recompute_mass_properties_from_colliders(&world.colliders);
+    }
+    let hand =
+        hand.ok_or_else(|| Error::MissingJoint { path: path.to_owned(), name: model.link(hand_link).name.clone() })?;
+    Ok(HandColliders { hand, palm, fingers: finger_colliders })
+}
+
+/// The arm's multibody, its kinematics brought up to date, and the multibody link of each model coordinate (every
+/// moving joint of the model must be in the physics model).
+fn coordinate_links(
+    world: &mut PhysicsWorld,
+    model: &RobotModel,
+    handles: &UrdfRobotHandles<Option<MultibodyJointHandle>>,
+    joint_names: &[String],
+    path: &std::path::Path,
+) -> Result<(MultibodyJointHandle, Vec<usize>), Error> {
+    let multibody = handles
+        .joints
+        .iter()
+        .find_map(|j| j.joint)
+        .ok_or_else(|| Error::MissingJoint { path: path.to_owned(), name: "any".into() })?;
+    {
+        let (mb, _) = world.multibody_joints.get_mut(multibody).expect("just inserted");
+        mb.forward_kinematics(&world.bodies, true);
+    }
+    let mut coordinate_links = vec![usize::MAX; model.coordinate_count()];
+    for (j, joint) in model.joints().iter().enumerate() {
+        let Some(c) = joint.coordinate else { continue };
+        let index = joint_names.iter().position(|n| *n == joint.name);
+        let body = index.map(|i| handles.joints[i].link2);
+        let link = body.and_then(|b| world.multibody_joints.rigid_body_link(b)).map(|l| l.id);
+        coordinate_links[c] =
+            link.ok_or_else(|| Error::MissingJoint { path: path.to_owned(), name: model.joints()[j].name.clone() })?;
+    }
+    Ok((multibody, coordinate_links))
+}
+
+/// Each finger as the simulator drives it: its joints' coordinates and its colliders, open, not stopped.
+fn finger_states(model: &RobotModel, arm: &Arm, finger_colliders: Vec<Vec<ColliderHandle>>) -> Vec<FingerState> {
+    arm.gripper
+        .fingers
+        .iter()
+        .zip(finger_colliders)
+        .map(|(f, colliders)| FingerState {
+            coordinates: f.joints.iter().map(|j| model.joint(*j).coordinate.expect("finger joints move")).collect(),
+            colliders,
+            side: f.side,
+            stopped: false,
+        })
+        .collect()
+}
+
+impl SimWorld {
+    /// Builds the world with the arm at the scene's home configuration and the gripper open.
+    pub fn new(scene: &Scene, model: &RobotModel, arm: &Arm, options: SimOptions) -> Result<SimWorld, Error> {
+        let mut world = physics_world(&options);
+        let mut roles = std::collections::HashMap::new();
+        insert_table_and_walls(&mut world, scene, &mut roles);
+        let (objects, object_colliders) = insert_objects(&mut world, scene, &mut roles);
 
         // The arm.
-        let path = scene.robot.urdf.clone();
-        let loader = UrdfLoaderOptions {
-            make_roots_fixed: true,
-            rigid_body_blueprint: RigidBodyBuilder::dynamic().gravity_scale(0.0).can_sleep(false),
-            collider_blueprint: ColliderBuilder::default()
-                .density(0.0)
-                .collision_groups(groups(ARM_GROUP, STATIC_GROUP | OBJECT_GROUP)),
-            ..Default::default()
-        };
-        // The model's parsed URDF: the file is read once per process, not once per episode.
-        let urdf = model.urdf();
-        let mesh_dir = path.parent().unwrap_or(std::path::Path::new("."));
-        let mut urdf_robot = UrdfRobot::from_robot(urdf, loader, mesh_dir);
+        let path = &scene.robot.urdf;
         let world_from_root = robot::mount_pose(scene.robot.base, scene.robot.yaw);
-        urdf_robot.append_transform(&convert::rapier_from_isometry(&world_from_root));
-        let joint_names: Vec<String> =
-            urdf_robot.joints.iter().map(|j| urdf.joints[j.urdf_joint_index].name.clone()).collect();
-        let link_names: Vec<String> =
-            urdf_robot.links.iter().map(|l| urdf.links[l.urdf_link_index].name.clone()).collect();
-        let handles = urdf_robot.insert_using_multibody_joints(
-            &mut world.bodies,
-            &mut world.colliders,
-            &mut world.multibody_joints,
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-        );
-        // The hand and the fingers touch everything but the arm (see the module docs).
-        let hand_link = model.joint(*arm.joints.last().expect("an arm has joints")).child;
-        let finger_of = |link| arm.gripper.fingers.iter().position(|f| f.links.contains(&link));
-        let mut hand = None;
-        let mut palm = Vec::new();
-        let mut finger_colliders = vec![Vec::new(); arm.gripper.fingers.len()];
-        for (link, name) in handles.links.iter().zip(&link_names) {
-            let id = model.link_id(name);
-            let on_hand = id.is_some_and(|l| l == hand_link || is_descendant(model, l, hand_link));
-            if id == Some(hand_link) {
-                hand = Some(link.body);
-            }
-            for c in &link.colliders {
-                let role = match id {
-                    Some(l) if l == hand_link => {
-                        palm.push(c.handle);
-                        Role::Hand(HandPart::Palm)
-                    }
-                    Some(l) => match finger_of(l) {
-                        Some(f) => {
-                            finger_colliders[f].push(c.handle);
-                            Role::Hand(HandPart::Finger(f))
-                        }
-                        None => Role::Other(Body::Arm),
-                    },
-                    None => Role::Other(Body::Arm),
-                };
-                roles.insert(c.handle, role);
-                if on_hand {
-                    world.colliders[c.handle].set_collision_groups(groups(HAND_GROUP, STATIC_GROUP | OBJECT_GROUP));
-                }
-            }
-            let body = &mut world.bodies[link.body];
-            body.recompute_mass_properties_from_colliders(&world.colliders);
-        }
-        let hand =
-            hand.ok_or_else(|| Error::MissingJoint { path: path.clone(), name: model.link(hand_link).name.clone() })?;
-        let multibody = handles
-            .joints
-            .iter()
-            .find_map(|j| j.joint)
-            .ok_or_else(|| Error::MissingJoint { path: path.clone(), name: "any".into() })?;
-        {
-            let (mb, _) = world.multibody_joints.get_mut(multibody).expect("just inserted");
-            mb.forward_kinematics(&world.bodies, true);
-        }
-        let mut coordinate_links = vec![usize::MAX; model.coordinate_count()];
-        for (j, joint) in model.joints().iter().enumerate() {
-            let Some(c) = joint.coordinate else { continue };
-            let index = joint_names.iter().position(|n| *n == joint.name);
-            let body = index.map(|i| handles.joints[i].link2);
-            let link = body.and_then(|b| world.multibody_joints.rigid_body_link(b)).map(|l| l.id);
-            coordinate_links[c] =
-                link.ok_or_else(|| Error::MissingJoint { path: path.clone(), name: model.joints()[j].name.clone() })?;
-        }
+        let (handles, joint_names, link_names) = insert_arm(&mut world, scene, model, &world_from_root);
+        let HandColliders { hand, palm, fingers: finger_colliders } =
+            hand_colliders(&mut world, model, arm, &handles, &link_names, &mut roles, path)?;
+        let (multibody, coordinate_links) = coordinate_links(&mut world, model, &handles, &joint_names, path)?;
 
         let q = arm.configuration_with(model, &scene.robot.home, &arm.gripper.open);
         let mut kinematics = KinematicsData::new(model);
         kinematics.world_from_root = world_from_root;
-        let fingers = arm
-            .gripper
-            .fingers
-            .iter()
-            .zip(finger_colliders)
-            .map(|(f, colliders)| FingerState {
-                coordinates: f.joints.iter().map(|j| model.joint(*j).coordinate.expect("finger joints move")).collect(),
-                colliders,
-                side: f.side,
-                stopped: false,
-            })
-            .collect();
+        let fingers = finger_states(model, arm, finger_colliders);
         let mut sim = SimWorld {
             world,
             model: model.clone(),
