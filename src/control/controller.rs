@@ -133,6 +133,22 @@ fn link_jacobian(
     (point, buffer.fixed_rows::<3>(0).into_owned(), buffer.fixed_rows::<3>(3).into_owned())
 }
 
+/// A task row: its weight, its Jacobian row over q̇ and its error.
+type TaskRow = (f64, RowDVector<f64>, f64);
+
+/// A constraint row over `[q̇; s]` and its bound.
+type ConstraintRow = (RowDVector<f64>, f64);
+
+/// The tool this tick, as [`Controller::problem`]'s task rows found it.
+struct ToolState {
+    point: Point3<f64>,
+    /// The translation Jacobian of the tool point.
+    jt: Matrix3xX<f64>,
+    /// The gripper's approach axis (world).
+    approach: Vector3<f64>,
+    yaw_error: f64,
+}
+
 impl<'a> Controller<'a> {
     pub fn new(model: &'a RobotModel, arm: &'a Arm, scene: &Scene) -> Result<Controller<'a>, Error> {
         if arm.joints.len() < 3 {
@@ -212,16 +228,58 @@ impl<'a> Controller<'a> {
     /// solution (velocities zero, status [`QpStatus::Failed`] until solved).
     pub fn problem(&mut self, data: &KinematicsData, target: &Target) -> (Problem, Tick) {
         let n = self.arm.joints.len();
-        let g = &self.gains;
-        let eta_d = g.constraint_gain;
+        let mut task_j: Vec<TaskRow> = Vec::with_capacity(5);
+        let tool = self.task_rows(data, target, &mut task_j);
+        let (p, c) = self.objective(&task_j);
 
-        // ---- Task rows: height, gripper down, optional yaw. ----
+        // ---- Constraint rows A x ≤ b. ----
+        // Each row is over `[q̇; s]`, with its bound.
+        let mut rows: Vec<ConstraintRow> = Vec::new();
+        let (min_clearance, tightest) = self.safety_rows(data, target, &mut rows);
+        if let Some(floor) = target.floor {
+            let plane = Plane::through(&Point3::new(0.0, 0.0, floor), Vector3::z_axis());
+            let d = plane.signed_distance(&tool.point);
+            self.keep_out(&mut rows, plane.distance_jacobian(&tool.jt), d, 0.0);
+        }
+        let region_excess = self.region_rows(target, &tool, &mut rows);
+        let mut slack = RowDVector::zeros(n + 1);
+        slack[n] = -1.0;
+        rows.push((slack, 0.0));
+        let joint_limit_margin = self.joint_rows(data, &mut rows);
+        let m = rows.len();
+        let mut a = DMatrix::zeros(m, n + 1);
+        let mut b = DVector::zeros(m);
+        for (k, (row, bound)) in rows.iter().enumerate() {
+            a.row_mut(k).copy_from(row);
+            b[k] = *bound;
+        }
+
+        let tick = Tick {
+            velocities: vec![0.0; n],
+            status: QpStatus::Failed,
+            height_error: tool.point.z - target.height,
+            tilt: (-tool.approach.z).clamp(-1.0, 1.0).acos(),
+            yaw_error: tool.yaw_error,
+            region_excess,
+            min_clearance,
+            tightest,
+            joint_limit_margin,
+            rows: m,
+            iterations: 0,
+            solver_time_s: 0.0,
+        };
+        (Problem { p, c, a, b }, tick)
+    }
+
+    /// The task rows (height, gripper down, optional yaw) into `task_j`, as `(weight, Jacobian row, error)`; returns
+    /// what the constraint rows and the [`Tick`] reuse of the tool.
+    fn task_rows(&mut self, data: &KinematicsData, target: &Target, task_j: &mut Vec<TaskRow>) -> ToolState {
+        let g = &self.gains;
         let (tool, tool_jt, tool_jr) =
             link_jacobian(self.model, &self.arm.joints, data, self.arm.tool, &mut self.jacobian);
         let rotation = data.world_from_link(self.arm.tool).rotation;
         let approach = rotation * self.arm.gripper.approach.into_inner();
         let closing = rotation * self.arm.gripper.closing.into_inner();
-        let mut task_j: Vec<(f64, RowDVector<f64>, f64)> = Vec::with_capacity(5);
         task_j.push((1.0, tool_jt.row(2).into_owned(), tool.z - target.height));
         let tilt_jacobian = -approach.cross_matrix() * &tool_jr;
         let tilt_error = approach + Vector3::z();
@@ -237,10 +295,16 @@ impl<'a> Controller<'a> {
             let angle = horizontal.angle(&c);
             yaw_error = angle.min(std::f64::consts::PI - angle);
         }
-        // P = 2 (Jᵀ W² J + λ I) for q̇, 2ρ for the slack; c = 2 η Jᵀ W² e.
+        ToolState { point: tool, jt: tool_jt, approach, yaw_error }
+    }
+
+    /// The objective over `x = [q̇; s]`: P = 2 (Jᵀ W² J + λ I) for q̇, 2ρ for the slack; c = 2 η Jᵀ W² e.
+    fn objective(&self, task_j: &[TaskRow]) -> (DMatrix<f64>, DVector<f64>) {
+        let n = self.arm.joints.len();
+        let g = &self.gains;
         let mut p = DMatrix::zeros(n + 1, n + 1);
         let mut c = DVector::zeros(n + 1);
-        for (w, row, e) in &task_j {
+        for (w, row, e) in task_j {
             let w2 = w * w;
             p.view_mut((0, 0), (n, n)).gemm_tr(2.0 * w2, &row.clone(), &row.clone(), 1.0);
             c.rows_mut(0, n).axpy(2.0 * w2 * g.task_gain * e, &row.transpose(), 1.0);
@@ -249,10 +313,31 @@ impl<'a> Controller<'a> {
             p[(i, i)] += 2.0 * g.damping;
         }
         p[(n, n)] = 2.0 * g.slack_weight;
+        (p, c)
+    }
 
-        // ---- Constraint rows A x ≤ b. ----
-        // Each row is over `[q̇; s]`, with its bound.
-        let mut rows: Vec<(RowDVector<f64>, f64)> = Vec::new();
+    /// Keep-out: −J_d q̇ ≤ η_d (d − d_safe) into `rows`; returns the clearance d − d_safe. A row that no joint
+    /// velocity within the speed limits can violate is left out: it changes nothing.
+    fn keep_out(&self, rows: &mut Vec<ConstraintRow>, jd: RowDVector<f64>, d: f64, safe: f64) -> f64 {
+        let n = self.arm.joints.len();
+        let bound = self.gains.constraint_gain * (d - safe);
+        let reachable: f64 = jd.iter().zip(&self.speed_limits).map(|(j, v)| j.abs() * v).sum();
+        if reachable > bound {
+            let mut row = RowDVector::zeros(n + 1);
+            row.columns_mut(0, n).copy_from(&(-jd));
+            rows.push((row, bound));
+        }
+        d - safe
+    }
+
+    /// The safety rows of every control point (table, walls, and the obstacle cylinders below their tops for the
+    /// tool and fingertips) into `rows`; returns the smallest clearance and whose it is.
+    fn safety_rows(
+        &mut self,
+        data: &KinematicsData,
+        target: &Target,
+        rows: &mut Vec<ConstraintRow>,
+    ) -> (f64, Option<Clearance>) {
         let mut min_clearance = f64::INFINITY;
         let mut tightest = None;
         let mut note = |clearance: f64, what: Clearance| {
@@ -261,28 +346,16 @@ impl<'a> Controller<'a> {
                 tightest = Some(what);
             }
         };
-        // Keep-out: −J_d q̇ ≤ η_d (d − d_safe); returns the clearance d − d_safe.
-        // A row that no joint velocity within the speed limits can violate is left out: it changes nothing.
-        let speed_limits = &self.speed_limits;
-        let keep_out = |rows: &mut Vec<(RowDVector<f64>, f64)>, jd: RowDVector<f64>, d: f64, safe: f64| {
-            let bound = eta_d * (d - safe);
-            let reachable: f64 = jd.iter().zip(speed_limits).map(|(j, v)| j.abs() * v).sum();
-            if reachable > bound {
-                let mut row = RowDVector::zeros(n + 1);
-                row.columns_mut(0, n).copy_from(&(-jd));
-                rows.push((row, bound));
-            }
-            d - safe
-        };
         for point in &self.points {
             let (t, jt, _) = link_jacobian(self.model, &self.arm.joints, data, point.link, &mut self.jacobian);
+            let g = &self.gains;
             let table_safe = g.table_clearance + point.radius;
             let clearance =
-                keep_out(&mut rows, self.table.distance_jacobian(&jt), self.table.signed_distance(&t), table_safe);
+                self.keep_out(rows, self.table.distance_jacobian(&jt), self.table.signed_distance(&t), table_safe);
             note(clearance, Clearance::Table { link: point.link });
             for (w, wall) in self.walls.iter().enumerate() {
                 let safe = g.safe_distance + point.radius;
-                let clearance = keep_out(&mut rows, wall.distance_jacobian(&jt), wall.signed_distance(&t), safe);
+                let clearance = self.keep_out(rows, wall.distance_jacobian(&jt), wall.signed_distance(&t), safe);
                 note(clearance, Clearance::Wall { wall: w, link: point.link });
             }
             if point.near_objects {
@@ -294,34 +367,42 @@ impl<'a> Controller<'a> {
                     let own = if point.link == self.arm.tool { target.held_radius } else { point.radius };
                     let radius = o.radius + g.safe_distance + own;
                     let squared = axis.squared_distance(&t);
-                    keep_out(&mut rows, axis.squared_distance_jacobian(&t, &jt), squared, radius * radius);
+                    self.keep_out(rows, axis.squared_distance_jacobian(&t, &jt), squared, radius * radius);
                     note(squared.sqrt() - radius, Clearance::Obstacle { obstacle: k, link: point.link });
                 }
             }
         }
-        if let Some(floor) = target.floor {
-            let plane = Plane::through(&Point3::new(0.0, 0.0, floor), Vector3::z_axis());
-            let d = plane.signed_distance(&tool);
-            keep_out(&mut rows, plane.distance_jacobian(&tool_jt), d, 0.0);
-        }
+        (min_clearance, tightest)
+    }
+
+    /// The soft region rows (one per side of the target's region, relaxed by the slack) into `rows`; returns the
+    /// largest distance of the tool outside them (0 without a region).
+    fn region_rows(&self, target: &Target, tool: &ToolState, rows: &mut Vec<ConstraintRow>) -> f64 {
+        let n = self.arm.joints.len();
+        let eta_d = self.gains.constraint_gain;
         let mut region_excess = f64::NEG_INFINITY;
         if let Some([x0, y0, x1, y1]) = target.region {
             let sides = [(-Vector3::x(), -x0), (-Vector3::y(), -y0), (Vector3::x(), x1), (Vector3::y(), y1)];
             for (normal, offset) in sides {
                 let plane = Plane { normal: Unit::new_unchecked(normal), offset };
-                let d = plane.signed_distance(&tool);
+                let d = plane.signed_distance(&tool.point);
                 region_excess = region_excess.max(d);
                 let mut row = RowDVector::zeros(n + 1);
-                row.columns_mut(0, n).copy_from(&plane.distance_jacobian(&tool_jt));
+                row.columns_mut(0, n).copy_from(&plane.distance_jacobian(&tool.jt));
                 row[n] = -1.0;
                 rows.push((row, -eta_d * d));
             }
         } else {
             region_excess = 0.0;
         }
-        let mut slack = RowDVector::zeros(n + 1);
-        slack[n] = -1.0;
-        rows.push((slack, 0.0));
+        region_excess
+    }
+
+    /// The speed-limit rows of every arm joint and the joint-limit rows of the limited ones into `rows`; returns
+    /// the smallest distance of a limited joint to its limit.
+    fn joint_rows(&self, data: &KinematicsData, rows: &mut Vec<ConstraintRow>) -> f64 {
+        let n = self.arm.joints.len();
+        let g = &self.gains;
         let mut joint_limit_margin = f64::INFINITY;
         for (i, &j) in self.arm.joints.iter().enumerate() {
             let joint = self.model.joint(j);
@@ -339,28 +420,6 @@ impl<'a> Controller<'a> {
                 joint_limit_margin = joint_limit_margin.min(upper - q).min(q - lower);
             }
         }
-        let m = rows.len();
-        let mut a = DMatrix::zeros(m, n + 1);
-        let mut b = DVector::zeros(m);
-        for (k, (row, bound)) in rows.iter().enumerate() {
-            a.row_mut(k).copy_from(row);
-            b[k] = *bound;
-        }
-
-        let tick = Tick {
-            velocities: vec![0.0; n],
-            status: QpStatus::Failed,
-            height_error: tool.z - target.height,
-            tilt: (-approach.z).clamp(-1.0, 1.0).acos(),
-            yaw_error,
-            region_excess,
-            min_clearance,
-            tightest,
-            joint_limit_margin,
-            rows: m,
-            iterations: 0,
-            solver_time_s: 0.0,
-        };
-        (Problem { p, c, a, b }, tick)
+        joint_limit_margin
     }
 }
