@@ -163,124 +163,21 @@ impl Arm {
     /// positions outside a joint's limits, a closing speed above a finger joint's velocity limit, and a gripper
     /// without a finger on each side of the closing axis.
     pub fn new(model: &RobotModel, tool: &str, gripper: &GripperNames) -> Result<Arm, Error> {
-        let bad = |key, message: String| Error::Arm(ArmError { key, message });
-        let find = |name: &str, key, lead: String| {
-            model.link_id(name).ok_or_else(|| bad(key, format!("{lead}the model has no link `{name}`")))
-        };
-        let tool_link = find(tool, "robot.tool_frame", String::new())?;
+        let tool_link = find_link(model, tool, "robot.tool_frame", String::new())?;
         let joints = model.chain(tool_link);
         if joints.is_empty() {
             return Err(bad("robot.tool_frame", format!("`{tool}` has no moving joint above it")));
         }
-        let key = "robot.gripper.finger";
         let mut fingers = Vec::new();
         let mut claimed: Vec<JointId> = Vec::new();
         for (i, names) in gripper.fingers.iter().enumerate() {
-            let tip = find(names.tip, key, format!("finger {}: its tip: ", i + 1))?;
-            let mut finger_joints = Vec::new();
-            for name in names.joints {
-                let j = model
-                    .joint_id(name)
-                    .ok_or_else(|| bad(key, format!("finger {}: the model has no joint `{name}`", i + 1)))?;
-                if model.joint(j).coordinate.is_none() {
-                    return Err(bad(key, format!("finger {}: joint `{name}` does not move", i + 1)));
-                }
-                if joints.contains(&j) {
-                    return Err(bad(key, format!("finger {}: joint `{name}` is on the arm up to `{tool}`", i + 1)));
-                }
-                if claimed.contains(&j) {
-                    return Err(bad(key, format!("finger {}: joint `{name}` belongs to two fingers", i + 1)));
-                }
-                if let Some(&previous) = finger_joints.last()
-                    && model.joint(j).parent != model.joint(previous).child
-                {
-                    return Err(bad(
-                        key,
-                        format!("finger {}: joint `{name}` does not follow the one before it", i + 1),
-                    ));
-                }
-                claimed.push(j);
-                finger_joints.push(j);
-            }
-            let Some(&last) = finger_joints.last() else {
-                return Err(bad(key, format!("finger {} lists no joints", i + 1)));
-            };
-            if !model.chain(tip).contains(&last) {
-                return Err(bad(key, format!("finger {}: `{}` is not moved by its joints", i + 1, names.tip)));
-            }
-            let links = finger_joints.iter().map(|&j| model.joint(j).child).collect();
-            fingers.push(Finger { joints: finger_joints, links, tip, side: Side::Positive });
+            fingers.push(resolve_finger(model, tool, &joints, i, names, &mut claimed)?);
         }
-        let unclaimed: Vec<&str> = model
-            .joints()
-            .iter()
-            .enumerate()
-            .filter(|(j, joint)| {
-                let j = JointId(*j as u16);
-                joint.coordinate.is_some() && !joints.contains(&j) && !claimed.contains(&j)
-            })
-            .map(|(_, joint)| joint.name.as_str())
-            .collect();
-        if !unclaimed.is_empty() {
-            let message = format!(
-                "{} fingers are listed, but the model's joint(s) {} move and belong to no finger",
-                gripper.fingers.len(),
-                unclaimed.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
-            );
-            return Err(bad(key, message));
-        }
-        for (positions, key) in [(gripper.open, "robot.gripper.open"), (gripper.closed, "robot.gripper.closed")] {
-            for finger in &fingers {
-                for (&j, &q) in finger.joints.iter().zip(positions) {
-                    let joint = model.joint(j);
-                    if let Some((lower, upper)) = joint.limits()
-                        && !(lower..=upper).contains(&q)
-                    {
-                        let message = format!("{q} lies outside joint `{}`'s limits {lower}..{upper}", joint.name);
-                        return Err(bad(key, message));
-                    }
-                }
-            }
-        }
-        for finger in &fingers {
-            for &j in &finger.joints {
-                let joint = model.joint(j);
-                if gripper.speed > joint.max_velocity {
-                    let message = format!(
-                        "{} rad/s exceeds joint `{}`'s velocity limit {}",
-                        gripper.speed, joint.name, joint.max_velocity
-                    );
-                    return Err(bad("robot.gripper.speed", message));
-                }
-            }
-        }
+        check_all_claimed(model, &joints, &claimed, gripper.fingers.len())?;
+        check_finger_limits(model, &fingers, gripper)?;
         let unit = |v: [f64; 3]| nalgebra::Unit::new_normalize(nalgebra::Vector3::from(v));
         let (approach, closing) = (unit(gripper.approach_axis), unit(gripper.closing_axis));
-        // Sides: where each finger's base lies along the closing axis, gripper open.
-        let mut data = KinematicsData::new(model);
-        let mut q = vec![0.0; model.coordinate_count()];
-        for finger in &fingers {
-            for (&j, &p) in finger.joints.iter().zip(gripper.open) {
-                q[model.joint(j).coordinate.expect("checked to move")] = p;
-            }
-        }
-        forward_kinematics(model, &mut data, &q);
-        let tool_from_world = data.world_from_link(tool_link).inverse();
-        for (i, finger) in fingers.iter_mut().enumerate() {
-            let base = nalgebra::Point3::from(data.world_from_link(finger.links[0]).translation.vector);
-            let along = tool_from_world.transform_point(&base).coords.dot(&closing);
-            if along.abs() < 1e-3 {
-                let message = format!("finger {}'s base lies on the closing axis's normal plane: no side", i + 1);
-                return Err(bad("robot.gripper.closing_axis", message));
-            }
-            finger.side = if along > 0.0 { Side::Positive } else { Side::Negative };
-        }
-        for side in [Side::Positive, Side::Negative] {
-            if !fingers.iter().any(|f| f.side == side) {
-                let message = format!("no finger on the {} side: a grasp needs fingers facing each other", side.name());
-                return Err(bad(key, message));
-            }
-        }
+        assign_sides(model, tool_link, &mut fingers, gripper.open, &closing)?;
         Ok(Arm {
             joints,
             tool: tool_link,
@@ -330,4 +227,159 @@ impl Arm {
     pub fn coordinates<'a>(&'a self, model: &'a RobotModel) -> impl Iterator<Item = usize> + 'a {
         self.joints.iter().map(|j| model.joint(*j).coordinate.expect("arm joints move"))
     }
+}
+
+// The steps of `Arm::new`, in its order.
+
+/// The scene key of the gripper's fingers.
+const FINGER_KEY: &str = "robot.gripper.finger";
+
+/// A refusal of `key`.
+fn bad(key: &'static str, message: String) -> Error {
+    Error::Arm(ArmError { key, message })
+}
+
+/// The link `name` of the model; a refusal of `key` (its message led by `lead`) when there is none.
+fn find_link(model: &RobotModel, name: &str, key: &'static str, lead: String) -> Result<LinkId, Error> {
+    model.link_id(name).ok_or_else(|| bad(key, format!("{lead}the model has no link `{name}`")))
+}
+
+/// Finger `i` (from 0) resolved, its side not yet known: a known tip, and known joints that move, lie off the arm
+/// `arm_joints` up to `tool`, belong to no finger before it (`claimed`, which gets them) and form a chain ending
+/// above the tip.
+fn resolve_finger(
+    model: &RobotModel,
+    tool: &str,
+    arm_joints: &[JointId],
+    i: usize,
+    names: &FingerNames,
+    claimed: &mut Vec<JointId>,
+) -> Result<Finger, Error> {
+    let key = FINGER_KEY;
+    let tip = find_link(model, names.tip, key, format!("finger {}: its tip: ", i + 1))?;
+    let mut finger_joints = Vec::new();
+    for name in names.joints {
+        let j = model
+            .joint_id(name)
+            .ok_or_else(|| bad(key, format!("finger {}: the model has no joint `{name}`", i + 1)))?;
+        if model.joint(j).coordinate.is_none() {
+            return Err(bad(key, format!("finger {}: joint `{name}` does not move", i + 1)));
+        }
+        if arm_joints.contains(&j) {
+            return Err(bad(key, format!("finger {}: joint `{name}` is on the arm up to `{tool}`", i + 1)));
+        }
+        if claimed.contains(&j) {
+            return Err(bad(key, format!("finger {}: joint `{name}` belongs to two fingers", i + 1)));
+        }
+        if let Some(&previous) = finger_joints.last()
+            && model.joint(j).parent != model.joint(previous).child
+        {
+            return Err(bad(key, format!("finger {}: joint `{name}` does not follow the one before it", i + 1)));
+        }
+        claimed.push(j);
+        finger_joints.push(j);
+    }
+    let Some(&last) = finger_joints.last() else {
+        return Err(bad(key, format!("finger {} lists no joints", i + 1)));
+    };
+    if !model.chain(tip).contains(&last) {
+        return Err(bad(key, format!("finger {}: `{}` is not moved by its joints", i + 1, names.tip)));
+    }
+    let links = finger_joints.iter().map(|&j| model.joint(j).child).collect();
+    Ok(Finger { joints: finger_joints, links, tip, side: Side::Positive })
+}
+
+/// Every moving joint of the model is on the arm or claimed by a finger (`listed` fingers were given).
+fn check_all_claimed(
+    model: &RobotModel,
+    arm_joints: &[JointId],
+    claimed: &[JointId],
+    listed: usize,
+) -> Result<(), Error> {
+    let unclaimed: Vec<&str> = model
+        .joints()
+        .iter()
+        .enumerate()
+        .filter(|(j, joint)| {
+            let j = JointId(*j as u16);
+            joint.coordinate.is_some() && !arm_joints.contains(&j) && !claimed.contains(&j)
+        })
+        .map(|(_, joint)| joint.name.as_str())
+        .collect();
+    if !unclaimed.is_empty() {
+        let message = format!(
+            "{} fingers are listed, but the model's joint(s) {} move and belong to no finger",
+            listed,
+            unclaimed.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+        );
+        return Err(bad(FINGER_KEY, message));
+    }
+    Ok(())
+}
+
+/// The open and closed positions lie within every finger joint's limits, and the closing speed within its
+/// velocity limit.
+fn check_finger_limits(model: &RobotModel, fingers: &[Finger], gripper: &GripperNames) -> Result<(), Error> {
+    for (positions, key) in [(gripper.open, "robot.gripper.open"), (gripper.closed, "robot.gripper.closed")] {
+        for finger in fingers {
+            for (&j, &q) in finger.joints.iter().zip(positions) {
+                let joint = model.joint(j);
+                if let Some((lower, upper)) = joint.limits()
+                    && !(lower..=upper).contains(&q)
+                {
+                    let message = format!("{q} lies outside joint `{}`'s limits {lower}..{upper}", joint.name);
+                    return Err(bad(key, message));
+                }
+            }
+        }
+    }
+    for finger in fingers {
+        for &j in &finger.joints {
+            let joint = model.joint(j);
+            if gripper.speed > joint.max_velocity {
+                let message = format!(
+                    "{} rad/s exceeds joint `{}`'s velocity limit {}",
+                    gripper.speed, joint.name, joint.max_velocity
+                );
+                return Err(bad("robot.gripper.speed", message));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Each finger's side: where its base lies along the closing axis in the tool frame, the gripper `open`; no base
+/// on the axis's normal plane, and a finger on each side.
+fn assign_sides(
+    model: &RobotModel,
+    tool_link: LinkId,
+    fingers: &mut [Finger],
+    open: &[f64],
+    closing: &nalgebra::Unit<nalgebra::Vector3<f64>>,
+) -> Result<(), Error> {
+    let mut data = KinematicsData::new(model);
+    let mut q = vec![0.0; model.coordinate_count()];
+    for finger in fingers.iter() {
+        for (&j, &p) in finger.joints.iter().zip(open) {
+            q[model.joint(j).coordinate.expect("checked to move")] = p;
+        }
+    }
+    forward_kinematics(model, &mut data, &q);
+    let tool_from_world = data.world_from_link(tool_link).inverse();
+    for (i, finger) in fingers.iter_mut().enumerate() {
+        let base = nalgebra::Point3::from(data.world_from_link(finger.links[0]).translation.vector);
+        let along = tool_from_world.transform_point(&base).coords.dot(closing);
+        if along.abs() < 1e-3 {
+            let message = format!("finger {}'s base lies on the closing axis's normal plane: no side", i + 1);
+            return Err(bad("robot.gripper.closing_axis", message));
+        }
+        finger.side = if along > 0.0 { Side::Positive } else { Side::Negative };
+    }
+    for side in [Side::Positive, Side::Negative] {
+        if !fingers.iter().any(|f| f.side == side) {
+            let message = format!("no finger on the {} side: a grasp needs fingers facing each other", side.name());
+            return Err(bad(FINGER_KEY, message));
+        }
+    }
+    Ok(())
 }
