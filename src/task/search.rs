@@ -200,70 +200,29 @@ fn search(
     start: Start,
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
-    let scene = abstraction.scene();
     if dfa.state_count() as u128 >= 1u128 << (128 - NODE_KEY_BITS) {
         return Err(Error::DfaTooLarge { states: dfa.state_count(), max: 1usize << (128 - NODE_KEY_BITS) });
     }
-    let cheapest = abstraction.cheapest_positive_cost();
-    let relaxed = match options.search {
-        Search::AStar => RelaxedCosts::build(scene, dfa, &labeller.bits, abstraction.shortest_leg()),
-        Search::Dijkstra => None,
-    };
-    let heuristic = |node: &AbstractNode, z: StateId, letter: Letter| -> f64 {
-        match (options.search, &relaxed) {
-            (Search::Dijkstra, _) => 0.0,
-            (Search::AStar, Some(relaxed)) => relaxed.estimate(node, z, letter),
-            (Search::AStar, None) => edge_count_estimate(dfa, cheapest, node, z),
-        }
-    };
-
+    let heuristic = heuristic(abstraction, labeller, dfa, options);
     let Start { node: start, dfa_state: z0 } = start;
-    let mut records = Vec::new();
-    let mut index: FxHashMap<u128, u32> = FxHashMap::default();
-    // Record ids are 32-bit, `NO_PARENT` excepted.
-    let max_nodes = options.max_nodes.min(NO_PARENT as usize);
-    let mut queue = BinaryHeap::new();
-    let mut settled = 0;
-    let stats = |records: &Vec<Record>, index: &FxHashMap<u128, u32>, queue: &BinaryHeap<Entry>, settled| SearchStats {
-        product_nodes_generated: records.len(),
-        product_nodes_settled: settled,
-        memory_bytes: records.capacity() * size_of::<Record>()
-            + index.capacity() * (size_of::<(u128, u32)>() + 1)
-            + queue.capacity() * size_of::<Entry>(),
-    };
+    let mut frontier = Frontier::new(options);
     if dfa.distance_to_accepting(z0).is_some() {
         let key = product_key(abstraction.encode(&start), z0);
-        records.push(Record { key, cost: 0.0, parent: NO_PARENT, settled: false });
-        index.insert(key, 0);
-        queue.push(Entry { priority: heuristic(&start, z0, labeller.letter(&start)), item: 0 });
+        frontier.records.push(Record { key, cost: 0.0, parent: NO_PARENT, settled: false });
+        frontier.index.insert(key, 0);
+        frontier.queue.push(Entry { priority: heuristic(&start, z0, labeller.letter(&start)), item: 0 });
     }
     let mut successors = Vec::new();
-    while let Some(Entry { item: record, .. }) = queue.pop() {
-        let current = &mut records[record as usize];
-        if current.settled {
-            continue;
-        }
-        current.settled = true;
-        settled += 1;
-        let (key, cost) = (current.key, current.cost);
+    while let Some(Entry { item: record, .. }) = frontier.queue.pop() {
+        let Some((key, cost)) = frontier.settle(record) else { continue };
         if let Some(progress) = options.progress
-            && settled % PROGRESS_EVERY == 0
+            && frontier.settled.is_multiple_of(PROGRESS_EVERY)
         {
-            progress(&stats(&records, &index, &queue, settled));
+            progress(&frontier.stats());
         }
         let z = StateId((key >> NODE_KEY_BITS) as u32);
         if dfa.is_accepting(z) {
-            let path = trace_back(&records, record);
-            let nodes: Vec<(AbstractNode, StateId, f64)> = path
-                .iter()
-                .map(|&r| {
-                    let Record { key, cost, .. } = records[r as usize];
-                    (abstraction.decode(NodeKey(key & NODE_MASK)), StateId((key >> NODE_KEY_BITS) as u32), cost)
-                })
-                .collect();
-            debug_assert_eq!(nodes.last().map(|n| n.2), Some(cost));
-            let stats = stats(&records, &index, &queue, settled);
-            return Ok(Plan::new(labeller, dfa, nodes, stats));
+            return Ok(found_plan(abstraction, labeller, dfa, &frontier, record, cost));
         }
         let node = abstraction.decode(NodeKey(key & NODE_MASK));
         successors.clear();
@@ -276,32 +235,134 @@ fn search(
             }
             let next_key = product_key(abstraction.encode(next), z_next);
             let next_cost = cost + edge_cost;
-            let id = match index.entry(next_key) {
-                MapEntry::Occupied(e) => *e.get(),
-                // Only a new node counts against the budget (a cheaper path to a known one costs no memory).
-                MapEntry::Vacant(_) if records.len() >= max_nodes => {
-                    return Err(Error::Budget { explored: records.len(), max: max_nodes, search: options.search });
-                }
-                MapEntry::Vacant(e) => {
-                    records.push(Record { key: next_key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });
-                    *e.insert((records.len() - 1) as u32)
-                }
-            };
-            let target = &mut records[id as usize];
-            // A settled node that gets cheaper is reopened: the relaxed heuristic is admissible, not consistent.
-            if next_cost < target.cost {
-                if target.settled {
-                    target.settled = false;
-                    settled -= 1;
-                }
-                target.cost = next_cost;
-                target.parent = record;
-                queue.push(Entry { priority: next_cost + heuristic(next, z_next, letter), item: id });
-            }
+            frontier.relax(next_key, next_cost, record, || heuristic(next, z_next, letter))?;
         }
     }
-    let stats = stats(&records, &index, &queue, settled);
+    let stats = frontier.stats();
     Err(Error::NoPlan { explored: stats.product_nodes_generated, settled: stats.product_nodes_settled })
+}
+
+/// The A* heuristic `h(v, z, L(v))` of the module docs, 0 under Dijkstra: the relaxed problem's costs-to-go, or the
+/// DFA edge-count bound when the relaxed problem is too large to build.
+fn heuristic<'a>(
+    abstraction: &Abstraction,
+    labeller: &Labeller,
+    dfa: &'a Dfa,
+    options: &PlanOptions,
+) -> impl Fn(&AbstractNode, StateId, Letter) -> f64 + 'a {
+    let scene = abstraction.scene();
+    let cheapest = abstraction.cheapest_positive_cost();
+    let relaxed = match options.search {
+        Search::AStar => RelaxedCosts::build(scene, dfa, &labeller.bits, abstraction.shortest_leg()),
+        Search::Dijkstra => None,
+    };
+    let search = options.search;
+    move |node: &AbstractNode, z: StateId, letter: Letter| -> f64 {
+        match (search, &relaxed) {
+            (Search::Dijkstra, _) => 0.0,
+            (Search::AStar, Some(relaxed)) => relaxed.estimate(node, z, letter),
+            (Search::AStar, None) => edge_count_estimate(dfa, cheapest, node, z),
+        }
+    }
+}
+
+/// The search's tables: a record per product node generated, the index from product keys to records, the queue,
+/// and how many records are settled; with the budget and the search they serve.
+struct Frontier {
+    records: Vec<Record>,
+    index: FxHashMap<u128, u32>,
+    queue: BinaryHeap<Entry>,
+    settled: usize,
+    max_nodes: usize,
+    search: Search,
+}
+
+impl Frontier {
+    /// Empty tables for a search with `options`.
+    fn new(options: &PlanOptions) -> Frontier {
+        // Record ids are 32-bit, `NO_PARENT` excepted.
+        let max_nodes = options.max_nodes.min(NO_PARENT as usize);
+        Frontier {
+            records: Vec::new(),
+            index: FxHashMap::default(),
+            queue: BinaryHeap::new(),
+            settled: 0,
+            max_nodes,
+            search: options.search,
+        }
+    }
+
+    /// The search's figures so far (memory from the tables' capacities).
+    fn stats(&self) -> SearchStats {
+        SearchStats {
+            product_nodes_generated: self.records.len(),
+            product_nodes_settled: self.settled,
+            memory_bytes: self.records.capacity() * size_of::<Record>()
+                + self.index.capacity() * (size_of::<(u128, u32)>() + 1)
+                + self.queue.capacity() * size_of::<Entry>(),
+        }
+    }
+
+    /// Settles a popped record and returns its key and cost; `None` if it was settled already (a stale entry).
+    fn settle(&mut self, record: u32) -> Option<(u128, f64)> {
+        let current = &mut self.records[record as usize];
+        if current.settled {
+            return None;
+        }
+        current.settled = true;
+        self.settled += 1;
+        Some((current.key, current.cost))
+    }
+
+    /// The product node `key` reached at `cost` along an edge from record `parent`: recorded if new (refused past
+    /// the budget), and queued at `cost` plus `heuristic()` with `parent` if that is cheaper than its record's cost.
+    fn relax(&mut self, key: u128, cost: f64, parent: u32, heuristic: impl FnOnce() -> f64) -> Result<(), Error> {
+        let id = match self.index.entry(key) {
+            MapEntry::Occupied(e) => *e.get(),
+            // Only a new node counts against the budget (a cheaper path to a known one costs no memory).
+            MapEntry::Vacant(_) if self.records.len() >= self.max_nodes => {
+                return Err(Error::Budget { explored: self.records.len(), max: self.max_nodes, search: self.search });
+            }
+            MapEntry::Vacant(e) => {
+                self.records.push(Record { key, cost: f64::INFINITY, parent: NO_PARENT, settled: false });
+                *e.insert((self.records.len() - 1) as u32)
+            }
+        };
+        let target = &mut self.records[id as usize];
+        // A settled node that gets cheaper is reopened: the relaxed heuristic is admissible, not consistent.
+        if cost < target.cost {
+            if target.settled {
+                target.settled = false;
+                self.settled -= 1;
+            }
+            target.cost = cost;
+            target.parent = parent;
+            self.queue.push(Entry { priority: cost + heuristic(), item: id });
+        }
+        Ok(())
+    }
+}
+
+/// The plan that ends at the accepting `record` (of path cost `cost`): its records back to the start, decoded.
+fn found_plan(
+    abstraction: &Abstraction,
+    labeller: &Labeller,
+    dfa: &Dfa,
+    frontier: &Frontier,
+    record: u32,
+    cost: f64,
+) -> Plan {
+    let records = &frontier.records;
+    let path = trace_back(records, record);
+    let nodes: Vec<(AbstractNode, StateId, f64)> = path
+        .iter()
+        .map(|&r| {
+            let Record { key, cost, .. } = records[r as usize];
+            (abstraction.decode(NodeKey(key & NODE_MASK)), StateId((key >> NODE_KEY_BITS) as u32), cost)
+        })
+        .collect();
+    debug_assert_eq!(nodes.last().map(|n| n.2), Some(cost));
+    Plan::new(labeller, dfa, nodes, frontier.stats())
 }
 
 fn trace_back(records: &[Record], mut record: u32) -> Vec<u32> {
