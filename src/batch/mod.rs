@@ -663,85 +663,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, Error> {
     let mut lines = Vec::new();
     let mut wall = Some(0.0);
     for (dir, (summary, shard_lines)) in &shards {
-        let c = &summary.config;
-        let mismatch = |what, ours: String, theirs: String| Error::Mismatched {
-            first: first_dir.clone(),
-            other: dir.clone(),
-            what,
-            ours,
-            theirs,
-        };
-        // Every field but the shard's index, named so that a field added to the config must be added here.
-        let BatchConfig {
-            task,
-            scene,
-            task_digest,
-            scene_digest,
-            urdf_digest,
-            seed,
-            episodes,
-            shard: Shard { index: _, count },
-            randomize,
-            max_replans,
-            knock_limit,
-            search,
-        } = c;
-        let RandomizeParams { start_offset, start_yaw, mass_scale, friction_scale, interference_rate } = randomize;
-        let r = &reference.randomize;
-        let replans = |m: &Option<usize>| m.map_or_else(|| "none (no replanning)".to_string(), |n| n.to_string());
-        let checks: [(&'static str, String, String); 16] = [
-            ("search", search.name().to_string(), reference.search.name().to_string()),
-            ("task", task.clone(), reference.task.clone()),
-            ("scene", scene.clone(), reference.scene.clone()),
-            ("a task file of digest", task_digest.clone(), reference.task_digest.clone()),
-            ("a scene file of digest", scene_digest.clone(), reference.scene_digest.clone()),
-            ("a URDF of digest", urdf_digest.clone(), reference.urdf_digest.clone()),
-            ("knock limit", knock_limit.to_string(), reference.knock_limit.to_string()),
-            ("seed", seed.to_string(), reference.seed.to_string()),
-            ("episodes", episodes.to_string(), reference.episodes.to_string()),
-            ("shard count", count.to_string(), reference.shard.count.to_string()),
-            ("randomize.start_offset", start_offset.to_string(), r.start_offset.to_string()),
-            ("randomize.start_yaw", start_yaw.to_string(), r.start_yaw.to_string()),
-            ("randomize.mass_scale", format!("{mass_scale:?}"), format!("{:?}", r.mass_scale)),
-            ("randomize.friction_scale", format!("{friction_scale:?}"), format!("{:?}", r.friction_scale)),
-            ("randomize.interference_rate", interference_rate.to_string(), r.interference_rate.to_string()),
-            ("replan limit", replans(max_replans), replans(&reference.max_replans)),
-        ];
-        for (what, ours, theirs) in checks {
-            if ours != theirs {
-                return Err(mismatch(what, ours, theirs));
-            }
-        }
-        let bad = |message: String| Error::BadShardContents { path: dir.join(EPISODES_FILE), message };
-        if shard_lines.len() != c.shard_len() || summary.episodes != shard_lines.len() {
-            return Err(bad(format!(
-                "shard {}/{} of {} episodes has {} lines (its summary says {}); it should have {}",
-                c.shard.index,
-                c.shard.count,
-                c.episodes,
-                shard_lines.len(),
-                summary.episodes,
-                c.shard_len()
-            )));
-        }
-        let mut here = std::collections::BTreeSet::new();
-        for line in shard_lines {
-            if !here.insert(line.index) {
-                return Err(bad(format!("episode {} is there twice", line.index)));
-            }
-            if line.index >= c.episodes
-                || !c.shard.contains(line.index)
-                || line.seed != episode_seed(c.seed, line.index)
-            {
-                return Err(bad(format!(
-                    "episode {} (seed {}) does not belong to shard {}/{} of seed {}",
-                    line.index, line.seed, c.shard.index, c.shard.count, c.seed
-                )));
-            }
-            if let Some(other) = owner.insert(line.index, dir.clone()) {
-                return Err(Error::Overlapping { first: other, other: dir.clone(), index: line.index });
-            }
-        }
+        check_same_batch(first_dir, dir, &summary.config, &reference)?;
+        check_shard_lines(dir, summary, shard_lines, &mut owner)?;
         lines.extend(shard_lines.iter().cloned());
         wall = wall.zip(summary.wall_time_s).map(|(a, b)| a + b);
     }
@@ -754,6 +677,100 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, Error> {
     let config = BatchConfig { shard: Shard::ALL, ..reference };
     let summary = Summary { episodes_per_minute: None, ..summarize(&config, &lines, wall, None) };
     Ok(Merged { lines, summary, shards: dirs.to_vec(), owners: owner })
+}
+
+/// The shard in `dir` (config `c`) is of the same batch as the first shard, in `first_dir` (config `reference`):
+/// every field of the config equal but the shard's index.
+fn check_same_batch(first_dir: &Path, dir: &Path, c: &BatchConfig, reference: &BatchConfig) -> Result<(), Error> {
+    let mismatch = |what, ours: String, theirs: String| Error::Mismatched {
+        first: first_dir.to_owned(),
+        other: dir.to_owned(),
+        what,
+        ours,
+        theirs,
+    };
+    // Every field but the shard's index, named so that a field added to the config must be added here.
+    let BatchConfig {
+        task,
+        scene,
+        task_digest,
+        scene_digest,
+        urdf_digest,
+        seed,
+        episodes,
+        shard: Shard { index: _, count },
+        randomize,
+        max_replans,
+        knock_limit,
+        search,
+    } = c;
+    let RandomizeParams { start_offset, start_yaw, mass_scale, friction_scale, interference_rate } = randomize;
+    let r = &reference.randomize;
+    let replans = |m: &Option<usize>| m.map_or_else(|| "none (no replanning)".to_string(), |n| n.to_string());
+    let checks: [(&'static str, String, String); 16] = [
+        ("search", search.name().to_string(), reference.search.name().to_string()),
+        ("task", task.clone(), reference.task.clone()),
+        ("scene", scene.clone(), reference.scene.clone()),
+        ("a task file of digest", task_digest.clone(), reference.task_digest.clone()),
+        ("a scene file of digest", scene_digest.clone(), reference.scene_digest.clone()),
+        ("a URDF of digest", urdf_digest.clone(), reference.urdf_digest.clone()),
+        ("knock limit", knock_limit.to_string(), reference.knock_limit.to_string()),
+        ("seed", seed.to_string(), reference.seed.to_string()),
+        ("episodes", episodes.to_string(), reference.episodes.to_string()),
+        ("shard count", count.to_string(), reference.shard.count.to_string()),
+        ("randomize.start_offset", start_offset.to_string(), r.start_offset.to_string()),
+        ("randomize.start_yaw", start_yaw.to_string(), r.start_yaw.to_string()),
+        ("randomize.mass_scale", format!("{mass_scale:?}"), format!("{:?}", r.mass_scale)),
+        ("randomize.friction_scale", format!("{friction_scale:?}"), format!("{:?}", r.friction_scale)),
+        ("randomize.interference_rate", interference_rate.to_string(), r.interference_rate.to_string()),
+        ("replan limit", replans(max_replans), replans(&reference.max_replans)),
+    ];
+    for (what, ours, theirs) in checks {
+        if ours != theirs {
+            return Err(mismatch(what, ours, theirs));
+        }
+    }
+    Ok(())
+}
+
+/// The shard in `dir` holds exactly its episodes (as many lines as its config and its summary say, each episode
+/// once, each of the shard with its own seed) and none that an earlier shard held; `owner` gets each episode's
+/// shard.
+fn check_shard_lines(
+    dir: &Path,
+    summary: &Summary,
+    shard_lines: &[EpisodeLine],
+    owner: &mut BTreeMap<usize, PathBuf>,
+) -> Result<(), Error> {
+    let c = &summary.config;
+    let bad = |message: String| Error::BadShardContents { path: dir.join(EPISODES_FILE), message };
+    if shard_lines.len() != c.shard_len() || summary.episodes != shard_lines.len() {
+        return Err(bad(format!(
+            "shard {}/{} of {} episodes has {} lines (its summary says {}); it should have {}",
+            c.shard.index,
+            c.shard.count,
+            c.episodes,
+            shard_lines.len(),
+            summary.episodes,
+            c.shard_len()
+        )));
+    }
+    let mut here = std::collections::BTreeSet::new();
+    for line in shard_lines {
+        if !here.insert(line.index) {
+            return Err(bad(format!("episode {} is there twice", line.index)));
+        }
+        if line.index >= c.episodes || !c.shard.contains(line.index) || line.seed != episode_seed(c.seed, line.index) {
+            return Err(bad(format!(
+                "episode {} (seed {}) does not belong to shard {}/{} of seed {}",
+                line.index, line.seed, c.shard.index, c.shard.count, c.seed
+            )));
+        }
+        if let Some(other) = owner.insert(line.index, dir.to_owned()) {
+            return Err(Error::Overlapping { first: other, other: dir.to_owned(), index: line.index });
+        }
+    }
+    Ok(())
 }
 
 /// Writes a merge into `dir`, which may not be one of its shards: the failed episodes' recordings (copied whole
