@@ -2,6 +2,7 @@
 //! Kinova JACO with a constrained kinematic controller (Pereira & Adorno, "Manipulation Task Planning with
 //! Constrained Kinematic Controller"). `ARCHITECTURE.md` maps the modules and who may import whom.
 
+pub mod api;
 pub mod batch;
 pub mod control;
 mod convert;

@@ -1,0 +1,124 @@
+//! The front door's errors: every way a request can be refused, each naming the file, key or option (options as
+//! the CLI spells them: `--knock-limit`). A wrapper's message does not repeat its source; a front end prints the
+//! chain (`std::error::Error::source`), as `anyhow`'s `{:#}` does: `specs/t.toml: translating its formula: …`.
+
+use std::path::PathBuf;
+
+use crate::ltl::{self, Span};
+use crate::{batch, episode, record, robot, scene, task};
+
+/// Why the front door refused a request (bad input, or an output that cannot be written).
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A task or scene file that cannot be read or is not valid (with the file, line and key).
+    #[error(transparent)]
+    Scene(Box<scene::Error>),
+    /// The scene a task file names could not be loaded.
+    #[error("{}: `scene`: the scene the task names", task.display())]
+    TaskScene { task: PathBuf, source: Box<scene::Error> },
+    #[error("{}: the task names no scene; give one with --scene or set `scene = \"…\"` in the task file", task.display())]
+    NoScene { task: PathBuf },
+    /// A formula given as text does not parse or is not co-safe.
+    #[error("in --formula")]
+    Formula { formula: String, source: Box<ltl::Error> },
+    /// Translation refused the formula (a budget); `what` names its source (a task file, or `--formula`).
+    #[error("{what}: translating its formula")]
+    Translate { what: String, source: Box<ltl::Error> },
+    /// No plan, or a search budget; named by the task file.
+    #[error("{}", task.display())]
+    Plan { task: PathBuf, source: Box<task::Error> },
+    /// The planner's plan failed the independent verifier.
+    #[error("the plan failed its own verification (a bug)")]
+    Verify(#[source] Box<task::VerifyError>),
+    #[error(
+        "--full-abstraction: the reachable abstraction has more than {max_nodes} nodes, the --max-nodes budget; raise \
+         --max-nodes, or count it on a scene with fewer objects or regions"
+    )]
+    AbstractionTooLarge { max_nodes: usize },
+    /// The robot's URDF, named by the scene key that names it.
+    #[error("{}: `robot.urdf`: the URDF the scene names", scene.display())]
+    Urdf { scene: PathBuf, source: Box<robot::Error> },
+    /// An episode could not be set up (the robot does not fit the scene, an interference that cannot apply).
+    #[error(transparent)]
+    Episode(Box<episode::Error>),
+    /// A recording that cannot be created or written.
+    #[error(transparent)]
+    Record(Box<record::Error>),
+    /// The golden file to write cannot be written there.
+    #[error("--write-golden")]
+    GoldenOutput(#[source] Box<record::Error>),
+    #[error(transparent)]
+    Golden(Box<episode::golden::Error>),
+    #[error(transparent)]
+    Batch(Box<batch::Error>),
+    /// A numeric option out of its range: `--knock-limit 0: expected a distance in metres above 0`.
+    #[error("{option} {value}: {reason}")]
+    BadValue { option: &'static str, value: String, reason: String },
+    /// An option given in a text form that does not parse or does not fit: ``--move `salad@0:cool`: …``.
+    #[error("{option} `{text}`: {reason}")]
+    BadText { option: &'static str, text: String, reason: String },
+    /// A randomisation override out of its range (`key` as the scene file spells it: `start_offset`).
+    #[error("--{}: {reason}", key.replace('_', "-"))]
+    BadRandomize { key: &'static str, reason: String },
+    /// An output path that names one of the run's inputs.
+    #[error("{option} {}: that is {what} ({}); give another path", output.display(), input.display())]
+    OverwritesInput { option: &'static str, output: PathBuf, what: &'static str, input: PathBuf },
+    #[error("--write-golden: the same path as --out (the golden would replace the recording)")]
+    GoldenOverRecording,
+    /// An input file inside a batch folder's `failed/`, whose recordings the batch replaces.
+    #[error(
+        "--out {}: {what} ({}) is in its failed/ folder, whose .rrd files a batch replaces; give another --out",
+        out.display(),
+        input.display()
+    )]
+    InputInFailedFolder { out: PathBuf, what: &'static str, input: PathBuf },
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+impl Error {
+    /// The formula and the span of it that is wrong, where the error is about a formula (to put a caret under
+    /// it: [`ltl::caret_lines`]).
+    pub fn formula_span(&self) -> Option<(&str, Span)> {
+        let (formula, source) = match self {
+            Error::Scene(e) => match &**e {
+                scene::Error::Formula { formula, source, .. } => (formula, &**source),
+                _ => return None,
+            },
+            Error::Formula { formula, source } => (formula, &**source),
+            _ => return None,
+        };
+        Some((formula.as_str(), source.span()?))
+    }
+
+    /// The error's message and the chain of its causes, joined by `: ` (what the CLI prints after `error: `).
+    pub fn chain_text(&self) -> String {
+        let mut text = self.to_string();
+        let mut cause = std::error::Error::source(self);
+        while let Some(e) = cause {
+            text.push_str(": ");
+            text.push_str(&e.to_string());
+            cause = e.source();
+        }
+        text
+    }
+}
+
+/// Errors of the modules below, boxed (they are large, and a request's error is rare).
+macro_rules! boxed_from {
+    ($($variant:ident($error:ty)),* $(,)?) => {$(
+        impl From<$error> for Error {
+            fn from(e: $error) -> Error {
+                Error::$variant(Box::new(e))
+            }
+        }
+    )*};
+}
+
+boxed_from!(
+    Scene(scene::Error),
+    Episode(episode::Error),
+    Record(record::Error),
+    Golden(episode::golden::Error),
+    Batch(batch::Error),
+);

@@ -1,0 +1,76 @@
+//! `ltl-twin plan`: the shortest plan of a task on a scene, verified.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Result;
+use ltl_twin::api::{self, PlanRequest, Problem};
+
+use super::args::{Budgets, SearchArg, search_progress};
+use super::render::search_done;
+
+#[derive(clap::Args, Debug)]
+pub struct PlanArgs {
+    /// The task file (TOML).
+    task: PathBuf,
+    /// The scene file; by default the one the task file names.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// The search algorithm.
+    #[arg(long, value_enum, default_value_t = SearchArg::Astar)]
+    search: SearchArg,
+    #[command(flatten)]
+    budgets: Budgets,
+    /// Also count every node of the reachable abstraction (a full breadth-first search).
+    #[arg(long)]
+    full_abstraction: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn plan(args: &PlanArgs) -> Result<ExitCode> {
+    let problem = Problem::load(&args.task, args.scene.as_deref())?;
+    let request = PlanRequest {
+        search: args.search.into(),
+        budgets: args.budgets.api(),
+        full_abstraction: args.full_abstraction,
+        progress: search_progress(),
+        clock: Instant::now,
+    };
+    let planned = api::plan(&problem, &request);
+    search_done();
+    let report = planned?.report(&problem);
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let (task, scene) = (&problem.task, &problem.scene);
+    println!("task:   {} ({})", task.name, task.formula_text);
+    if let Some(sentence) = &task.sentence {
+        println!("        \"{sentence}\"");
+    }
+    println!("scene:  {} ({} regions, {} objects)", scene.name, scene.regions().len(), scene.objects().len());
+    println!("plan:   {} actions over {} abstraction nodes, cost {:.3}", report.steps.len(), report.nodes, report.cost);
+    for (i, step) in report.steps.iter().enumerate() {
+        println!("  {:>2}. {}", i + 1, step.text());
+    }
+    let finals: Vec<String> = report.final_locations.iter().map(|(o, l)| format!("{o} → {l}")).collect();
+    println!("final:  {}", finals.join(", "));
+    let stats = &report.stats;
+    println!("dfa:    {} states, {} edges, {:.0} µs", stats.dfa_states, stats.dfa_edges, stats.dfa_us);
+    println!(
+        "search: {}, {} product nodes generated, {} settled, {:.2} ms, {:.1} MiB",
+        report.search.name(),
+        stats.product_nodes_generated,
+        stats.product_nodes_settled,
+        stats.search_us / 1e3,
+        stats.memory_bytes as f64 / (1 << 20) as f64
+    );
+    if let Some(n) = stats.abstraction_nodes {
+        println!("abstraction: {n} reachable nodes");
+    }
+    println!("verified: every step obeys the abstraction and the label trace satisfies the formula");
+    Ok(ExitCode::SUCCESS)
+}
