@@ -5,12 +5,10 @@
 //! `ltl-twin run specs/taskN.toml FLAGS` runs (with `--no-replan` for the open-loop column).
 
 use std::path::Path;
-use std::time::Instant;
 
-use ltl_twin::episode::{self, Disturbance, EpisodeOptions, Interference, NoObserver, Replanning};
-use ltl_twin::ltl::{Dfa, TranslateOptions};
-use ltl_twin::scene::{Scene, TaskSpec};
-use ltl_twin::task::{self, PlanOptions, Search};
+use ltl_twin::api::{self, InterferenceInput, NoObserver, Problem, RunOptions};
+use ltl_twin::episode::Replanning;
+use ltl_twin::task::Search;
 
 /// (task file, the `ltl-twin run` flags of the case)
 const CASES: &[(&str, &str)] = &[
@@ -40,28 +38,15 @@ const CASES: &[(&str, &str)] = &[
     ("task2", "--nudge salad@6:0,0.05,0"),
 ];
 
-fn parse(scene: &Scene, flags: &str) -> Vec<Disturbance> {
+/// The flags as the front door takes them, in the order given.
+fn parse(flags: &str) -> Vec<InterferenceInput> {
     let words: Vec<&str> = flags.split_whitespace().collect();
-    words
-        .chunks(2)
-        .map(|pair| {
-            let (flag, value) = (pair[0], pair[1]);
-            let (action, interference) = match flag {
-                "--drop" => (value, Interference::Drop),
-                _ => {
-                    let (object, rest) = value.split_once('@').unwrap();
-                    let (action, what) = rest.split_once(':').unwrap();
-                    let object = scene.find_object(object).unwrap();
-                    let interference = if flag == "--move" {
-                        Interference::Move { object, region: scene.find_region(what).unwrap() }
-                    } else {
-                        let d: Vec<f64> = what.split(',').map(|v| v.parse().unwrap()).collect();
-                        Interference::Nudge { object, delta: [d[0], d[1], d[2]] }
-                    };
-                    (action, interference)
-                }
-            };
-            Disturbance { action: action.parse::<usize>().unwrap() - 1, interference }
+    (words.chunks(2))
+        .map(|pair| match (pair[0], pair[1].to_string()) {
+            ("--move", value) => InterferenceInput::Move(value),
+            ("--nudge", value) => InterferenceInput::Nudge(value),
+            ("--drop", value) => InterferenceInput::Drop(value),
+            (flag, _) => panic!("{flag}: not an interference flag"),
         })
         .collect()
 }
@@ -72,20 +57,17 @@ fn main() {
     println!("| task | interference | replanning: outcome, replans | open loop (`--no-replan`) |");
     println!("|---|---|---|---|");
     for (name, flags) in CASES {
-        let task = TaskSpec::load(Path::new(&format!("specs/{name}.toml"))).expect("run from the repository");
-        let scene = Scene::load(task.scene.as_ref().expect("the task names its scene")).unwrap();
-        let (model, arm) = episode::load_robot(&scene).unwrap();
-        let bindings = scene.bind(&task).unwrap();
-        let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
-        let plan = task::plan(&scene, &bindings, &dfa, &PlanOptions::with(Search::Dijkstra)).unwrap();
-        let setup = episode::Setup { scene: &scene, model: &model, arm: &arm, bindings: &bindings, dfa: &dfa };
+        let problem = Problem::load(Path::new(&format!("specs/{name}.toml")), None).expect("run from the repository");
         let mut outcomes = Vec::new();
         for replanning in [Replanning::On { limit: 8 }, Replanning::Off] {
-            let mut options = EpisodeOptions::for_scene(&scene);
-            options.disturbances = parse(&scene, flags);
-            options.replanning = replanning;
-            options.clock = Some(Instant::now);
-            let report = episode::run(&setup, &plan, &options, &mut NoObserver).unwrap();
+            let options = RunOptions {
+                search: Search::Dijkstra,
+                interference: parse(flags),
+                replanning,
+                ..RunOptions::default()
+            };
+            let run = api::prepare_run(&problem, options).and_then(|r| r.execute(&mut NoObserver)).unwrap();
+            let report = run.report.episode;
             if replanning != Replanning::Off {
                 latencies.extend(report.replans.iter().filter_map(|r| r.planning_ms));
                 closed_ok += usize::from(report.success);

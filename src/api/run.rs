@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::report::RunReport;
 use super::{Budgets, Error, Problem, Robot};
-use crate::episode::{self, Disturbance, EpisodeOptions, Golden, Interference, Observer, Replanning};
+use crate::episode::{self, ActionNumber, Disturbance, EpisodeOptions, Golden, Interference, Observer, Replanning};
 use crate::ltl::Dfa;
 use crate::record::{self, Recorder, RunInfo};
 use crate::scene::{ObjectId, Scene};
@@ -23,7 +23,7 @@ pub enum InterferenceInput {
     Move(String),
     /// `ACTION`, e.g. `7`: the held cuboid slips from the gripper halfway through the action.
     Drop(String),
-    /// Already a value (its action counted from 0).
+    /// Already a value.
     Given(Disturbance),
 }
 
@@ -333,11 +333,11 @@ impl InterferenceInput {
     }
 }
 
-/// `ACTION` (1-based, as the user counts) → the 0-based action number.
-fn parse_action(action: &str, usage: &str) -> Result<usize, String> {
-    match action.trim().parse::<usize>() {
-        Ok(n) if n > 0 => Ok(n - 1),
-        _ => Err(format!("`{action}` is not an action number (they count from 1); expected {usage}")),
+/// `ACTION`, as the user counts (from 1).
+fn parse_action(action: &str, usage: &str) -> Result<ActionNumber, String> {
+    match action.trim().parse::<usize>().ok().and_then(ActionNumber::from_ordinal) {
+        Some(n) => Ok(n),
+        None => Err(format!("`{action}` is not an action number (they count from 1); expected {usage}")),
     }
 }
 

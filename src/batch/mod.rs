@@ -28,8 +28,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::episode::{
-    self, ContactReport, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference, NoObserver,
-    ObjectVariation, Observer, Setup,
+    self, ActionNumber, ContactReport, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference,
+    NoObserver, ObjectVariation, Observer, Setup,
 };
 use crate::scene::{RandomizeParams, Scene};
 use crate::task::{Action, Plan};
@@ -296,11 +296,10 @@ fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> Episode
             ObjectVariation { offset: d.offset, yaw: d.yaw, mass_scale: d.mass_scale, friction_scale: d.friction_scale }
         })
         .collect();
-    options.disturbances.extend(
-        draw.interference
-            .iter()
-            .map(|&(action, pick)| Disturbance { action: action - 1, interference: Interference::MoveAny { pick } }),
-    );
+    options.disturbances.extend(draw.interference.iter().map(|&(n, pick)| Disturbance {
+        action: ActionNumber::from_index(n - 1),
+        interference: Interference::MoveAny { pick },
+    }));
     options
 }
 

@@ -147,7 +147,7 @@ impl episode::Observer for Progress {
         if let Some(p) = &self.bar
             && self.actions > 0
         {
-            p.set_message(format!("action {}/{}, sim {:.1} s", frame.action + 1, self.actions, frame.time));
+            p.set_message(format!("action {}/{}, sim {:.1} s", frame.action, self.actions, frame.time));
         }
     }
 

@@ -53,6 +53,8 @@ pub enum Phase {
     Descend,
     CloseGripper,
     OpenGripper,
+    /// Hold the tool still between actions while the world comes to rest (no action's phase: [`hold_still`]).
+    Settle,
 }
 
 /// Tunables of the skills.
@@ -256,7 +258,7 @@ pub fn target(phase: Phase, action: &Action, view: &WorldView, tool: [f64; 3], o
             held_radius: held_radius(view),
             floor: None,
         },
-        (Phase::CloseGripper | Phase::OpenGripper, _) => hold_still(view, tool, options),
+        (Phase::CloseGripper | Phase::OpenGripper | Phase::Settle, _) => hold_still(view, tool, options),
     }
 }
 
@@ -325,5 +327,6 @@ pub fn phase_done(phase: Phase, tick: &Tick, scene: &Scene, options: &SkillOptio
                 && at_rest
         }
         Phase::CloseGripper | Phase::OpenGripper => gripper_done,
+        Phase::Settle => at_rest,
     }
 }

@@ -2,6 +2,7 @@
 //! closed loop repairs it. Actions are counted over the whole episode, in the order the episode starts them
 //! (a replan's new actions continue the count; a retried grasp keeps its number).
 
+use super::ActionNumber;
 use crate::scene::{ObjectId, RegionId, Scene};
 use crate::task::{AbstractNode, Abstraction, Action, Location, Plan};
 
@@ -33,8 +34,8 @@ pub enum Foresight {
 /// An interference during one action.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Disturbance {
-    /// The action it happens in: 0 for the first action the episode starts.
-    pub action: usize,
+    /// The action it happens in.
+    pub action: ActionNumber,
     pub interference: Interference,
 }
 
@@ -90,7 +91,7 @@ impl Disturbance {
             _ if world == Foresight::AfterInterference => return Ok(()),
             _ => {}
         }
-        let Some(planned) = plan.actions.get(self.action) else {
+        let Some(planned) = plan.actions.get(self.action.index()) else {
             return Err(format!("the plan has actions 1 to {}", plan.actions.len()));
         };
         match self.interference {
@@ -110,7 +111,7 @@ impl Disturbance {
                 Action::Carry { .. } => Ok(()),
                 other => Err(format!(
                     "action {} is `{}`, not a carry: only a held cuboid can slip",
-                    self.action + 1,
+                    self.action,
                     other.describe(scene)
                 )),
             },
@@ -225,7 +226,7 @@ pub(crate) fn resolve_move_any(
 pub fn check_all(scene: &Scene, plan: &Plan, disturbances: &[Disturbance]) -> Result<(), (usize, String)> {
     let first =
         disturbances.iter().filter(|d| !matches!(d.interference, Interference::MoveAny { .. })).map(|d| d.action).min();
-    let mut node = first.and_then(|a| plan.actions.get(a)).map(|a| plan.nodes[a.from].node);
+    let mut node = first.and_then(|a| plan.actions.get(a.index())).map(|a| plan.nodes[a.from].node);
     for (i, d) in disturbances.iter().enumerate() {
         let predictable = Some(d.action) == first && node.is_some();
         let world = if predictable { Foresight::Predictable } else { Foresight::AfterInterference };
@@ -248,22 +249,25 @@ mod tests {
     use crate::scene::synthetic;
 
     fn nudge(action: usize, object: ObjectId, delta: [f64; 3]) -> Disturbance {
-        Disturbance { action, interference: Interference::Nudge { object, delta } }
+        Disturbance { action: ActionNumber::from_index(action), interference: Interference::Nudge { object, delta } }
     }
 
     fn moved(action: usize, object: ObjectId, to: RegionId) -> Disturbance {
-        Disturbance { action, interference: Interference::Move { object, region: to } }
+        Disturbance {
+            action: ActionNumber::from_index(action),
+            interference: Interference::Move { object, region: to },
+        }
     }
 
     fn drop(action: usize) -> Disturbance {
-        Disturbance { action, interference: Interference::Drop }
+        Disturbance { action: ActionNumber::from_index(action), interference: Interference::Drop }
     }
 
     /// `d` checked against Task 1's plan, as the world it expects when the action starts (`Predictable`), and
     /// with nothing known (`AfterInterference`).
     fn check(scene: &Scene, d: Disturbance) -> [Result<(), String>; 2] {
         let (_, plan) = task1(scene);
-        let mut node = plan.actions.get(d.action).map_or(plan.nodes[0].node, |a| plan.nodes[a.from].node);
+        let mut node = plan.actions.get(d.action.index()).map_or(plan.nodes[0].node, |a| plan.nodes[a.from].node);
         [Foresight::Predictable, Foresight::AfterInterference].map(|world| d.check(scene, &plan, world, &mut node))
     }
 
@@ -277,7 +281,7 @@ mod tests {
         assert_eq!(nudge(0, MEAT, [0.03, -0.001, 0.0]).describe(&scene), "meat slid by (0.030, -0.001, 0.000) m");
         assert_eq!(moved(0, SALAD, region(&scene, "cool")).describe(&scene), "salad moved to cool");
         assert_eq!(drop(0).describe(&scene), "the held cuboid slips");
-        let any = Disturbance { action: 0, interference: Interference::MoveAny { pick: 3 } };
+        let any = Disturbance { action: ActionNumber::from_index(0), interference: Interference::MoveAny { pick: 3 } };
         assert_eq!(any.describe(&scene), "a person moves a cuboid to a free region");
     }
 
@@ -363,7 +367,7 @@ mod tests {
         );
         assert_eq!(check(&scene, drop(15)), [err("the plan has actions 1 to 15"), Ok(())]);
         assert_eq!(check(&scene, nudge(15, MEAT, [0.01, 0.0, 0.0])), [err("the plan has actions 1 to 15"), Ok(())]);
-        let any = Disturbance { action: 99, interference: Interference::MoveAny { pick: 0 } };
+        let any = Disturbance { action: ActionNumber::from_index(99), interference: Interference::MoveAny { pick: 0 } };
         assert_eq!(check(&scene, any), [Ok(()), Ok(())], "a random move is resolved when it happens");
     }
 
@@ -454,7 +458,10 @@ mod tests {
         let scene = paper_scene();
         let (_, plan) = task1(&scene);
         let (cool, heat) = (region(&scene, "cool"), region(&scene, "heat"));
-        let any = |action| Disturbance { action, interference: Interference::MoveAny { pick: 1 } };
+        let any = |action| Disturbance {
+            action: ActionNumber::from_index(action),
+            interference: Interference::MoveAny { pick: 1 },
+        };
         assert_eq!(check_all(&scene, &plan, &[]), Ok(()));
         assert_eq!(check_all(&scene, &plan, &[nudge(0, MEAT, [0.01, 0.0, 0.0]), drop(4)]), Ok(()));
         assert_eq!(

@@ -41,7 +41,8 @@ pub use interference::{Disturbance, Foresight, Interference, check_all};
 pub use monitor::Monitor;
 pub use observe::{ObservedState, RestOptions};
 pub use report::{
-    ActionReport, EpisodeReport, Failure, FinalObject, InterferenceRecord, Outcome, QpStats, Replan, ReplanCause,
+    ActionNumber, ActionReport, EpisodeReport, Failure, FinalObject, InterferenceRecord, Outcome, QpStats, Replan,
+    ReplanCause,
 };
 
 use crate::control::skills::{self, Held, Phase, SkillOptions, WorldView};
@@ -64,8 +65,8 @@ pub enum Error {
     Timing { control: f64, physics: f64 },
     #[error("proposition `{0}` of the DFA has no binding")]
     Unbound(String),
-    #[error("the interference in action {}: {reason}", action + 1)]
-    Interference { action: usize, reason: String },
+    #[error("the interference in action {action}: {reason}")]
+    Interference { action: ActionNumber, reason: String },
     #[error(transparent)]
     Robot(#[from] crate::robot::Error),
 }
@@ -210,21 +211,21 @@ pub struct Setup<'a> {
     pub dfa: &'a Dfa,
 }
 
-/// Something that happened, for logs and recordings. `index` is the action's number, from 0.
+/// Something that happened, for logs and recordings. `index` is the action's number.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
 pub enum Event {
     ActionStarted {
-        index: usize,
+        index: ActionNumber,
         text: String,
     },
     ActionFinished {
-        index: usize,
+        index: ActionNumber,
         text: String,
         duration_s: f64,
     },
     PhaseStarted {
-        index: usize,
+        index: ActionNumber,
         phase: Phase,
     },
     Grasped {
@@ -237,7 +238,7 @@ pub enum Event {
     },
     /// The hand or the held cuboid began touching a cuboid the action is not about.
     Touched {
-        index: usize,
+        index: ActionNumber,
         part: String,
         object: String,
     },
@@ -251,11 +252,11 @@ pub enum Event {
         object: String,
     },
     Interfered {
-        index: usize,
+        index: ActionNumber,
         text: String,
     },
     InterferenceSkipped {
-        index: usize,
+        index: ActionNumber,
         text: String,
         reason: String,
     },
@@ -266,7 +267,7 @@ pub enum Event {
     },
     Replanned(Replan),
     TimedOut {
-        index: usize,
+        index: ActionNumber,
         text: String,
         phase: Phase,
     },
@@ -284,7 +285,7 @@ pub struct Frame<'a> {
     pub kinematics: &'a KinematicsData,
     pub target: &'a Target,
     pub tick: &'a Tick,
-    pub action: usize,
+    pub action: ActionNumber,
     pub phase: Phase,
     /// The largest displacement of a cuboid no action moved, in `observation` (m).
     pub knock: f64,
@@ -416,6 +417,8 @@ pub struct Episode<'a, O: Observer> {
     /// A person changed the world since the last tick: its speeds say nothing until physics has run.
     edited: bool,
     watch: ContactWatch,
+    /// The A* heuristic's costs, built once for the episode's replans.
+    heuristic: task::HeuristicCache,
 }
 
 /// The cuboids `action` may move ([`contacts`]): the one it grasps, carries or places, or the one lying where a
@@ -492,6 +495,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             disturbances_settled: vec![false; options.disturbances.len()],
             edited: false,
             watch,
+            heuristic: task::HeuristicCache::default(),
         })
     }
 
@@ -517,8 +521,8 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 
     fn event(&mut self, event: &Event) {
-        let record = |index: &usize, text: &String, skipped: Option<String>| InterferenceRecord {
-            action: index + 1,
+        let record = |index: &ActionNumber, text: &String, skipped: Option<String>| InterferenceRecord {
+            action: *index,
             text: text.clone(),
             time_s: self.sim.time(),
             skipped,
@@ -538,7 +542,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 
     /// One control period toward `goal`; returns the target, the tick and the world as observed after it.
-    fn tick(&mut self, goal: Goal, number: usize) -> (Target, Tick, Observation) {
+    fn tick(&mut self, goal: Goal, number: ActionNumber) -> (Target, Tick, Observation) {
         let (model, arm) = (self.setup.model, self.setup.arm);
         let obs = self.sim.observe();
         // The hand reaches deepest either as it is or with the fingers closed: descend no lower than both allow,
@@ -558,7 +562,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             Goal::Phase(phase, action) => {
                 (skills::target(phase, action, &view, self.tool(), &self.options.skills), phase)
             }
-            Goal::HoldStill => (skills::hold_still(&view, self.tool(), &self.options.skills), Phase::OpenGripper),
+            Goal::HoldStill => (skills::hold_still(&view, self.tool(), &self.options.skills), Phase::Settle),
         };
         let tick = self.controller.step(&self.kinematics, &target);
         self.sim.command(&tick.velocities);
@@ -592,7 +596,14 @@ impl<'a, O: Observer> Episode<'a, O> {
 
     /// Runs `phase` of `action` until it is done, the deadline passes, or the held object is lost; with
     /// `Slip::Halfway`, the held cuboid is released once the tool has covered half the distance to the phase's goal.
-    fn run_phase(&mut self, action: &Action, number: usize, phase: Phase, deadline: f64, slip: Slip) -> PhaseEnd {
+    fn run_phase(
+        &mut self,
+        action: &Action,
+        number: ActionNumber,
+        phase: Phase,
+        deadline: f64,
+        slip: Slip,
+    ) -> PhaseEnd {
         self.event(&Event::PhaseStarted { index: number, phase });
         match phase {
             Phase::CloseGripper => self.sim.set_gripper(GripperCommand::Close),
@@ -652,7 +663,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     /// Lets the world come to rest, holding the arm still, for at most [`EpisodeOptions::settle_timeout`]. After an
     /// interference it holds still for at least one control period: a cuboid a person set down (or lifted) starts
     /// at rest, and only physics says whether it stays there.
-    pub fn settle(&mut self, number: usize) {
+    pub fn settle(&mut self, number: ActionNumber) {
         let until = self.sim.time() + self.options.settle_timeout;
         loop {
             let obs = self.sim.observe();
@@ -702,7 +713,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     /// once); returns whether the world changed.
     pub fn interfere(&mut self) -> bool {
         let scene = self.setup.scene;
-        let number = self.actions.len();
+        let number = ActionNumber::from_index(self.actions.len());
         let mut changed = false;
         for i in 0..self.options.disturbances.len() {
             let mut d = self.options.disturbances[i];
@@ -770,7 +781,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     /// Executes `action` as the episode's next action (module docs). The interference due as it starts is
     /// applied first, unless [`Episode::interfere`] applied it already.
     pub fn execute(&mut self, action: &Action) -> ActionOutcome {
-        let number = self.actions.len();
+        let number = ActionNumber::from_index(self.actions.len());
         self.interfere();
         let text = action.describe(self.setup.scene);
         self.event(&Event::ActionStarted { index: number, text: text.clone() });
@@ -808,7 +819,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     /// Retries the grasp that just missed (the last action executed): open, approach the object afresh (rise,
     /// enter, descend onto it as observed now), close.
     pub fn retry_grasp(&mut self, action: &Action) -> ActionOutcome {
-        let number = self.actions.len() - 1;
+        let number = ActionNumber::from_index(self.actions.len() - 1);
         let Action::Grasp { object, at } = *action else { return ActionOutcome::Finished };
         self.event(&Event::GraspRetried { object: self.setup.scene.object(object).name.clone() });
         let started = self.sim.time();
@@ -829,7 +840,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         outcome
     }
 
-    fn finish_action(&mut self, number: usize, action: &Action, outcome: ActionOutcome) {
+    fn finish_action(&mut self, number: ActionNumber, action: &Action, outcome: ActionOutcome) {
         let text = action.describe(self.setup.scene);
         self.end_effector = match outcome {
             ActionOutcome::Finished | ActionOutcome::GraspMissed { .. } => destination(action),
@@ -839,13 +850,20 @@ impl<'a, O: Observer> Episode<'a, O> {
             | ActionOutcome::Knocked { .. } => Location::Transit,
         };
         if outcome == ActionOutcome::Finished {
-            let duration_s = self.actions[number].duration_s;
+            let duration_s = self.actions[number.index()].duration_s;
             self.event(&Event::ActionFinished { index: number, text, duration_s });
         }
     }
 
     /// Runs `phases` of `action`; `started` is when the action began (its timeout counts from there).
-    fn perform(&mut self, number: usize, action: &Action, phases: &[Phase], started: f64, slip: Slip) -> ActionOutcome {
+    fn perform(
+        &mut self,
+        number: ActionNumber,
+        action: &Action,
+        phases: &[Phase],
+        started: f64,
+        slip: Slip,
+    ) -> ActionOutcome {
         let scene = self.setup.scene;
         let deadline = started + self.options.action_timeout;
         // The carrying phase: the lateral travel into the destination, or the rise for a carry to transit.
@@ -916,12 +934,13 @@ impl<'a, O: Observer> Episode<'a, O> {
         };
         let started = self.options.clock.map(|now| now());
         let start = Start { node: observed.node, dfa_state: z };
-        let result = task::plan_from(
+        let result = task::plan_from_with(
             &observed.abstraction,
             setup.bindings,
             setup.dfa,
             start,
             &PlanOptions::with(self.options.search),
+            &mut self.heuristic,
         );
         let planning_ms = started.zip(self.options.clock).map(|(t, now)| (now() - t).as_secs_f64() * 1e3);
         let plan = result.map_err(|e| match e {
@@ -1033,10 +1052,10 @@ fn outcome_kind(outcome: &ActionOutcome) -> Outcome {
 }
 
 /// The failure an action's outcome is, when the episode does not replan.
-fn failure_of(scene: &Scene, number: usize, action: &Action, outcome: ActionOutcome) -> Option<Failure> {
+fn failure_of(scene: &Scene, number: ActionNumber, action: &Action, outcome: ActionOutcome) -> Option<Failure> {
     let text = action.describe(scene);
     let name = |o: ObjectId| scene.object(o).name.clone();
-    let action = number + 1;
+    let action = number;
     match outcome {
         ActionOutcome::Finished => None,
         ActionOutcome::TimedOut { phase } => Some(Failure::TimedOut { action, text, phase }),
@@ -1078,7 +1097,7 @@ pub fn run<O: Observer>(
             break None;
         }
         if episode.stopped() {
-            break Some(Failure::Interrupted { action: episode.actions.len() + 1 });
+            break Some(Failure::Interrupted { action: ActionNumber::from_index(episode.actions.len()) });
         }
         if episode.monitor.rejected() {
             let reason = "the observed label trace drove the task's DFA into its rejecting sink".to_string();
@@ -1098,7 +1117,7 @@ pub fn run<O: Observer>(
             }
         }
         let Some(planned) = plan.actions.get(next).copied() else { break Some(Failure::NotAccepted) };
-        let number = episode.actions.len();
+        let number = ActionNumber::from_index(episode.actions.len());
         // What a person does as the action starts is seen before the action runs: a plan for the old world
         // would carry on into a region that is no longer free, or grasp where nothing lies.
         if episode.interfere() {
@@ -1292,13 +1311,16 @@ mod tests {
         ];
         for (outcome, kind, failure) in outcomes {
             assert_eq!(outcome_kind(&outcome), kind);
-            assert_eq!(failure_of(&scene, 4, &action, outcome).as_ref().map(Failure::kind), failure);
+            assert_eq!(
+                failure_of(&scene, ActionNumber::from_index(4), &action, outcome).as_ref().map(Failure::kind),
+                failure
+            );
         }
         let missed = ActionOutcome::GraspMissed { object: MEAT, untouched, offset: [0.0, 0.03, 0.0] };
         assert_eq!(
-            failure_of(&scene, 4, &action, missed),
+            failure_of(&scene, ActionNumber::from_index(4), &action, missed),
             Some(Failure::GraspMissed {
-                action: 5,
+                action: ActionNumber::from_ordinal(5).unwrap(),
                 text: "grasp meat at prep".into(),
                 object: "meat".into(),
                 untouched,
@@ -1306,25 +1328,38 @@ mod tests {
             })
         );
         assert_eq!(
-            failure_of(&scene, 0, &action, ActionOutcome::Knocked { object: PEN, displacement: 0.02 }),
+            failure_of(
+                &scene,
+                ActionNumber::from_index(0),
+                &action,
+                ActionOutcome::Knocked { object: PEN, displacement: 0.02 }
+            ),
             Some(Failure::Knocked {
-                action: 1,
+                action: ActionNumber::from_ordinal(1).unwrap(),
                 text: "grasp meat at prep".into(),
                 object: "pen".into(),
                 displacement_m: 0.02
             })
         );
         assert_eq!(
-            failure_of(&scene, 2, &action, ActionOutcome::Interrupted),
-            Some(Failure::Interrupted { action: 3 })
+            failure_of(&scene, ActionNumber::from_index(2), &action, ActionOutcome::Interrupted),
+            Some(Failure::Interrupted { action: ActionNumber::from_ordinal(3).unwrap() })
         );
         assert_eq!(
-            failure_of(&scene, 2, &action, ActionOutcome::TimedOut { phase: Phase::Rise }),
-            Some(Failure::TimedOut { action: 3, text: "grasp meat at prep".into(), phase: Phase::Rise })
+            failure_of(&scene, ActionNumber::from_index(2), &action, ActionOutcome::TimedOut { phase: Phase::Rise }),
+            Some(Failure::TimedOut {
+                action: ActionNumber::from_ordinal(3).unwrap(),
+                text: "grasp meat at prep".into(),
+                phase: Phase::Rise
+            })
         );
         assert_eq!(
-            failure_of(&scene, 2, &action, ActionOutcome::ObjectLost { object: MEAT }),
-            Some(Failure::ObjectLost { action: 3, text: "grasp meat at prep".into(), object: "meat".into() })
+            failure_of(&scene, ActionNumber::from_index(2), &action, ActionOutcome::ObjectLost { object: MEAT }),
+            Some(Failure::ObjectLost {
+                action: ActionNumber::from_ordinal(3).unwrap(),
+                text: "grasp meat at prep".into(),
+                object: "meat".into()
+            })
         );
     }
 }

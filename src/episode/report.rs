@@ -5,6 +5,46 @@ use crate::control::skills::Phase;
 use crate::robot::Sides;
 use crate::task::Action;
 
+/// An action's number in an episode: counted over every action the episode starts (a replan's actions continue
+/// the count, a retried grasp keeps its number). Held from 0 ([`ActionNumber::index`]); written and serialised
+/// from 1, as users count (`action 3`, `--drop 3`, `"action": 3` in the JSON).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ActionNumber(usize);
+
+impl ActionNumber {
+    /// The action at `index` (0 for the first).
+    pub const fn from_index(index: usize) -> ActionNumber {
+        ActionNumber(index)
+    }
+
+    /// Action `n` as users count (1 for the first); `None` for 0.
+    pub fn from_ordinal(n: usize) -> Option<ActionNumber> {
+        n.checked_sub(1).map(ActionNumber)
+    }
+
+    /// From 0: the index into the episode's actions.
+    pub const fn index(self) -> usize {
+        self.0
+    }
+
+    /// From 1, as users count.
+    pub const fn ordinal(self) -> usize {
+        self.0 + 1
+    }
+}
+
+impl std::fmt::Display for ActionNumber {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.ordinal())
+    }
+}
+
+impl serde::Serialize for ActionNumber {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u64(self.ordinal() as u64)
+    }
+}
+
 /// A distance for a message: in mm to 0.1 mm, below that in µm (a knock limit can be set far below a millimetre).
 fn small_distance(metres: f64) -> String {
     if metres >= 1e-4 { format!("{:.1} mm", metres * 1e3) } else { format!("{:.2} µm", metres * 1e6) }
@@ -15,19 +55,19 @@ fn small_distance(metres: f64) -> String {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Failure {
     #[error("action {action} ({text}) timed out in its {phase:?} phase")]
-    TimedOut { action: usize, text: String, phase: Phase },
+    TimedOut { action: ActionNumber, text: String, phase: Phase },
     #[error(
         "action {action} ({text}): the grasp missed, no finger on {} touched the {object} (its centre at {:.3}, {:.3}, {:.3} m in the tool frame)",
         untouched.describe(), offset[0], offset[1], offset[2]
     )]
-    GraspMissed { action: usize, text: String, object: String, untouched: Sides, offset: [f64; 3] },
+    GraspMissed { action: ActionNumber, text: String, object: String, untouched: Sides, offset: [f64; 3] },
     #[error(
         "action {action} ({text}): the {object} was knocked {} though no action moved it",
         small_distance(*displacement_m)
     )]
-    Knocked { action: usize, text: String, object: String, displacement_m: f64 },
+    Knocked { action: ActionNumber, text: String, object: String, displacement_m: f64 },
     #[error("action {action} ({text}): {object} slipped from the gripper")]
-    ObjectLost { action: usize, text: String, object: String },
+    ObjectLost { action: ActionNumber, text: String, object: String },
     #[error("the task can no longer be met: {reason}")]
     TaskUnsatisfiable { reason: String },
     #[error("no plan from the observed state: {reason}")]
@@ -37,7 +77,7 @@ pub enum Failure {
     #[error("every action finished but the monitor does not accept the observed label trace")]
     NotAccepted,
     #[error("interrupted (SIGINT or SIGTERM) during action {action}")]
-    Interrupted { action: usize },
+    Interrupted { action: ActionNumber },
 }
 
 impl Failure {
@@ -121,8 +161,8 @@ pub struct Replan {
 /// An interference as it happened, or why it was skipped.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct InterferenceRecord {
-    /// The action it was meant for (1-based).
-    pub action: usize,
+    /// The action it was meant for.
+    pub action: ActionNumber,
     pub text: String,
     /// Simulated time (s).
     pub time_s: f64,
@@ -212,21 +252,30 @@ mod tests {
     fn every_failure() -> Vec<Failure> {
         let text = "grasp meat at prep".to_string();
         vec![
-            Failure::TimedOut { action: 2, text: text.clone(), phase: Phase::Descend },
+            Failure::TimedOut {
+                action: ActionNumber::from_ordinal(2).unwrap(),
+                text: text.clone(),
+                phase: Phase::Descend,
+            },
             Failure::GraspMissed {
-                action: 2,
+                action: ActionNumber::from_ordinal(2).unwrap(),
                 text: text.clone(),
                 object: "meat".into(),
                 untouched: Sides { positive: true, negative: false },
                 offset: [0.01, 0.0, 0.02],
             },
-            Failure::Knocked { action: 3, text: text.clone(), object: "pen".into(), displacement_m: 0.0123 },
-            Failure::ObjectLost { action: 3, text, object: "meat".into() },
+            Failure::Knocked {
+                action: ActionNumber::from_ordinal(3).unwrap(),
+                text: text.clone(),
+                object: "pen".into(),
+                displacement_m: 0.0123,
+            },
+            Failure::ObjectLost { action: ActionNumber::from_ordinal(3).unwrap(), text, object: "meat".into() },
             Failure::TaskUnsatisfiable { reason: "salad fell off the table".into() },
             Failure::NoPlan { reason: "book lies on its side".into() },
             Failure::ReplanLimit { limit: 3 },
             Failure::NotAccepted,
-            Failure::Interrupted { action: 4 },
+            Failure::Interrupted { action: ActionNumber::from_ordinal(4).unwrap() },
         ]
     }
 

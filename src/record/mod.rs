@@ -37,7 +37,7 @@ mod sink;
 
 pub use blueprint::{Eye, eye};
 
-use crate::episode::{Event, Frame, Observer};
+use crate::episode::{ActionNumber, Event, Frame, Observer};
 use crate::files::{PartialFile, check_creatable};
 use crate::robot::{Arm, KinematicsData, RobotModel, Shape};
 use crate::scene::{Colour, Scene};
@@ -300,7 +300,7 @@ impl Recorder {
     }
 
     /// The plan panel's markdown: the task, the DFA's size, the plan with its costs, the current action marked.
-    fn plan_markdown(&self, current: Option<usize>) -> String {
+    fn plan_markdown(&self, current: Option<ActionNumber>) -> String {
         let r = &self.run;
         let mut md = format!("## {}\n\n", r.task);
         if let Some(sentence) = &r.sentence {
@@ -316,15 +316,14 @@ impl Recorder {
             n => md.push_str(&format!("### Plan after replan {n} (cost {total:.3})\n\n")),
         }
         // The current action above the table too: a long plan's table scrolls, this line does not.
-        if let Some((text, _)) =
-            current.and_then(|c| c.checked_sub(self.plan_first_action)).and_then(|i| self.plan.get(i))
-        {
-            md.push_str(&format!("**Now: ▶ action {}, {text}**\n\n", current.unwrap_or(0) + 1));
+        let in_plan = |c: ActionNumber| c.index().checked_sub(self.plan_first_action).and_then(|i| self.plan.get(i));
+        if let Some((c, (text, _))) = current.and_then(|c| Some((c, in_plan(c)?))) {
+            md.push_str(&format!("**Now: ▶ action {c}, {text}**\n\n"));
         }
         md.push_str("| # | action | cost |\n|---|---|---|\n");
         for (i, (text, cost)) in self.plan.iter().enumerate() {
-            let number = self.plan_first_action + i + 1;
-            if current == Some(number - 1) {
+            let number = ActionNumber::from_index(self.plan_first_action + i);
+            if current == Some(number) {
                 md.push_str(&format!("| **▶ {number}** | **{text}** | **{cost:.3}** |\n"));
             } else {
                 md.push_str(&format!("| {number} | {text} | {cost:.3} |\n"));
@@ -333,7 +332,7 @@ impl Recorder {
         md
     }
 
-    fn log_plan(&self, current: Option<usize>) -> re_sdk::RecordingStreamResult<()> {
+    fn log_plan(&self, current: Option<ActionNumber>) -> re_sdk::RecordingStreamResult<()> {
         self.stream.log(paths::PLAN, &TextDocument::from_markdown(self.plan_markdown(current)))
     }
 
@@ -506,15 +505,17 @@ impl Observer for Recorder {
         let s = &self.stream;
         s.set_duration_secs(paths::SIM_TIME, time);
         let text = match event {
-            Event::ActionStarted { index, text } => format!("action {}: {text}", index + 1),
+            Event::ActionStarted { index, text } => format!("action {index}: {text}"),
             Event::ActionFinished { index, text, duration_s } => {
                 let path = std::mem::take(&mut self.path);
-                let result =
-                    s.log(format!("{}/{index}", paths::TOOL_PATH), &LineStrips3D::new([path]).with_radii([0.002]));
+                let result = s.log(
+                    format!("{}/{}", paths::TOOL_PATH, index.index()),
+                    &LineStrips3D::new([path]).with_radii([0.002]),
+                );
                 keep(&mut self.error, result);
-                format!("action {} done in {duration_s:.2} s: {text}", index + 1)
+                format!("action {index} done in {duration_s:.2} s: {text}")
             }
-            Event::PhaseStarted { index, phase } => format!("action {}: {phase:?}", index + 1),
+            Event::PhaseStarted { index, phase } => format!("action {index}: {phase:?}"),
             Event::Grasped { object } => format!("grasped {object}"),
             Event::GraspFailed { object, untouched, offset } => format!(
                 "grasp failed: no finger on {} touched the {object} (its centre at [{:.3}, {:.3}, {:.3}] m in the tool frame)",
@@ -524,14 +525,14 @@ impl Observer for Recorder {
                 offset[2]
             ),
             Event::Touched { index, part, object } => {
-                format!("action {}: the {part} touched the {object}, which the action is not about", index + 1)
+                format!("action {index}: the {part} touched the {object}, which the action is not about")
             }
             Event::GraspRetried { object } => format!("retrying the grasp of {object} from a fresh approach"),
             Event::Released { object } => format!("released {object}"),
             Event::ObjectLost { object } => format!("{object} slipped from the gripper"),
-            Event::Interfered { index, text } => format!("interference in action {}: {text}", index + 1),
+            Event::Interfered { index, text } => format!("interference in action {index}: {text}"),
             Event::InterferenceSkipped { index, text, reason } => {
-                format!("interference in action {} skipped ({text}): {reason}", index + 1)
+                format!("interference in action {index} skipped ({text}): {reason}")
             }
             Event::Monitor { dfa_state, accepting, labels } => {
                 format!(
@@ -555,7 +556,7 @@ impl Observer for Recorder {
                 r.new_cost,
                 r.plan.join(", ")
             ),
-            Event::TimedOut { index, text, phase } => format!("action {} ({text}) timed out in {phase:?}", index + 1),
+            Event::TimedOut { index, text, phase } => format!("action {index} ({text}) timed out in {phase:?}"),
             Event::Failed { kind, text } => format!("FAILED ({kind}): {text}"),
         };
         let level = match event {

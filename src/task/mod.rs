@@ -16,7 +16,7 @@ pub mod verify;
 pub use abstraction::{AbstractNode, Abstraction, ActionKind, Location, Spot};
 pub use plan::{Action, Plan, PlanNode, PlannedAction};
 pub(crate) use search::Labeller;
-pub use search::{PlanOptions, Search, SearchStats, Start, plan, plan_from};
+pub use search::{HeuristicCache, PlanOptions, Search, SearchStats, Start, plan, plan_from, plan_from_with};
 pub use verify::{VerifyError, verify, verify_from};
 
 fn no_plan(explored: usize) -> String {

@@ -173,7 +173,7 @@ pub fn plan(scene: &Scene, bindings: &TaskBindings, dfa: &Dfa, options: &PlanOpt
     let labeller = Labeller::new(scene, bindings, dfa)?;
     let node = abstraction.start();
     let start = Start { node, dfa_state: dfa.step(dfa.start(), labeller.letter(&node)) };
-    search(&abstraction, &labeller, dfa, start, options)
+    search(&abstraction, &labeller, dfa, start, options, &mut HeuristicCache::default())
 }
 
 /// The shortest plan from `start` (any valid node of `abstraction`, e.g. an observed one, with spots) to a node
@@ -185,12 +185,44 @@ pub fn plan_from(
     start: Start,
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
+    plan_from_with(abstraction, bindings, dfa, start, options, &mut HeuristicCache::default())
+}
+
+/// The A* heuristic's relaxed costs ([`super::heuristic`]), kept across the plans of one task (bindings and DFA)
+/// on one scene, as an episode's replans are: they depend on the abstraction only through its shortest
+/// location–transit leg, so they are built again only when that changes (a spot nearer transit than every
+/// region). Replans from observed states would otherwise rebuild the same table each time.
+#[derive(Default)]
+pub struct HeuristicCache {
+    /// The leg the costs were built for, and the costs (`None`: too large to build, the weaker estimate serves).
+    built: Option<(f64, Option<RelaxedCosts>)>,
+}
+
+impl HeuristicCache {
+    /// The relaxed costs for an abstraction whose shortest leg is `leg`.
+    fn costs(&mut self, scene: &Scene, dfa: &Dfa, bits: &[Vec<u32>], leg: f64) -> Option<&RelaxedCosts> {
+        if !matches!(self.built, Some((built, _)) if built == leg) {
+            self.built = Some((leg, RelaxedCosts::build(scene, dfa, bits, leg)));
+        }
+        self.built.as_ref().and_then(|(_, costs)| costs.as_ref())
+    }
+}
+
+/// [`plan_from`] with the heuristic's costs kept in `cache` (which must serve only this scene, bindings and DFA).
+pub fn plan_from_with(
+    abstraction: &Abstraction,
+    bindings: &TaskBindings,
+    dfa: &Dfa,
+    start: Start,
+    options: &PlanOptions,
+    cache: &mut HeuristicCache,
+) -> Result<Plan, Error> {
     super::verify::check_node(abstraction, &start.node).map_err(|reason| Error::InvalidStart { reason })?;
     if start.dfa_state.index() >= dfa.state_count() {
         return Err(Error::InvalidStart { reason: format!("the DFA has no state {}", start.dfa_state.0) });
     }
     let labeller = Labeller::new(abstraction.scene(), bindings, dfa)?;
-    search(abstraction, &labeller, dfa, start, options)
+    search(abstraction, &labeller, dfa, start, options, cache)
 }
 
 fn search(
@@ -199,11 +231,12 @@ fn search(
     dfa: &Dfa,
     start: Start,
     options: &PlanOptions,
+    cache: &mut HeuristicCache,
 ) -> Result<Plan, Error> {
     if dfa.state_count() as u128 >= 1u128 << (128 - NODE_KEY_BITS) {
         return Err(Error::DfaTooLarge { states: dfa.state_count(), max: 1usize << (128 - NODE_KEY_BITS) });
     }
-    let heuristic = heuristic(abstraction, labeller, dfa, options);
+    let heuristic = heuristic(abstraction, labeller, dfa, options, cache);
     let Start { node: start, dfa_state: z0 } = start;
     let mut frontier = Frontier::new(options);
     if dfa.distance_to_accepting(z0).is_some() {
@@ -249,16 +282,17 @@ fn heuristic<'a>(
     labeller: &Labeller,
     dfa: &'a Dfa,
     options: &PlanOptions,
+    cache: &'a mut HeuristicCache,
 ) -> impl Fn(&AbstractNode, StateId, Letter) -> f64 + 'a {
     let scene = abstraction.scene();
     let cheapest = abstraction.cheapest_positive_cost();
     let relaxed = match options.search {
-        Search::AStar => RelaxedCosts::build(scene, dfa, &labeller.bits, abstraction.shortest_leg()),
+        Search::AStar => cache.costs(scene, dfa, &labeller.bits, abstraction.shortest_leg()),
         Search::Dijkstra => None,
     };
     let search = options.search;
     move |node: &AbstractNode, z: StateId, letter: Letter| -> f64 {
-        match (search, &relaxed) {
+        match (search, relaxed) {
             (Search::Dijkstra, _) => 0.0,
             (Search::AStar, Some(relaxed)) => relaxed.estimate(node, z, letter),
             (Search::AStar, None) => edge_count_estimate(dfa, cheapest, node, z),

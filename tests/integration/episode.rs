@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 use ltl_twin::control::skills::Phase;
 use ltl_twin::control::{QpStatus, Tick};
 use ltl_twin::episode::{
-    self, Disturbance, Episode, EpisodeOptions, EpisodeReport, Event, Failure, Frame, Golden, Interference, Observer,
-    Outcome, ReplanCause, Replanning,
+    self, ActionNumber, Disturbance, Episode, EpisodeOptions, EpisodeReport, Event, Failure, Frame, Golden,
+    Interference, Observer, Outcome, ReplanCause, Replanning,
 };
 use ltl_twin::ltl::{Dfa, TranslateOptions, semantics};
 use ltl_twin::scene::{Scene, TaskBindings, TaskSpec};
@@ -83,16 +83,16 @@ fn run_plan_logged(
 fn moved(scene: &Scene, object: &str, action: usize, region: &str) -> Disturbance {
     let interference =
         Interference::Move { object: scene.find_object(object).unwrap(), region: scene.find_region(region).unwrap() };
-    Disturbance { action: action - 1, interference }
+    Disturbance { action: ActionNumber::from_ordinal(action).unwrap(), interference }
 }
 
 fn dropped(action: usize) -> Disturbance {
-    Disturbance { action: action - 1, interference: Interference::Drop }
+    Disturbance { action: ActionNumber::from_ordinal(action).unwrap(), interference: Interference::Drop }
 }
 
 fn nudged(scene: &Scene, object: &str, action: usize, delta: [f64; 3]) -> Disturbance {
     Disturbance {
-        action: action - 1,
+        action: ActionNumber::from_ordinal(action).unwrap(),
         interference: Interference::Nudge { object: scene.find_object(object).unwrap(), delta },
     }
 }
@@ -251,7 +251,7 @@ fn a_grasp_needs_a_finger_touching_each_side_so_a_pen_3_cm_off_to_either_side_is
         let Some(Failure::GraspMissed { action, object, untouched, offset, .. }) = report.failure.clone() else {
             panic!("{dy}: {:?}", report.failure)
         };
-        assert_eq!((action, object.as_str()), (2, "pen"));
+        assert_eq!((action.ordinal(), object.as_str()), (2, "pen"));
         assert_eq!(untouched.iter().count(), 1, "{dy}: one side touched, the other not: {untouched:?}");
         // The offset is along the closing axis (the tool's x): the 3 cm the pen was moved, less the few mm the
         // near finger pushed it back before stopping on it.
@@ -282,7 +282,7 @@ fn a_cuboid_shoved_against_the_open_hand_is_reported_knocked_and_fails_the_run_w
     let Some(Failure::Knocked { object, displacement_m, action, .. }) = report.failure.clone() else {
         panic!("{:?}", report.failure)
     };
-    assert_eq!((object.as_str(), action), ("salad", 2));
+    assert_eq!((object.as_str(), action.ordinal()), ("salad", 2));
     assert!(displacement_m > 0.001, "{displacement_m}");
     let c = &report.contacts;
     assert!(c.unplanned_touches >= 1 && c.max_knock_m > 0.001, "{c:?}");
@@ -313,12 +313,12 @@ fn settling_returns_at_once_in_a_still_world_and_gives_up_after_its_timeout_in_a
     let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
     let mut ticks = TickCount(0);
     let mut episode = Episode::new(setup, &options, &mut ticks).unwrap();
-    episode.settle(0);
+    episode.settle(ActionNumber::from_index(0));
     assert!(episode.interfere(), "the nudge applies");
     let meat = scene.find_object("meat").unwrap();
     let falling = |episode: &Episode<TickCount>| episode.observed_state().0.node.object_location(meat);
     assert_eq!(falling(&episode), Location::Spot(meat), "the meat is in the air");
-    episode.settle(0);
+    episode.settle(ActionNumber::from_index(0));
     assert_eq!(falling(&episode), Location::Spot(meat), "still falling after the 0.1 s timeout");
     drop(episode);
     // None in the still world; after the nudge, the 0.1 s timeout in periods of 8 ms: 13 ticks.
@@ -335,7 +335,7 @@ struct StopAfter {
 impl Observer for StopAfter {
     fn on_tick(&mut self, _: &Frame) {}
     fn on_event(&mut self, _: f64, event: &Event) {
-        if matches!(event, Event::ActionFinished { index, .. } if *index == self.after) {
+        if matches!(event, Event::ActionFinished { index, .. } if index.index() == self.after) {
             self.flag.store(true, Ordering::Relaxed);
         }
     }
@@ -351,7 +351,7 @@ fn a_stop_between_two_actions_ends_the_run_before_the_next_one_starts() {
     options.stop = Some(flag.clone());
     let setup = episode::Setup { scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
     let report = episode::run(&setup, &plan, &options, &mut StopAfter { after: 1, flag }).unwrap();
-    assert_eq!(report.failure, Some(Failure::Interrupted { action: 3 }));
+    assert_eq!(report.failure, Some(Failure::Interrupted { action: ActionNumber::from_ordinal(3).unwrap() }));
     assert_eq!(report.actions.len(), 2, "{:?}", report.actions);
     assert!(report.actions.iter().all(|a| a.completed), "{:?}", report.actions);
 }
@@ -432,7 +432,7 @@ fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
     let (_, _, _, plan) = plan_task(&paper_scene(), "specs/task1.toml");
     let left = plan.cost - plan.costs[plan.actions[1].from];
     assert!((t1.replans[0].old_remaining_cost - left).abs() < 1e-12, "{:?} against {left}", t1.replans[0]);
-    assert_eq!((t1.interferences.len(), t1.interferences[0].action), (1, 2), "{:?}", t1.interferences);
+    assert_eq!((t1.interferences.len(), t1.interferences[0].action.ordinal()), (1, 2), "{:?}", t1.interferences);
     assert_eq!(t1.interferences[0].text, "salad moved to cool");
     assert_eq!(t1.replans[0].after_action, 1, "seen before the grasp, not after it missed");
     assert_eq!(t1.actions[1].text, "move to cool");
@@ -465,9 +465,9 @@ fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
         let index = action - 1;
         let dropped_at = events
             .iter()
-            .find_map(|(t, e)| matches!(e, Event::Interfered { index: i, .. } if *i == index).then_some(*t));
+            .find_map(|(t, e)| matches!(e, Event::Interfered { index: i, .. } if i.index() == index).then_some(*t));
         let entered = events.iter().rev().find_map(|(t, e)| {
-            matches!(e, Event::PhaseStarted { index: i, phase: Phase::Enter } if *i == index)
+            matches!(e, Event::PhaseStarted { index: i, phase: Phase::Enter } if i.index() == index)
                 .then_some(*t)
                 .filter(|&t| Some(t) <= dropped_at)
         });
@@ -517,8 +517,8 @@ fn assert_durations_timed(what: &str, report: &EpisodeReport, events: &[(f64, Ev
     let (settle_time, period) = (EpisodeOptions::for_scene(&scene).settle_time, scene.simulation.control_period);
     let time_of = |wanted: &dyn Fn(&Event) -> bool| events.iter().find(|(_, e)| wanted(e)).map(|&(t, _)| t);
     for (index, a) in report.actions.iter().enumerate().filter(|(_, a)| a.completed) {
-        let started = time_of(&|e| matches!(e, Event::ActionStarted { index: i, .. } if *i == index));
-        let finished = time_of(&|e| matches!(e, Event::ActionFinished { index: i, .. } if *i == index));
+        let started = time_of(&|e| matches!(e, Event::ActionStarted { index: i, .. } if i.index() == index));
+        let finished = time_of(&|e| matches!(e, Event::ActionFinished { index: i, .. } if i.index() == index));
         let (Some(started), Some(finished)) = (started, finished) else { panic!("{what}: action {index}: {events:?}") };
         assert!((a.duration_s - (finished - started)).abs() < 1e-9, "{what}: {a:?} from {started} s to {finished} s");
         if let Some(placed) = a.text.strip_prefix("place ").and_then(|t| t.split(' ').next()) {
@@ -546,7 +546,7 @@ fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_h
         run_task("specs/task1.toml", |s, o| o.disturbances.extend([moved(s, "salad", 2, "cool"), dropped(3)]));
     assert!(replanned.success, "{:?}", replanned.failure);
     assert_eq!(replanned.actions[2].text, "grasp salad at cool");
-    let slip = replanned.interferences.iter().find(|i| i.action == 3);
+    let slip = replanned.interferences.iter().find(|i| i.action.ordinal() == 3);
     let reason = slip.and_then(|i| i.skipped.as_deref());
     assert_eq!(reason, Some("the action carries nothing (the plan changed)"), "{:?}", replanned.interferences);
     // Stopped as the carry rises, before its lateral travel.
@@ -558,14 +558,14 @@ fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_h
             o.stop = Some(stop.clone());
         },
         |_, frame| {
-            if (frame.action, frame.phase) == (2, Phase::Rise) {
+            if (frame.action.index(), frame.phase) == (2, Phase::Rise) {
                 stop.store(true, Ordering::Relaxed);
             }
         },
     );
-    assert_eq!(stopped.failure, Some(Failure::Interrupted { action: 3 }));
+    assert_eq!(stopped.failure, Some(Failure::Interrupted { action: ActionNumber::from_ordinal(3).unwrap() }));
     assert_eq!(stopped.actions.len(), 3, "{:?}", stopped.actions);
-    let reason = stopped.interferences.iter().find(|i| i.action == 3).and_then(|i| i.skipped.as_deref());
+    let reason = stopped.interferences.iter().find(|i| i.action.ordinal() == 3).and_then(|i| i.skipped.as_deref());
     assert_eq!(reason, Some("the carry ended before its halfway point"), "{:?}", stopped.interferences);
 }
 
@@ -662,7 +662,7 @@ fn an_interference_the_episode_never_reaches_is_reported_as_skipped() {
     assert!(report.success, "{:?}", report.failure);
     let skipped: Vec<_> = report.interferences.iter().filter(|i| i.skipped.is_some()).collect();
     assert_eq!(skipped.len(), 1, "{:?}", report.interferences);
-    assert_eq!(skipped[0].action, 40);
+    assert_eq!(skipped[0].action.ordinal(), 40);
     assert!(skipped[0].skipped.as_deref().unwrap().contains("ended after"), "{skipped:?}");
 }
 

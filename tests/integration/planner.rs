@@ -349,6 +349,39 @@ fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally
     assert!(checked >= 60, "{checked} mid-task plans checked");
 }
 
+#[test]
+fn a_heuristic_kept_across_the_replans_of_an_episode_finds_the_plans_a_fresh_one_finds() {
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    for file in ["specs/task1.toml", "specs/task2.toml"] {
+        let (_, scene, bindings, dfa) = paper(file);
+        // One cache for every start, as one episode keeps it; starts with spots change the shortest leg.
+        let mut cache = task::HeuristicCache::default();
+        for _ in 0..30 {
+            let choices: Vec<usize> = (0..(next() % 30) as usize).map(|_| next() as usize).collect();
+            let spot = (next() % 2 == 0).then(|| ((next() % 4) as usize, next() % 2 == 0));
+            let start = mid_task(&scene, &bindings, &dfa, &choices, spot);
+            let from = task::Start { node: start.node, dfa_state: start.z };
+            let options = PlanOptions::with(Search::AStar);
+            let fresh = task::plan_from(&start.abstraction, &bindings, &dfa, from, &options);
+            let kept = task::plan_from_with(&start.abstraction, &bindings, &dfa, from, &options, &mut cache);
+            match (fresh, kept) {
+                (Ok(f), Ok(k)) => {
+                    assert!((f.cost - k.cost).abs() < 1e-9, "{file}: {} vs {}", f.cost, k.cost);
+                    assert_eq!(f.actions, k.actions, "{file} from {:?}", start.node);
+                }
+                (Err(task::Error::NoPlan { .. }), Err(task::Error::NoPlan { .. })) => {}
+                (f, k) => panic!("{file}: fresh {f:?}, kept {k:?}"),
+            }
+        }
+    }
+}
+
 fn small_problem() -> impl Strategy<Value = (Vec<usize>, usize, ltl::Formula, Vec<(usize, usize)>)> {
     (3..=6usize, 1..=4usize).prop_filter("fewer objects than regions", |(r, o)| o < r).prop_flat_map(
         |(regions, objects)| {
