@@ -503,6 +503,19 @@ impl<'a, O: Observer> Episode<'a, O> {
         &self.monitor
     }
 
+    /// One control period toward `phase` of `action`, counted as the last action started: what every tick of
+    /// [`Episode::execute`] does (observe, kinematics, target, QP, physics steps, observers), without its phase
+    /// bookkeeping. For benches and tests that measure or drive a tick alone.
+    pub fn tick_toward(&mut self, phase: Phase, action: &Action) {
+        let number = ActionNumber::from_index(self.actions.len().saturating_sub(1));
+        self.tick(Goal::Phase(phase, action), number);
+    }
+
+    /// The physics world, for benches and tests that step it alone (an episode's own steps go through its ticks).
+    pub fn world(&mut self) -> &mut SimWorld {
+        &mut self.sim
+    }
+
     /// The abstract state of the world as observed now, and the monitor's DFA state.
     pub fn observed_state(&self) -> (ObservedState<'a>, StateId) {
         let obs = self.sim.observe();

@@ -56,11 +56,17 @@ pub struct SimOptions {
     pub motor_damping: f64,
     /// Two bodies touch when a contact point between them is closer than this (m). Default 0.001.
     pub touch_distance: f64,
-    /// Rapier's solver iterations per step. Default 8 (Rapier's own default is 4). With 4, and Rapier's default
-    /// contact frequency, the hand pressed onto the salad with the arm's full effort sank 20 mm into it and then
-    /// pushed it 18 cm aside; with 8 and 100 Hz it stops on it (6 mm deepest) and the salad stays put. Costs about
-    /// 1.5× the wall time of a run.
+    /// Rapier's solver iterations per step (`num_solver_iterations`): each is a substep, and each substep
+    /// recomputes the arm's mass matrix, the most expensive part of a step. Default 2 (Rapier's own default is 4).
+    /// With 4 and Rapier's default contact frequency, the hand pressed onto the salad with the arm's full effort
+    /// sank 20 mm into it and pushed it 18 cm aside; 8 substeps and 100 Hz stopped it (6 mm deepest). Two substeps
+    /// with 8 inner iterations each ([`SimOptions::pgs_iterations`]) stop it at 1.4 mm for about half the cost of
+    /// a run. Fewer inner iterations (2 × 4) let the salad be pushed 10 mm aside; one substep (1 × 8) failed an
+    /// episode of Task 2's batch with interference (the arm timed out descending, 42 mm past a constraint).
     pub solver_iterations: usize,
+    /// Rapier's inner PGS iterations per substep (`num_internal_pgs_iterations`), which do not recompute the mass
+    /// matrix. Default 8 (Rapier's own default is 1).
+    pub pgs_iterations: usize,
     /// Natural frequency of contact position correction (Hz; twice this against fixed bodies). Default 100
     /// (Rapier's default 30).
     pub contact_frequency: f64,
@@ -73,7 +79,8 @@ impl SimOptions {
             motor_stiffness: 1e5,
             motor_damping: 1e3,
             touch_distance: 0.001,
-            solver_iterations: 8,
+            solver_iterations: 2,
+            pgs_iterations: 8,
             contact_frequency: 100.0,
         }
     }
@@ -235,6 +242,7 @@ fn physics_world(options: &SimOptions) -> PhysicsWorld {
     world.integration_parameters.dt = options.physics_step as Real;
     let p = &mut world.integration_parameters;
     p.num_solver_iterations = options.solver_iterations;
+    p.num_internal_pgs_iterations = options.pgs_iterations;
     p.contact_softness.natural_frequency = options.contact_frequency as Real;
     p.static_contact_softness.natural_frequency = 2.0 * options.contact_frequency as Real;
     world

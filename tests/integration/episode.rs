@@ -683,10 +683,28 @@ fn ltl_twin(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_ltl-twin")).args(args).current_dir(root()).output().unwrap()
 }
 
-fn temp_dir(name: &str) -> PathBuf {
+/// A fresh folder of the test's own, removed with everything in it when the test ends (passed or failed), so that
+/// the tests leave nothing in the system's temporary folder.
+fn temp_dir(name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("ltl-twin-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
+}
+
+struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
 }
 
 /// `rerun rrd verify` (from tests/requirements.txt; run as `python3 -m rerun`, whatever the PATH) reads the file
