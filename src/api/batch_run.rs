@@ -238,7 +238,8 @@ fn lock_output(problem: &Problem, out: &Path) -> Result<batch::OutputLock, Error
     refuse_overwriting_inputs(&outputs, &inputs.map(|(what, path)| (what, Some(path))))?;
     let recordings = std::fs::canonicalize(batch::recordings_dir(out))?;
     for (what, path) in inputs {
-        let canonical = std::fs::canonicalize(path)?;
+        // An input not on disk (a task built in code, the built-in defaults) is in no folder.
+        let Ok(canonical) = std::fs::canonicalize(path) else { continue };
         if canonical.extension().is_some_and(|x| x == "rrd") && canonical.parent() == Some(recordings.as_path()) {
             return Err(Error::InputInFailedFolder { out: out.to_owned(), what, input: path.to_owned() });
         }

@@ -21,6 +21,9 @@ pub enum Error {
     /// A formula given as text does not parse or is not co-safe.
     #[error("in --formula")]
     Formula { formula: String, source: Box<ltl::Error> },
+    /// The formula of a task built in code ([`super::task_from_parts`]) does not parse or is not co-safe.
+    #[error("task `{task}`: in `formula`")]
+    TaskFormula { task: String, formula: String, source: Box<ltl::Error> },
     /// Translation refused the formula (a budget); `what` names its source (a task file, or `--formula`).
     #[error("{what}: translating its formula")]
     Translate { what: String, source: Box<ltl::Error> },
@@ -72,8 +75,30 @@ pub enum Error {
         input.display()
     )]
     InputInFailedFolder { out: PathBuf, what: &'static str, input: PathBuf },
+    /// A proposition name given to a DFA ([`super::Translation::step`]) that its formula does not have.
+    #[error("`{name}` is not a proposition of the formula (its propositions: {})", known.join(", "))]
+    UnknownProposition { name: String, known: Vec<String> },
+    /// A DFA state id out of range.
+    #[error("state {state}: the DFA has states 0 to {}", count - 1)]
+    NoSuchState { state: u32, count: usize },
     #[error(transparent)]
     Io(#[from] std::io::Error),
+}
+
+/// What kind of refusal an [`Error`] is, for a front end that maps errors to its own classes (the Python
+/// package's exceptions); the CLI exits 2 for all of them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// Bad input: a file, a formula, a value, an interference, a path that names an input.
+    Input,
+    /// A translation or search budget ran out (the message names the option to raise).
+    Budget,
+    /// No plan satisfies the task on the scene.
+    NoPlan,
+    /// An output that cannot be written, or what the system refused (a folder another batch holds, a thread).
+    Output,
+    /// The plan failed its own verification: a bug.
+    Bug,
 }
 
 impl Error {
@@ -85,10 +110,52 @@ impl Error {
                 scene::Error::Formula { formula, source, .. } => (formula, &**source),
                 _ => return None,
             },
-            Error::Formula { formula, source } => (formula, &**source),
+            Error::Formula { formula, source } | Error::TaskFormula { formula, source, .. } => (formula, &**source),
             _ => return None,
         };
         Some((formula.as_str(), source.span()?))
+    }
+
+    /// What kind of refusal this is.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::Translate { source, .. } => match **source {
+                ltl::Error::TooLarge { .. } | ltl::Error::TooManyBddNodes { .. } => ErrorKind::Budget,
+                _ => ErrorKind::Input,
+            },
+            Error::Plan { source, .. } => match **source {
+                task::Error::NoPlan { .. } => ErrorKind::NoPlan,
+                task::Error::Budget { .. } => ErrorKind::Budget,
+                _ => ErrorKind::Input,
+            },
+            Error::AbstractionTooLarge { .. } => ErrorKind::Budget,
+            Error::Verify(_) => ErrorKind::Bug,
+            Error::Record(_) | Error::GoldenOutput(_) | Error::Io(_) => ErrorKind::Output,
+            Error::Batch(e) => match **e {
+                batch::Error::Write { .. }
+                | batch::Error::Copy { .. }
+                | batch::Error::Busy { .. }
+                | batch::Error::Threads { .. } => ErrorKind::Output,
+                _ => ErrorKind::Input,
+            },
+            // Listed, so that a new variant is sorted when it is added.
+            Error::Scene(_)
+            | Error::TaskScene { .. }
+            | Error::NoScene { .. }
+            | Error::Formula { .. }
+            | Error::TaskFormula { .. }
+            | Error::Urdf { .. }
+            | Error::Episode(_)
+            | Error::Golden(_)
+            | Error::BadValue { .. }
+            | Error::BadText { .. }
+            | Error::BadRandomize { .. }
+            | Error::OverwritesInput { .. }
+            | Error::GoldenOverRecording
+            | Error::InputInFailedFolder { .. }
+            | Error::UnknownProposition { .. }
+            | Error::NoSuchState { .. } => ErrorKind::Input,
+        }
     }
 
     /// The error's message and the chain of its causes, joined by `: ` (what the CLI prints after `error: `).

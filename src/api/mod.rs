@@ -6,7 +6,9 @@
 //! | step | call | result |
 //! |---|---|---|
 //! | load a problem (task, scene, URDF; the built-in defaults when nothing is on disk) | [`Problem::load`], [`Problem::new`], [`Problem::paper_default`] | [`Problem`] |
+//! | build a task in code (formula, bindings, scene) | [`task_from_parts`] | [`TaskSpec`] for [`Problem::new`] |
 //! | translate a formula | [`translate`] | [`Translation`] → [`DfaReport`] (`dfa --json`) |
+//! | read the DFA by proposition names | [`Translation::step`], [`Translation::accepts`] | state ids, acceptance |
 //! | plan | [`plan`] | [`Planned`] → [`PlanReport`] (`plan --json`) |
 //! | run an episode | [`prepare_run`], then [`PreparedRun::execute`] | [`RunOutcome`] with [`RunReport`] (`run --json`) |
 //! | run a batch | [`prepare_batch`], then [`PreparedBatch::execute`] | [`BatchOutcome`]: [`batch::Summary`] (`summary.json`) and [`batch::EpisodeLine`]s (`episodes.jsonl`) |
@@ -40,7 +42,9 @@
 //! ```
 
 mod batch_run;
+mod dfa;
 mod error;
+mod inputs;
 mod problem;
 pub mod report;
 mod run;
@@ -50,7 +54,8 @@ pub use batch_run::{
     BatchOptions, BatchOutcome, Merge, MergeOutcome, PreparedBatch, RandomizeOverrides, check_threads,
     default_batch_folder, merge, parse_range, parse_shard, prepare_batch,
 };
-pub use error::Error;
+pub use error::{Error, ErrorKind};
+pub use inputs::{parse_search, task_from_parts};
 pub use problem::{Budgets, Problem, Robot};
 pub use report::{DfaFormat, DfaReport, PlanReport, PlanStats, RunReport, Step};
 pub use run::{InterferenceInput, PreparedRun, RunOptions, RunOutcome, default_recording, prepare_run};
@@ -69,6 +74,8 @@ pub enum FormulaInput<'a> {
     Task(&'a Path),
     /// A formula in Spot syntax (errors say `in --formula`).
     Text(&'a str),
+    /// A task already loaded or built in code: its formula, already checked (budget errors name the task).
+    Spec(&'a TaskSpec),
 }
 
 /// A formula translated to its minimal DFA.
@@ -96,6 +103,7 @@ pub fn translate(
                 .map_err(|source| Error::Formula { formula: text.to_owned(), source: Box::new(source) })?;
             (text.to_owned(), formula, "--formula".to_string())
         }
+        FormulaInput::Spec(task) => (task.formula_text.clone(), task.formula.clone(), task.path.display().to_string()),
     };
     let started = clock();
     let dfa = Dfa::translate(&formula, budgets)

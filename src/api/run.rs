@@ -93,6 +93,7 @@ pub struct PreparedRun<'p> {
     record: Option<PathBuf>,
     write_golden: Option<PathBuf>,
     tolerance: f64,
+    discard_interrupted: bool,
 }
 
 /// What a run gives back.
@@ -150,6 +151,7 @@ pub fn prepare_run(problem: &Problem, options: RunOptions) -> Result<PreparedRun
         record: options.record,
         write_golden: options.write_golden,
         tolerance: options.tolerance,
+        discard_interrupted: false,
     })
 }
 
@@ -167,6 +169,15 @@ fn check_outputs(problem: &Problem, options: &RunOptions) -> Result<(), Error> {
 }
 
 impl PreparedRun<'_> {
+    /// Makes an interrupted run (stopped by its `stop` flag) write no recording: its partial file is removed, and a
+    /// file already at the recording's path stays as it was. For a front end that raises on an interrupt instead
+    /// of reporting the interrupted run (the Python package); by default an interrupted run's recording is closed
+    /// whole and kept, as the CLI keeps it.
+    pub fn discard_interrupted_recording(mut self) -> Self {
+        self.discard_interrupted = true;
+        self
+    }
+
     /// Runs the episode (watched by `observer`, and by the recorder when there is one), then writes the
     /// recording and the golden, and compares with the expected golden.
     pub fn execute<O: Observer>(self, observer: &mut O) -> Result<RunOutcome, Error> {
@@ -189,7 +200,10 @@ impl PreparedRun<'_> {
         let wall_time_s = (clock() - started).as_secs_f64();
         // A recording or golden that cannot be written is the run's error, given after its report.
         let mut unwritten: Option<Error> = None;
-        let recording = match observers.recorder.take().map(Recorder::finish) {
+        let interrupted = matches!(report.failure, Some(episode::Failure::Interrupted { .. }));
+        // A recorder dropped unfinished removes its partial file.
+        let recorder = observers.recorder.take().filter(|_| !(interrupted && self.discard_interrupted));
+        let recording = match recorder.map(Recorder::finish) {
             Some(Ok(path)) => Some(path),
             Some(Err(e)) => {
                 unwritten = Some(e.into());
