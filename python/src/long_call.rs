@@ -13,12 +13,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError, Sender};
 use std::time::Duration;
 
+use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 
 use crate::errors;
 
 /// How often the waiting thread lets Python handle signals.
 pub const TICK: Duration = Duration::from_millis(50);
+
+/// The worker's stack: a main thread's on Linux.
+const WORKER_STACK: usize = 8 << 20;
 
 /// Runs `work` on a worker thread, handing each message it sends to `on_message` on the calling thread (attached);
 /// returns what `work` returned. An exception from a signal handler or from `on_message` sets `stop`, waits for the
@@ -33,7 +37,13 @@ where
     std::thread::scope(|scope| {
         let (sender, receiver) = mpsc::channel::<M>();
         // The sender goes with the work and is dropped when it ends, however it ends: that is how the wait ends.
-        let worker = scope.spawn(move || work(&sender));
+        // The stack of a main thread (8 MiB), where the CLI does the same work: translation and search recurse over
+        // the formula (up to 256 levels deep).
+        let worker = std::thread::Builder::new()
+            .name("ltl_twin-call".into())
+            .stack_size(WORKER_STACK)
+            .spawn_scoped(scope, move || work(&sender))
+            .map_err(|e| PyOSError::new_err(format!("could not start a worker thread: {e}")))?;
         let mut raised: Option<PyErr> = None;
         let mut receiver = receiver;
         loop {
