@@ -303,16 +303,19 @@ fn random_task(
     (task, bindings, dfa)
 }
 
-#[test]
-fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally_cheap_from_both_searches() {
-    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
-    let mut next = || {
-        // xorshift64: a fixed, reproducible sequence of walks.
+/// xorshift64 from `seed`: a fixed, reproducible sequence of walks.
+fn xorshift(mut seed: u64) -> impl FnMut() -> u64 {
+    move || {
         seed ^= seed << 13;
         seed ^= seed >> 7;
         seed ^= seed << 17;
         seed
-    };
+    }
+}
+
+#[test]
+fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally_cheap_from_both_searches() {
+    let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
     let mut checked = 0;
     for file in ["specs/task1.toml", "specs/task2.toml"] {
         let (task, scene, bindings, dfa) = paper(file);
@@ -351,13 +354,7 @@ fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally
 
 #[test]
 fn a_heuristic_kept_across_the_replans_of_an_episode_finds_the_plans_a_fresh_one_finds() {
-    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
-    let mut next = || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        seed
-    };
+    let mut next = xorshift(0x2545_f491_4f6c_dd1d);
     for file in ["specs/task1.toml", "specs/task2.toml"] {
         let (_, scene, bindings, dfa) = paper(file);
         // One cache for every start, as one episode keeps it; starts with spots change the shortest leg.
