@@ -1,5 +1,6 @@
 //! One control tick on the paper's scene (forward kinematics + constraint rows + QP), and its parts. Prints the
-//! median and 99th percentile of 5 000 ticks measured one by one, then criterion's figures (goal: ≤ 100 µs median).
+//! median and 99th percentile of 5 000 ticks of a moving arm measured one by one, then criterion's figures, which
+//! repeat one configuration (issue 30's goal: ≤ 30 µs a tick).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -90,15 +91,20 @@ fn parts(c: &mut Criterion) {
     });
     c.bench_function("tick/rows", |b| b.iter(|| controller.problem(black_box(&data), &target)));
     let (problem, _) = controller.problem(&data, &target);
-    c.bench_function("tick/qp_solve", |b| {
-        b.iter(|| qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &controller.qp_options))
+    let options = controller.qp_options();
+    // What a tick does: the kept solver, its values overwritten (here with the same problem each time).
+    let mut kept = qp::QpSolver::new(options);
+    c.bench_function("tick/qp_solve", |b| b.iter(|| kept.solve(&problem.p, &problem.c, &problem.a, &problem.b)));
+    // A new solver for the same problem: what every tick paid before the solver was kept.
+    c.bench_function("tick/qp_fresh", |b| {
+        b.iter(|| qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &options))
     });
     // No iterations: CSC compression, Clarabel's setup (KKT assembly, symbolic factorisation) and initial point.
-    let setup_only = qp::QpOptions { max_iterations: 0, ..controller.qp_options };
+    let setup_only = qp::QpOptions { max_iterations: 0, ..options };
     c.bench_function("tick/qp_setup_only", |b| {
         b.iter(|| qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &setup_only))
     });
-    let solved = qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &controller.qp_options);
+    let solved = qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &options);
     eprintln!("the benchmarked QP: {} rows, {} interior-point iterations", problem.a.nrows(), solved.iterations);
 }
 

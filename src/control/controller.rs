@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Point3, RowDVector, Unit, Vector3};
 
 use super::primitives::{Line, Plane};
-use super::qp::{self, QpOptions, QpStatus};
+use super::qp::{QpOptions, QpSolver, QpStatus};
 use crate::robot::{self, Arm, JointId, JointKind, KinematicsData, LinkId, RobotModel};
 use crate::scene::{ControllerParams, Scene};
 
@@ -105,7 +105,8 @@ pub enum Error {
     TooFewJoints(usize),
 }
 
-/// The controller: immutable geometry of the scene and the robot, plus reusable buffers.
+/// The controller: immutable geometry of the scene and the robot, plus reusable buffers and the QP solver kept
+/// across ticks.
 #[derive(Clone, Debug)]
 pub struct Controller<'a> {
     model: &'a RobotModel,
@@ -114,36 +115,51 @@ pub struct Controller<'a> {
     table: Plane,
     walls: Vec<Plane>,
     points: Vec<ControlPoint>,
-    pub qp_options: QpOptions,
     /// Maximum speed of each arm joint, in [`Arm::joints`] order.
     speed_limits: Vec<f64>,
-    jacobian: Matrix6xX<f64>,
+    qp: QpSolver,
+    buffers: Buffers,
 }
 
-/// A link origin's position and its translation and rotation Jacobians for `joints`, computed in `buffer`.
+/// What a tick writes, kept across ticks: the QP's matrices are allocated again only when its shape changes.
+#[derive(Clone, Debug)]
+struct Buffers {
+    problem: Problem,
+    /// The 6 × n Jacobian of the point being looked at, and its translation and rotation rows.
+    jacobian: Matrix6xX<f64>,
+    jt: Matrix3xX<f64>,
+    jr: Matrix3xX<f64>,
+    /// The tool's translation Jacobian, kept for the rows after the safety rows.
+    tool_jt: Matrix3xX<f64>,
+    /// The task rows (at most five), as `(weight, Jacobian row, error)`.
+    task: Vec<TaskRow>,
+    /// The keep-out rows that could bind this tick: `n` coefficients each (over q̇), and their bounds.
+    keep_out: Vec<f64>,
+    keep_out_bounds: Vec<f64>,
+}
+
+/// Copies the position of `link`'s origin and its translation and rotation Jacobians for `joints` into `buffers`.
 fn link_jacobian(
     model: &RobotModel,
     joints: &[JointId],
     data: &KinematicsData,
     link: LinkId,
-    buffer: &mut Matrix6xX<f64>,
-) -> (Point3<f64>, Matrix3xX<f64>, Matrix3xX<f64>) {
+    buffers: &mut Buffers,
+) -> Point3<f64> {
     let point = Point3::from(data.world_from_link(link).translation.vector);
-    robot::jacobian_into(model, data, link, &point, joints, buffer);
-    (point, buffer.fixed_rows::<3>(0).into_owned(), buffer.fixed_rows::<3>(3).into_owned())
+    robot::jacobian_into(model, data, link, &point, joints, &mut buffers.jacobian);
+    buffers.jt.copy_from(&buffers.jacobian.fixed_rows::<3>(0));
+    buffers.jr.copy_from(&buffers.jacobian.fixed_rows::<3>(3));
+    point
 }
 
 /// A task row: its weight, its Jacobian row over q̇ and its error.
 type TaskRow = (f64, RowDVector<f64>, f64);
 
-/// A constraint row over `[q̇; s]` and its bound.
-type ConstraintRow = (RowDVector<f64>, f64);
-
-/// The tool this tick, as [`Controller::problem`]'s task rows found it.
+/// The tool this tick, as [`Controller::problem`]'s task rows found it (its translation Jacobian is in
+/// [`Buffers::tool_jt`]).
 struct ToolState {
     point: Point3<f64>,
-    /// The translation Jacobian of the tool point.
-    jt: Matrix3xX<f64>,
     /// The gripper's approach axis (world).
     approach: Vector3<f64>,
     yaw_error: f64,
@@ -186,6 +202,22 @@ impl<'a> Controller<'a> {
             radius: scene.robot.link_radius,
             near_objects: false,
         }));
+        let n = arm.joints.len();
+        let buffers = Buffers {
+            problem: Problem {
+                p: DMatrix::zeros(n + 1, n + 1),
+                c: DVector::zeros(n + 1),
+                a: DMatrix::zeros(0, n + 1),
+                b: DVector::zeros(0),
+            },
+            jacobian: Matrix6xX::zeros(n),
+            jt: Matrix3xX::zeros(n),
+            jr: Matrix3xX::zeros(n),
+            tool_jt: Matrix3xX::zeros(n),
+            task: (0..5).map(|_| (0.0, RowDVector::zeros(n), 0.0)).collect(),
+            keep_out: Vec::new(),
+            keep_out_bounds: Vec::new(),
+        };
         Ok(Controller {
             model,
             arm,
@@ -193,10 +225,20 @@ impl<'a> Controller<'a> {
             table,
             walls,
             points,
-            qp_options: QpOptions::default(),
             speed_limits: arm.joints.iter().map(|&j| model.joint(j).max_velocity).collect(),
-            jacobian: Matrix6xX::zeros(arm.joints.len()),
+            qp: QpSolver::new(QpOptions::default()),
+            buffers,
         })
+    }
+
+    /// The options of the controller's QP solver.
+    pub fn qp_options(&self) -> QpOptions {
+        self.qp.options()
+    }
+
+    /// How many Clarabel solvers the controller has built so far (one per change of the QP's shape or pattern).
+    pub fn qp_builds(&self) -> u64 {
+        self.qp.builds()
     }
 
     /// How far below the tool point the hand reaches: the lowest fingertip, its radius included (m).
@@ -210,10 +252,12 @@ impl<'a> Controller<'a> {
     }
 
     /// One tick at the configuration `data` holds (run [`robot::forward_kinematics`] first): the QP of
-    /// [`Controller::problem`], solved. On any failure the velocities are zero (a safe stop) and the status says why.
+    /// [`Controller::problem`], solved by the solver kept across ticks. On any failure the velocities are zero (a
+    /// safe stop) and the status says why.
     pub fn step(&mut self, data: &KinematicsData, target: &Target) -> Tick {
-        let (problem, mut tick) = self.problem(data, target);
-        let solution = qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &self.qp_options);
+        let mut tick = self.build(data, target);
+        let Problem { p, c, a, b } = &self.buffers.problem;
+        let solution = self.qp.solve(p, c, a, b);
         let n = self.arm.joints.len();
         if let Some(x) = &solution.x {
             tick.velocities.copy_from_slice(&x.as_slice()[..n]);
@@ -225,36 +269,60 @@ impl<'a> Controller<'a> {
     }
 
     /// The QP of one tick (`min ½ xᵀ P x + cᵀ x, A x ≤ b` over `x = [q̇; s]`) and everything of the [`Tick`] but the
-    /// solution (velocities zero, status [`QpStatus::Failed`] until solved).
+    /// solution (velocities zero, status [`QpStatus::Failed`] until solved). A copy of what [`Controller::step`]
+    /// solves, for tests and benches.
     pub fn problem(&mut self, data: &KinematicsData, target: &Target) -> (Problem, Tick) {
+        let tick = self.build(data, target);
+        (self.buffers.problem.clone(), tick)
+    }
+
+    /// Writes the QP of one tick into the buffers; returns the [`Tick`] without its solution.
+    ///
+    /// Rows of `A`, in this order: the keep-out rows that could bind this tick, the four region sides (with a
+    /// region), the slack's sign, and one upper and one lower bound per joint. Their number changes when a
+    /// keep-out row starts or stops being able to bind or a region comes or goes (every few tens of ticks); the QP
+    /// solver then builds a new solver for the new shape.
+    fn build(&mut self, data: &KinematicsData, target: &Target) -> Tick {
         let n = self.arm.joints.len();
-        let mut task_j: Vec<TaskRow> = Vec::with_capacity(5);
-        let tool = self.task_rows(data, target, &mut task_j);
-        let (p, c) = self.objective(&task_j);
+        let (count, tool) = self.task_rows(data, target);
+        self.objective(count);
 
         // ---- Constraint rows A x ≤ b. ----
-        // Each row is over `[q̇; s]`, with its bound.
-        let mut rows: Vec<ConstraintRow> = Vec::new();
-        let (min_clearance, tightest) = self.safety_rows(data, target, &mut rows);
+        self.buffers.keep_out.clear();
+        self.buffers.keep_out_bounds.clear();
+        let (min_clearance, tightest) = self.safety_rows(data, target);
         if let Some(floor) = target.floor {
             let plane = Plane::through(&Point3::new(0.0, 0.0, floor), Vector3::z_axis());
             let d = plane.signed_distance(&tool.point);
-            self.keep_out(&mut rows, plane.distance_jacobian(&tool.jt), d, 0.0);
+            let jd = plane.distance_jacobian(&self.buffers.tool_jt);
+            self.keep_out(&jd, d, 0.0);
         }
-        let region_excess = self.region_rows(target, &tool, &mut rows);
-        let mut slack = RowDVector::zeros(n + 1);
-        slack[n] = -1.0;
-        rows.push((slack, 0.0));
-        let joint_limit_margin = self.joint_rows(data, &mut rows);
-        let m = rows.len();
-        let mut a = DMatrix::zeros(m, n + 1);
-        let mut b = DVector::zeros(m);
-        for (k, (row, bound)) in rows.iter().enumerate() {
-            a.row_mut(k).copy_from(row);
-            b[k] = *bound;
+        let keep_out_rows = self.buffers.keep_out_bounds.len();
+        let region_rows = if target.region.is_some() { 4 } else { 0 };
+        let m = keep_out_rows + region_rows + 1 + 2 * n;
+        let Buffers { problem, keep_out, keep_out_bounds, .. } = &mut self.buffers;
+        if problem.a.nrows() == m {
+            problem.a.fill(0.0);
+        } else {
+            problem.a = DMatrix::zeros(m, n + 1);
+            problem.b = DVector::zeros(m);
         }
+        for (k, (row, &bound)) in keep_out.chunks_exact(n).zip(keep_out_bounds.iter()).enumerate() {
+            for (i, &v) in row.iter().enumerate() {
+                problem.a[(k, i)] = v;
+            }
+            problem.b[k] = bound;
+        }
+        let mut next = keep_out_rows;
+        let region_excess = self.region_rows(target, &tool, next);
+        next += region_rows;
+        let problem = &mut self.buffers.problem;
+        problem.a[(next, n)] = -1.0;
+        problem.b[next] = 0.0;
+        next += 1;
+        let joint_limit_margin = self.joint_rows(data, next);
 
-        let tick = Tick {
+        Tick {
             velocities: vec![0.0; n],
             status: QpStatus::Failed,
             height_error: tool.point.z - target.height,
@@ -267,77 +335,80 @@ impl<'a> Controller<'a> {
             rows: m,
             iterations: 0,
             solver_time_s: 0.0,
-        };
-        (Problem { p, c, a, b }, tick)
+        }
     }
 
-    /// The task rows (height, gripper down, optional yaw) into `task_j`, as `(weight, Jacobian row, error)`; returns
-    /// what the constraint rows and the [`Tick`] reuse of the tool.
-    fn task_rows(&mut self, data: &KinematicsData, target: &Target, task_j: &mut Vec<TaskRow>) -> ToolState {
+    /// The task rows (height, gripper down, optional yaw) into the task buffers, as `(weight, Jacobian row,
+    /// error)`; returns how many there are and what the constraint rows and the [`Tick`] reuse of the tool.
+    fn task_rows(&mut self, data: &KinematicsData, target: &Target) -> (usize, ToolState) {
         let g = &self.gains;
-        let (tool, tool_jt, tool_jr) =
-            link_jacobian(self.model, &self.arm.joints, data, self.arm.tool, &mut self.jacobian);
+        let buffers = &mut self.buffers;
+        let tool = link_jacobian(self.model, &self.arm.joints, data, self.arm.tool, buffers);
+        buffers.tool_jt.copy_from(&buffers.jt);
         let rotation = data.world_from_link(self.arm.tool).rotation;
         let approach = rotation * self.arm.gripper.approach.into_inner();
         let closing = rotation * self.arm.gripper.closing.into_inner();
-        task_j.push((1.0, tool_jt.row(2).into_owned(), tool.z - target.height));
-        let tilt_jacobian = -approach.cross_matrix() * &tool_jr;
+        let task = &mut buffers.task;
+        task[0].0 = 1.0;
+        task[0].1.copy_from(&buffers.jt.row(2));
+        task[0].2 = tool.z - target.height;
+        let tilt_jacobian = -approach.cross_matrix() * &buffers.jr;
         let tilt_error = approach + Vector3::z();
         for i in 0..3 {
-            task_j.push((g.orientation_weight, tilt_jacobian.row(i).into_owned(), tilt_error[i]));
+            task[1 + i].0 = g.orientation_weight;
+            task[1 + i].1.copy_from(&tilt_jacobian.row(i));
+            task[1 + i].2 = tilt_error[i];
         }
+        let mut count = 4;
         let mut yaw_error = 0.0;
         if let Some(c) = target.closing_direction {
             let perpendicular = Vector3::z().cross(&c).normalize();
             let e = closing.dot(&perpendicular);
-            task_j.push((g.yaw_weight, (closing.cross(&perpendicular)).transpose() * &tool_jr, e));
+            task[4].0 = g.yaw_weight;
+            task[4].1.gemm_tr(1.0, &closing.cross(&perpendicular), &buffers.jr, 0.0);
+            task[4].2 = e;
+            count = 5;
             let horizontal = Vector3::new(closing.x, closing.y, 0.0);
             let angle = horizontal.angle(&c);
             yaw_error = angle.min(std::f64::consts::PI - angle);
         }
-        ToolState { point: tool, jt: tool_jt, approach, yaw_error }
+        (count, ToolState { point: tool, approach, yaw_error })
     }
 
-    /// The objective over `x = [q̇; s]`: P = 2 (Jᵀ W² J + λ I) for q̇, 2ρ for the slack; c = 2 η Jᵀ W² e.
-    fn objective(&self, task_j: &[TaskRow]) -> (DMatrix<f64>, DVector<f64>) {
+    /// The objective over `x = [q̇; s]` from the first `count` task rows: P = 2 (Jᵀ W² J + λ I) for q̇, 2ρ for the
+    /// slack; c = 2 η Jᵀ W² e.
+    fn objective(&mut self, count: usize) {
         let n = self.arm.joints.len();
         let g = &self.gains;
-        let mut p = DMatrix::zeros(n + 1, n + 1);
-        let mut c = DVector::zeros(n + 1);
-        for (w, row, e) in task_j {
+        let Problem { p, c, .. } = &mut self.buffers.problem;
+        p.fill(0.0);
+        c.fill(0.0);
+        for (w, row, e) in &self.buffers.task[..count] {
             let w2 = w * w;
-            p.view_mut((0, 0), (n, n)).gemm_tr(2.0 * w2, &row.clone(), &row.clone(), 1.0);
+            p.view_mut((0, 0), (n, n)).gemm_tr(2.0 * w2, row, row, 1.0);
             c.rows_mut(0, n).axpy(2.0 * w2 * g.task_gain * e, &row.transpose(), 1.0);
         }
         for i in 0..n {
             p[(i, i)] += 2.0 * g.damping;
         }
         p[(n, n)] = 2.0 * g.slack_weight;
-        (p, c)
     }
 
-    /// Keep-out: −J_d q̇ ≤ η_d (d − d_safe) into `rows`; returns the clearance d − d_safe. A row that no joint
-    /// velocity within the speed limits can violate is left out: it changes nothing.
-    fn keep_out(&self, rows: &mut Vec<ConstraintRow>, jd: RowDVector<f64>, d: f64, safe: f64) -> f64 {
-        let n = self.arm.joints.len();
+    /// Keep-out: −J_d q̇ ≤ η_d (d − d_safe) into the keep-out buffers; returns the clearance d − d_safe. A row
+    /// that no joint velocity within the speed limits can violate is left out: it changes nothing.
+    fn keep_out(&mut self, jd: &RowDVector<f64>, d: f64, safe: f64) -> f64 {
         let bound = self.gains.constraint_gain * (d - safe);
         let reachable: f64 = jd.iter().zip(&self.speed_limits).map(|(j, v)| j.abs() * v).sum();
         if reachable > bound {
-            let mut row = RowDVector::zeros(n + 1);
-            row.columns_mut(0, n).copy_from(&(-jd));
-            rows.push((row, bound));
+            self.buffers.keep_out.extend(jd.iter().map(|j| -j));
+            self.buffers.keep_out_bounds.push(bound);
         }
         d - safe
     }
 
     /// The safety rows of every control point (table, walls, and the obstacle cylinders below their tops for the
-    /// tool and fingertips) into `rows`; returns the smallest clearance and whose it is.
-    fn safety_rows(
-        &mut self,
-        data: &KinematicsData,
-        target: &Target,
-        rows: &mut Vec<ConstraintRow>,
-    ) -> (f64, Option<Clearance>) {
+    /// tool and fingertips) into the keep-out buffers; returns the smallest clearance and whose it is.
+    fn safety_rows(&mut self, data: &KinematicsData, target: &Target) -> (f64, Option<Clearance>) {
         let mut min_clearance = f64::INFINITY;
         let mut tightest = None;
         let mut note = |clearance: f64, what: Clearance| {
@@ -346,16 +417,19 @@ impl<'a> Controller<'a> {
                 tightest = Some(what);
             }
         };
-        for point in &self.points {
-            let (t, jt, _) = link_jacobian(self.model, &self.arm.joints, data, point.link, &mut self.jacobian);
+        for p in 0..self.points.len() {
+            let point = self.points[p];
+            let t = link_jacobian(self.model, &self.arm.joints, data, point.link, &mut self.buffers);
             let g = &self.gains;
             let table_safe = g.table_clearance + point.radius;
-            let clearance =
-                self.keep_out(rows, self.table.distance_jacobian(&jt), self.table.signed_distance(&t), table_safe);
+            let wall_safe = g.safe_distance + point.radius;
+            let (table_jd, table_d) = (self.table.distance_jacobian(&self.buffers.jt), self.table.signed_distance(&t));
+            let clearance = self.keep_out(&table_jd, table_d, table_safe);
             note(clearance, Clearance::Table { link: point.link });
-            for (w, wall) in self.walls.iter().enumerate() {
-                let safe = g.safe_distance + point.radius;
-                let clearance = self.keep_out(rows, wall.distance_jacobian(&jt), wall.signed_distance(&t), safe);
+            for w in 0..self.walls.len() {
+                let wall = self.walls[w];
+                let jd = wall.distance_jacobian(&self.buffers.jt);
+                let clearance = self.keep_out(&jd, wall.signed_distance(&t), wall_safe);
                 note(clearance, Clearance::Wall { wall: w, link: point.link });
             }
             if point.near_objects {
@@ -365,9 +439,10 @@ impl<'a> Controller<'a> {
                     }
                     let axis = Line { point: Point3::new(o.centre[0], o.centre[1], 0.0), direction: Vector3::z_axis() };
                     let own = if point.link == self.arm.tool { target.held_radius } else { point.radius };
-                    let radius = o.radius + g.safe_distance + own;
+                    let radius = o.radius + self.gains.safe_distance + own;
                     let squared = axis.squared_distance(&t);
-                    self.keep_out(rows, axis.squared_distance_jacobian(&t, &jt), squared, radius * radius);
+                    let jd = axis.squared_distance_jacobian(&t, &self.buffers.jt);
+                    self.keep_out(&jd, squared, radius * radius);
                     note(squared.sqrt() - radius, Clearance::Obstacle { obstacle: k, link: point.link });
                 }
             }
@@ -375,50 +450,56 @@ impl<'a> Controller<'a> {
         (min_clearance, tightest)
     }
 
-    /// The soft region rows (one per side of the target's region, relaxed by the slack) into `rows`; returns the
-    /// largest distance of the tool outside them (0 without a region).
-    fn region_rows(&self, target: &Target, tool: &ToolState, rows: &mut Vec<ConstraintRow>) -> f64 {
+    /// The soft region rows (one per side of the target's region, relaxed by the slack) into rows `first..first
+    /// + 4` (none without a region); returns the largest distance of the tool outside them (0 without a region).
+    fn region_rows(&mut self, target: &Target, tool: &ToolState, first: usize) -> f64 {
         let n = self.arm.joints.len();
         let eta_d = self.gains.constraint_gain;
+        let Some([x0, y0, x1, y1]) = target.region else {
+            return 0.0;
+        };
+        let Buffers { problem, tool_jt, .. } = &mut self.buffers;
         let mut region_excess = f64::NEG_INFINITY;
-        if let Some([x0, y0, x1, y1]) = target.region {
-            let sides = [(-Vector3::x(), -x0), (-Vector3::y(), -y0), (Vector3::x(), x1), (Vector3::y(), y1)];
-            for (normal, offset) in sides {
-                let plane = Plane { normal: Unit::new_unchecked(normal), offset };
-                let d = plane.signed_distance(&tool.point);
-                region_excess = region_excess.max(d);
-                let mut row = RowDVector::zeros(n + 1);
-                row.columns_mut(0, n).copy_from(&plane.distance_jacobian(&tool.jt));
-                row[n] = -1.0;
-                rows.push((row, -eta_d * d));
+        let sides = [(-Vector3::x(), -x0), (-Vector3::y(), -y0), (Vector3::x(), x1), (Vector3::y(), y1)];
+        for (k, (normal, offset)) in sides.into_iter().enumerate() {
+            let plane = Plane { normal: Unit::new_unchecked(normal), offset };
+            let d = plane.signed_distance(&tool.point);
+            region_excess = region_excess.max(d);
+            let jd = plane.distance_jacobian(tool_jt);
+            let row = first + k;
+            for (i, &v) in jd.iter().enumerate() {
+                problem.a[(row, i)] = v;
             }
-        } else {
-            region_excess = 0.0;
+            problem.a[(row, n)] = -1.0;
+            problem.b[row] = -eta_d * d;
         }
         region_excess
     }
 
-    /// The speed-limit rows of every arm joint and the joint-limit rows of the limited ones into `rows`; returns
-    /// the smallest distance of a limited joint to its limit.
-    fn joint_rows(&self, data: &KinematicsData, rows: &mut Vec<ConstraintRow>) -> f64 {
-        let n = self.arm.joints.len();
+    /// One upper and one lower bound per arm joint into rows `first..first + 2n`: its speed limit, and for a
+    /// limited joint the tighter of that and `joint_limit_gain` times its distance to the limit it moves toward
+    /// (one row for both: the same feasible set as a row each). Returns the smallest distance of a limited joint
+    /// to its limit.
+    fn joint_rows(&mut self, data: &KinematicsData, first: usize) -> f64 {
         let g = &self.gains;
+        let problem = &mut self.buffers.problem;
         let mut joint_limit_margin = f64::INFINITY;
         for (i, &j) in self.arm.joints.iter().enumerate() {
             let joint = self.model.joint(j);
             let q = data.q()[joint.coordinate.expect("arm joints move")];
-            let unit = |sign: f64| {
-                let mut row = RowDVector::zeros(n + 1);
-                row[i] = sign;
-                row
-            };
-            rows.push((unit(1.0), joint.max_velocity));
-            rows.push((unit(-1.0), joint.max_velocity));
+            // The tighter bound; a NaN limit stays NaN (`f64::min` would drop it), so the QP refuses it.
+            let tighter = |speed: f64, limit: f64| if limit >= speed { speed } else { limit };
+            let (mut up, mut down) = (joint.max_velocity, joint.max_velocity);
             if let JointKind::Revolute { lower, upper } = joint.kind {
-                rows.push((unit(1.0), g.joint_limit_gain * (upper - q)));
-                rows.push((unit(-1.0), g.joint_limit_gain * (q - lower)));
+                up = tighter(up, g.joint_limit_gain * (upper - q));
+                down = tighter(down, g.joint_limit_gain * (q - lower));
                 joint_limit_margin = joint_limit_margin.min(upper - q).min(q - lower);
             }
+            let row = first + 2 * i;
+            problem.a[(row, i)] = 1.0;
+            problem.b[row] = up;
+            problem.a[(row + 1, i)] = -1.0;
+            problem.b[row + 1] = down;
         }
         joint_limit_margin
     }

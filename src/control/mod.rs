@@ -11,8 +11,8 @@
 //! s.t. −J_d q̇ ≤ η_d (d − d_safe)          keep-out: table, walls, obstacle cylinders (d_safe per point)
 //!       J_d q̇ − s ≤ η_d (0 − d)            keep-in: the four lateral planes of the target region
 //!      −s ≤ 0
-//!      |q̇_i| ≤ q̇_max,i                     joint speed limits
-//!       q̇_i ≤ k (q_max,i − q_i),  −q̇_i ≤ k (q_i − q_min,i)    position limits of the revolute joints
+//!       q̇_i ≤ min(q̇_max,i, k (q_max,i − q_i))    joint speed limits, and position limits of the revolute joints
+//!      −q̇_i ≤ min(q̇_max,i, k (q_i − q_min,i))    (a joint without limits has only q̇_max,i)
 //! ```
 //!
 //! passed to Clarabel ([`qp`]) as `½ xᵀ P x + cᵀ x` with `P = 2 (Σ w_k² J_kᵀ J_k + λ I) ⊕ 2ρ` and
@@ -40,7 +40,15 @@
 //! vertical cylinder ([`primitives::Line`], squared distance) while below its cutting plane, the row being absent
 //! above it. A held cuboid widens the tool's cylinders by its half diagonal. Rows that no velocity within the speed
 //! limits could violate (`Σ |J_d,i| q̇_max,i ≤ η_d (d − d_safe)`) are left out: they cannot change the solution, and
-//! the QP shrinks from ~57 rows to ~23.
+//! the QP shrinks from up to ~58 rows to ~20–30 (the paper's runs: 15–34, 22 most often). A joint's speed and
+//! position limits share one row each way (the tighter bound): the same feasible set as a row for each.
+//!
+//! **Solving.** The controller keeps one [`qp::QpSolver`] for its episode: while the QP keeps its shape (the number
+//! of rows) and its nonzeros fit the solver's sparsity pattern, a tick only overwrites the solver's values and
+//! solves, with no new setup (KKT assembly, ordering, symbolic factorisation); a change of shape, which happens
+//! when a keep-out row starts or stops being able to bind or a region comes or goes (every few tens of ticks),
+//! builds a new solver. Keeping every row in the QP instead, so that its shape never changes, was measured slower:
+//! the solver's work per iteration grows with its rows, bound or not (see [`qp`]).
 //!
 //! **Outcomes.** A solved QP gives the velocities; an infeasible or failed one (or any non-finite input) gives zero
 //! velocities — a safe stop — and its status in the [`Tick`]. No NaN leaves the controller.

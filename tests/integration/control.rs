@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use ltl_twin::control::skills::{self, Held, ObjectPose, Phase, SkillOptions, WorldView};
-use ltl_twin::control::{Clearance, Controller, Obstacle, QpStatus, Target, Tick};
+use ltl_twin::control::{Clearance, Controller, Obstacle, QpStatus, Target, Tick, qp};
 use ltl_twin::robot::{self, Arm, KinematicsData, RobotModel};
 use ltl_twin::scene::{ObjectId, RegionId, Scene};
 use ltl_twin::task::{Action, Location};
@@ -85,6 +85,11 @@ pub struct Run<'a> {
     pub ticks: usize,
     pub failures: usize,
     pub tool_path: Vec<[f64; 3]>,
+    /// Solve every tick's QP again, with a new solver and with a new one to 1e-10 (see [`Run::tick`]).
+    pub check_fresh: bool,
+    /// Per tick checked, the largest distance of a joint velocity from the 1e-10 solution: the controller's
+    /// command (its kept solver), then a new solver's at the controller's tolerance (rad/s).
+    pub errors: Vec<(f64, f64)>,
 }
 
 impl<'a> Run<'a> {
@@ -105,6 +110,8 @@ impl<'a> Run<'a> {
             ticks: 0,
             failures: 0,
             tool_path: Vec::new(),
+            check_fresh: false,
+            errors: Vec::new(),
         }
     }
 
@@ -128,7 +135,21 @@ impl<'a> Run<'a> {
     /// One control period: command, integrate, recompute kinematics.
     pub fn tick(&mut self, target: &Target) -> Tick {
         let before = fk_clearance(self.rig, &self.data, target);
+        let fresh = self.check_fresh.then(|| {
+            let (problem, _) = self.controller.problem(&self.data, target);
+            let options = self.controller.qp_options();
+            let exact = qp::QpOptions { tolerance: 1e-10, max_iterations: 200 };
+            let solve = |options| qp::solve(&problem.p, &problem.c, &problem.a, &problem.b, &options);
+            (solve(options), solve(exact))
+        });
         let tick = self.controller.step(&self.data, target);
+        if let Some((fresh, exact)) = fresh {
+            assert_eq!(tick.status, fresh.status, "the kept solver and a new one end alike");
+            assert_eq!(exact.status, QpStatus::Solved);
+            let (fresh, exact) = (fresh.x.unwrap(), exact.x.unwrap());
+            let error = |x: &[f64]| x.iter().zip(exact.iter()).map(|(v, w)| (v - w).abs()).fold(0.0, f64::max);
+            self.errors.push((error(&tick.velocities), error(&fresh.as_slice()[..tick.velocities.len()])));
+        }
         assert!(tick.velocities.iter().all(|v| v.is_finite()), "no NaN leaves the controller");
         // The controller measures walls to their planes, which lie no farther than their boxes; the table and the
         // cylinders it measures as the test does.
@@ -272,6 +293,42 @@ fn the_arm_visits_every_region_empty_and_carrying_within_tolerance_and_constrain
     assert!(run.min_limit_margin >= 0.0);
     assert_eq!(run.failures, 0);
     let _ = (ObjectId(0), region(&rig, "prep"));
+}
+
+/// The controller keeps its QP solver across ticks (rebuilt when the QP changes shape). On every tick of moves
+/// through every region, empty and then carrying, its command is as close to the exact solution of the tick's QP
+/// (solved to 1e-10) as a new solver's at the same tolerance is: both are interior-point solutions stopped at 1e-6,
+/// up to ~4e-3 rad/s from the optimum here on the flattest QPs (damping 0.01), ~2e-5 rad/s on half the ticks.
+/// It builds a solver on only a small share of the ticks.
+#[test]
+fn the_kept_qp_solver_commands_as_close_to_each_ticks_optimum_as_a_new_solver() {
+    let rig = Rig::paper();
+    let options = SkillOptions::default();
+    let mut run = Run::new(&rig);
+    run.check_fresh = true;
+    let scene = &rig.scene;
+    for r in scene.region_ids() {
+        run.act(&Action::Move { to: Location::Region(r) }, &options);
+    }
+    let meat = scene.find_object("meat").unwrap();
+    run.act(&Action::Move { to: Location::Transit }, &options);
+    run.held = Some(Held { object: meat, tool_above_bottom: scene.object(meat).size[2] / 2.0 });
+    for name in ["pers_left", "heat", "cool"] {
+        run.act(&Action::Carry { object: meat, to: Location::Region(region(&rig, name)) }, &options);
+    }
+    let builds = run.controller.qp_builds();
+    let n = run.errors.len() as f64;
+    let largest = |pick: fn(&(f64, f64)) -> f64| run.errors.iter().map(pick).fold(0.0, f64::max);
+    let mean = |pick: fn(&(f64, f64)) -> f64| run.errors.iter().map(pick).sum::<f64>() / n;
+    let (kept, fresh) = ((largest(|e| e.0), mean(|e| e.0)), (largest(|e| e.1), mean(|e| e.1)));
+    println!(
+        "{} ticks, {builds} solver builds; distance from the optimum, largest and mean: kept {:.1e}, {:.1e}; new \
+         {:.1e}, {:.1e} rad/s",
+        run.ticks, kept.0, kept.1, fresh.0, fresh.1
+    );
+    assert_eq!(run.failures, 0);
+    assert!(kept.0 <= 1.5 * fresh.0 + 1e-6 && kept.1 <= 1.5 * fresh.1 + 1e-7, "kept {kept:?}, new {fresh:?}");
+    assert!(run.ticks > 1000 && builds * 10 < run.ticks as u64, "{builds} builds over {} ticks", run.ticks);
 }
 
 /// Keep-out distance of the tool from a vertical axis, below a height (the obstacle's cylinder).
