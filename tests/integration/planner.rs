@@ -321,7 +321,7 @@ fn plans_from_random_mid_task_states_of_the_paper_scene_are_verified_and_equally
         let (task, scene, bindings, dfa) = paper(file);
         for _ in 0..40 {
             let choices: Vec<usize> = (0..(next() % 30) as usize).map(|_| next() as usize).collect();
-            let spot = (next() % 3 == 0).then(|| ((next() % 4) as usize, next() % 2 == 0));
+            let spot = next().is_multiple_of(3).then(|| ((next() % 4) as usize, next().is_multiple_of(2)));
             let start = mid_task(&scene, &bindings, &dfa, &choices, spot);
             if dfa.is_accepting(start.z) {
                 continue;
@@ -361,7 +361,7 @@ fn a_heuristic_kept_across_the_replans_of_an_episode_finds_the_plans_a_fresh_one
         let mut cache = task::HeuristicCache::default();
         for _ in 0..30 {
             let choices: Vec<usize> = (0..(next() % 30) as usize).map(|_| next() as usize).collect();
-            let spot = (next() % 2 == 0).then(|| ((next() % 4) as usize, next() % 2 == 0));
+            let spot = next().is_multiple_of(2).then(|| ((next() % 4) as usize, next().is_multiple_of(2)));
             let start = mid_task(&scene, &bindings, &dfa, &choices, spot);
             let from = task::Start { node: start.node, dfa_state: start.z };
             let options = PlanOptions::with(Search::AStar);
