@@ -21,7 +21,7 @@ struct Setup {
 }
 
 fn setup() -> Setup {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let scene = Scene::load(&root.join("scenes/assistive_table.toml")).unwrap();
     let (model, arm) = ltl_twin::episode::load_robot(&scene).unwrap();
     let q = arm.configuration(&model, &scene.robot.home);

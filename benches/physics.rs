@@ -1,7 +1,7 @@
 //! One physics step and one whole control tick of the paper's scene, mid-carry: the arm moving with the salad held
 //! (grasped by Task 1's first two actions, as an episode does), the other cuboids resting.
 //!
-//! `cargo bench --bench physics`. The anchor: MuJoCo steps this scene in 23–28 µs (one thread, 8 ms).
+//! `cargo bench -p ltl-twin-benches --bench physics`. The anchor: MuJoCo steps this scene in 23–28 µs (one thread, 8 ms).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -13,7 +13,8 @@ use ltl_twin::episode::{ActionOutcome, Episode, EpisodeOptions, Setup};
 use ltl_twin::task::{Action, Location};
 
 fn bench(c: &mut Criterion) {
-    let problem = Problem::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/task1.toml"), None).unwrap();
+    let problem =
+        Problem::load(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("specs/task1.toml"), None).unwrap();
     let robot = problem.robot().unwrap();
     let planned = api::plan(&problem, &api::PlanRequest::default()).unwrap();
     let (scene, plan) = (&problem.scene, &planned.plan);

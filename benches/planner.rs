@@ -15,7 +15,7 @@ fn plan_once(scene: &Scene, task: &TaskSpec, bindings: &TaskBindings, search: Se
 }
 
 fn paper_tasks(c: &mut Criterion) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     for name in ["task1", "task2"] {
         let task = TaskSpec::load(&root.join(format!("specs/{name}.toml"))).unwrap();
         let scene = Scene::load(task.scene.as_ref().unwrap()).unwrap();

@@ -2,7 +2,7 @@
 //! "put every object at its own label" (`ltl_twin::scene::synthetic`).
 //!
 //! `cargo run --release --example scale_sweep [-- --dijkstra]` prints one row per scene. Timings here are single
-//! runs (wall clock); `cargo bench --bench planner` measures the paper tasks and a few sweep points with criterion.
+//! runs (wall clock); `cargo bench -p ltl-twin-benches --bench planner` measures the paper tasks and a few sweep points with criterion.
 
 use std::time::Instant;
 
