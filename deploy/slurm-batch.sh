@@ -8,7 +8,8 @@
 #   SHARDS: how many shards the batch has (M). Default: the array's size, for an array 0..M-1 only; a
 #           resubmission of some of the tasks (--array=2, where SLURM_ARRAY_TASK_COUNT is 1) must set it;
 #   RUNS (runs): the folder for the shards' folders, <RUNS>/<task>-shard-<K>;
-#   LTL_TWIN (ltl-twin): the binary, e.g. target/release/ltl-twin, if it is not on PATH;
+#   LTL_TWIN: the binary. Default: `ltl-twin` from PATH (`cargo install --path . --locked` puts it there), else
+#           target/release/ltl-twin under the folder sbatch ran in (a checkout after `cargo build --release`);
 #   EXTRA_ARGS: more `ltl-twin batch` flags, split at spaces (e.g. "--interference-rate 0.05"); the same for
 #           every shard, or the merge refuses them.
 # Relative paths are relative to the folder sbatch ran in (or --chdir).
@@ -23,7 +24,19 @@ EPISODES=${EPISODES:-1000}
 SEED=${SEED:-0}
 TASK=${TASK:-specs/task2.toml}
 RUNS=${RUNS:-runs}
-LTL_TWIN=${LTL_TWIN:-ltl-twin}
+if [ -z "${LTL_TWIN:-}" ]; then
+  if command -v ltl-twin >/dev/null 2>&1; then
+    LTL_TWIN=ltl-twin
+  elif [ -x target/release/ltl-twin ]; then
+    LTL_TWIN=$PWD/target/release/ltl-twin
+  else
+    echo "slurm-batch: no ltl-twin binary: none on PATH and no target/release/ltl-twin in $PWD; install it (cargo install --path . --locked, in the checkout), submit from the checkout after cargo build --release, or set LTL_TWIN=/path/to/ltl-twin" >&2
+    exit 2
+  fi
+elif ! command -v "$LTL_TWIN" >/dev/null 2>&1; then
+  echo "slurm-batch: LTL_TWIN=$LTL_TWIN is not an executable (relative paths are relative to $PWD): set it to the ltl-twin binary, e.g. LTL_TWIN=\$PWD/target/release/ltl-twin" >&2
+  exit 2
+fi
 NAME=$(basename "$TASK" .toml)
 : "${SLURM_ARRAY_TASK_ID:?not set: submit this script as a job array, sbatch --array=0-15 deploy/slurm-batch.sh}"
 K=$SLURM_ARRAY_TASK_ID

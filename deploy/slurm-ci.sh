@@ -40,8 +40,13 @@ fail() {
 
 [ -x "$LTL_TWIN" ] || fail "no binary at $LTL_TWIN: build it first (cargo build --release --locked, or the tests: cargo test --release --locked), or set LTL_TWIN"
 LTL_TWIN=$(realpath "$LTL_TWIN")
-python3 -c 'import kubernetes_validate' 2>/dev/null \
-  || fail "kubernetes-validate is missing: python3 -m pip install kubernetes-validate==1.37.0 (as .ci/run does)"
+# The tests' interpreter (README, "The test command's venv"): LTL_TWIN_PYTHON, else the checkout's .venv, else python3.
+PYTHON=${LTL_TWIN_PYTHON:-}
+if [ -z "$PYTHON" ]; then
+  if [ -x .venv/bin/python ]; then PYTHON=$REPO/.venv/bin/python; else PYTHON=python3; fi
+fi
+"$PYTHON" -c 'import kubernetes_validate' 2>/dev/null \
+  || fail "kubernetes-validate is missing from the Python $PYTHON: $PYTHON -m pip install kubernetes-validate==1.37.0 (as .ci/run does), or set LTL_TWIN_PYTHON to one that has it"
 
 # The folder: munged wants every folder above its socket world-executable (mktemp makes 0700).
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/ltl-twin-slurm-ci.XXXXXX")
@@ -49,7 +54,7 @@ chmod 0755 "$WORK"
 mkdir "$WORK/logs" "$WORK/runs"
 export LTL_TWIN_SLURM_DIR=$WORK/slurm
 # Two free ports side by side, so that a Slurm already running here (deploy/slurm-local.sh's 6817) is no matter.
-LTL_TWIN_SLURM_PORT=$(python3 -c '
+LTL_TWIN_SLURM_PORT=$("$PYTHON" -c '
 import socket
 for p in range(16817, 17817, 2):
     try:
@@ -100,8 +105,8 @@ trap 'on_signal 130' INT
 trap 'on_signal 143' TERM
 
 # --- 4. the Kubernetes manifest (first: it takes a second) ---
-python3 -m kubernetes_validate --strict --quiet deploy/k8s-batch.yaml || fail "deploy/k8s-batch.yaml does not validate"
-python3 - deploy/k8s-batch.yaml deploy/slurm-batch.sh <<'EOF' || fail "deploy/k8s-batch.yaml and deploy/slurm-batch.sh disagree"
+"$PYTHON" -m kubernetes_validate --strict --quiet deploy/k8s-batch.yaml || fail "deploy/k8s-batch.yaml does not validate"
+"$PYTHON" - deploy/k8s-batch.yaml deploy/slurm-batch.sh <<'EOF' || fail "deploy/k8s-batch.yaml and deploy/slurm-batch.sh disagree"
 # The manifest and the Slurm script run the same batch by default, so that either's shards merge the same way.
 import re, shlex, sys, yaml
 job = yaml.safe_load(open(sys.argv[1]))
@@ -125,7 +130,7 @@ for p in problems:
     print("k8s-batch.yaml:", p, file=sys.stderr)
 sys.exit(1 if problems else 0)
 EOF
-say "k8s manifest valid (kubernetes-validate $(python3 -m kubernetes_validate --version) --strict, Kubernetes 1.37 schema), same batch as slurm-batch.sh"
+say "k8s manifest valid (kubernetes-validate $("$PYTHON" -m kubernetes_validate --version) --strict, Kubernetes 1.37 schema), same batch as slurm-batch.sh"
 
 # --- Slurm ---
 t=$SECONDS
@@ -152,7 +157,7 @@ sbatch_wait() {
 
 # compare A B: A's episodes.jsonl and summary.json equal B's but for timings; failed/ holds the same recordings.
 compare() {
-  python3 - "$1" "$2" <<'EOF'
+  "$PYTHON" - "$1" "$2" <<'EOF'
 import json, os, sys
 # Timings, which differ from run to run (and threads, which a merge drops): the keys of episodes.jsonl and
 # summary.json measured on the wall clock or by the machine.

@@ -719,21 +719,22 @@ impl Drop for Scratch {
     }
 }
 
-/// `rerun rrd verify` (from tests/requirements.txt; run as `python3 -m rerun`, whatever the PATH) reads the file
-/// and accepts it. Its exit status alone proves nothing: it is 0 when it reads no file at all.
+/// `rerun rrd verify` (from tests/requirements.txt; run as `python -m rerun` with the tests' interpreter,
+/// `crate::python`, whatever the PATH) reads the file and accepts it. Its exit status alone proves nothing: it is 0
+/// when it reads no file at all.
 fn rerun_verifies(path: &std::path::Path) {
-    let out = std::process::Command::new("python3")
-        .args(["-m", "rerun", "rrd", "verify"])
-        .arg(path)
-        .output()
-        .expect("rerun is installed (tests/requirements.txt)");
+    let args = ["-m".as_ref(), "rerun".as_ref(), "rrd".as_ref(), "verify".as_ref(), path.as_os_str()];
+    let out = crate::run_python(&crate::python(), &args).unwrap_or_else(|e| panic!("{e}"));
     let said = String::from_utf8_lossy(&out.stderr).to_string() + &String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success() && said.contains("1 file verified without error"), "rerun rrd verify: {said}");
 }
 
-/// What Rerun's own reader finds in a recording: the last logged object positions and the text log.
+/// What Rerun's own reader finds in a recording (tests/read_rrd.py): the last logged object positions and the
+/// text log.
 fn read_back(path: &std::path::Path) -> serde_json::Value {
-    let out = std::process::Command::new("python3").arg(root().join("tests/read_rrd.py")).arg(path).output().unwrap();
+    let script = root().join("tests/read_rrd.py");
+    let out =
+        crate::run_python(&crate::python(), &[script.as_os_str(), path.as_os_str()]).unwrap_or_else(|e| panic!("{e}"));
     assert!(out.status.success(), "read_rrd.py: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap()
 }
