@@ -5,7 +5,7 @@
 - `plan`: the last plan document (markdown);
 - `dfa_states`: the monitor's DFA state series; `accepting`: its last "accepting" value;
 - `properties`: the recording's properties (`RecordingInfo:name`, `run:task`, `run:outcome`, …);
-- `entities`: every entity path with data, sorted; `region_labels`: each region's label text;
+- `entities`: every entity path with data, sorted; `region_labels`: each region's label text (`world/regions/<name>/label`);
 - `contacts`: the largest value of each contact plot (`penetration_mm`, `knock_mm`, `grasp_slip_mm`);
 - `application_id`, and `blueprints`: how many blueprints the file carries.
 
@@ -55,10 +55,10 @@ accepting = series("/plots/dfa/accepting:Scalars:scalars")
 entities = sorted({column.split(":")[0] for column in frame.columns if column.startswith("/")})
 region_labels = {}
 for column in frame.columns:
-    if column.startswith("/world/regions/") and column.endswith(":Boxes3D:labels"):
+    if column.startswith("/world/regions/") and column.endswith("/label:Points3D:labels"):
         labels = frame[column].dropna()
         if len(labels):
-            region_labels[column[len("/world/regions/") : -len(":Boxes3D:labels")]] = str(labels.iloc[-1][0])
+            region_labels[column[len("/world/regions/") : -len("/label:Points3D:labels")]] = str(labels.iloc[-1][0])
 contacts = {}
 for plot in ["penetration_mm", "knock_mm", "grasp_slip_mm"]:
     values = series(f"/plots/contacts/{plot}:Scalars:scalars")

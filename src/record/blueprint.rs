@@ -8,18 +8,19 @@
 //! ┌──────────────────────────────┬──────────────────────────┐
 //! │                              │ task and plan (markdown) │
 //! │  3D scene, eye from above    │                          │
-//! │  the person's side of the    │ task progress: DFA state │
+//! │  the person's side of the    │ DFA state  │ accepting   │
 //! │  table, looking at its centre│ log | plots (tabs)       │
 //! └──────────────────────────────┴──────────────────────────┘
 //! ```
 //!
-//! The blueprint and selection panels start collapsed; the time panel is on `sim_time`, following to the end.
+//! The blueprint and selection panels start collapsed, and the time panel to its one line, on `sim_time`,
+//! following to the end.
 
 use re_sdk::external::re_log_types::BlueprintActivationCommand;
 use re_sdk::{RecordingStream, RecordingStreamBuilder, RecordingStreamResult};
 use re_sdk_types::blueprint::archetypes::{
-    ContainerBlueprint, EyeControls3D, PanelBlueprint, TimePanelBlueprint, ViewBlueprint, ViewContents,
-    ViewportBlueprint,
+    ContainerBlueprint, EyeControls3D, PanelBlueprint, PlotLegend, ScalarAxis, TimePanelBlueprint, ViewBlueprint,
+    ViewContents, ViewportBlueprint,
 };
 use re_sdk_types::blueprint::components::{
     ColumnShare, ContainerKind, Eye3DKind, IncludedContent, PanelState, PlayState, QueryExpression, RootContainer,
@@ -114,7 +115,19 @@ pub fn send(recording: &RecordingStream, application_id: &str, scene: &Scene) ->
             .with_eye_up(e.eye_up),
     )?;
     let plan = log_view(&stream, 1, &View { class: "TextDocument", name: "task and plan", origin: paths::PLAN })?;
-    let progress = log_view(&stream, 2, &View { class: "TimeSeries", name: "task progress", origin: paths::DFA })?;
+    // The task's progress as two plots, each named for what it shows: the DFA state (0, 1, 2, ...) and whether
+    // the DFA accepts (0 or 1, its axis held at -0.1..1.1), which on one axis read as one line at "0".
+    let state = View { class: "TimeSeries", name: "task progress: DFA state", origin: paths::DFA_STATE };
+    let state = log_view(&stream, 2, &state)?;
+    let accepting =
+        View { class: "TimeSeries", name: "task progress: accepting (1 = yes)", origin: paths::DFA_ACCEPTING };
+    let accepting = log_view(&stream, 12, &accepting)?;
+    stream.log(format!("{accepting}/ScalarAxis"), &ScalarAxis::new().with_range([-0.1, 1.1]))?;
+    for view in [&state, &accepting] {
+        // One series each, named by the view: a legend would only repeat it.
+        stream.log(format!("{view}/PlotLegend"), &PlotLegend::new().with_visible(false))?;
+    }
+    let (progress, _) = log_container(&stream, 13, ContainerKind::Horizontal, &[state, accepting], None)?;
     let plots = [
         ("height error (m)", paths::HEIGHT_ERROR),
         ("smallest clearance (m)", paths::MIN_CLEARANCE),
@@ -130,16 +143,18 @@ pub fn send(recording: &RecordingStream, application_id: &str, scene: &Scene) ->
     tabs.insert(0, log_view(&stream, 7, &View { class: "TextLog", name: "log", origin: paths::LOG })?);
     let (tabs, _) = log_container(&stream, 8, ContainerKind::Tabs, &tabs, None)?;
     let right = [plan, progress, tabs];
-    let (right, _) = log_container(&stream, 9, ContainerKind::Vertical, &right, Some(&[2.6, 0.8, 1.4]))?;
+    let (right, _) = log_container(&stream, 9, ContainerKind::Vertical, &right, Some(&[4.0, 0.7, 1.0]))?;
     let (_, root) = log_container(&stream, 10, ContainerKind::Horizontal, &[scene_view, right], Some(&[3.0, 2.0]))?;
     stream.log("viewport", &ViewportBlueprint::new().with_root_container(RootContainer(root)))?;
-    // The views get the window: the blueprint and selection panels start collapsed. The time panel follows the
+    // The views get the window: the blueprint and selection panels start collapsed, the time panel to its one
+    // line (the time and the play controls; its streams list would take a fifth of the height). It follows the
     // recording to its end, where the task's outcome is (scrub back to watch it happen).
     stream.log("blueprint_panel", &PanelBlueprint::new().with_state(PanelState::Collapsed))?;
     stream.log("selection_panel", &PanelBlueprint::new().with_state(PanelState::Collapsed))?;
     stream.log(
         "time_panel",
         &TimePanelBlueprint::new()
+            .with_state(PanelState::Collapsed)
             .with_timeline(TimelineName(paths::SIM_TIME.into()))
             .with_play_state(PlayState::Following),
     )?;

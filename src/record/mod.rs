@@ -6,8 +6,8 @@
 //! | entity | what |
 //! |---|---|
 //! | `world/table`, `world/walls/*` | static boxes |
-//! | `world/regions/*` | static flat boxes in the region's colour, labelled `name (label)` |
-//! | `world/robot/<link>` | the link's pose per frame; its primitive shapes as static children |
+//! | `world/regions/<name>` | static flat boxes in the region's colour; `…/label` its name in white (`name (label)` when they differ) |
+//! | `world/robot/<link>` | the link's pose per frame; its primitive shapes as static children, in the URDF's colour or, when that is too dark to read on the viewer's background, light blue and grey by turns |
 //! | `world/objects/<name>` | the cuboid's pose per frame; its box as a static child |
 //! | `world/tool` | the tool point per frame; `world/tool_path/<action>` the path of each finished action |
 //! | `world/constraints/region`, `world/constraints/cylinders` | the active region planes and obstacle cylinders |
@@ -69,8 +69,10 @@ pub mod paths {
     pub const LOG: &str = "log";
     /// The task, the DFA and the plan (markdown), re-logged as each action starts and after each replan.
     pub const PLAN: &str = "plan";
-    /// The runtime monitor: `plots/dfa/state` (the DFA state) and `plots/dfa/accepting` (1 once it accepts).
-    pub const DFA: &str = "plots/dfa";
+    /// The runtime monitor's DFA state (a number, its id in `ltl-twin dfa --format dot`).
+    pub const DFA_STATE: &str = "plots/dfa/state";
+    /// 1 once the monitor's DFA accepts, else 0.
+    pub const DFA_ACCEPTING: &str = "plots/dfa/accepting";
     /// The timeline.
     pub const SIM_TIME: &str = "sim_time";
     /// A sequence timeline numbering the text-log entries, so that entries logged at one simulated instant
@@ -180,6 +182,23 @@ fn keep(first: &mut Option<String>, result: re_sdk::RecordingStreamResult<()>) {
 
 fn rgba(c: Colour) -> [u8; 4] {
     [c.0[0], c.0[1], c.0[2], 255]
+}
+
+/// A region's label in the 3D view: its name, and its label in brackets when that differs (`pers_left (pers)`,
+/// but `prep`, not `prep (prep)`).
+fn region_text(name: &str, label: &str) -> String {
+    if name == label { name.to_string() } else { format!("{name} ({label})") }
+}
+
+/// The colours the arm's dark links are drawn in, alternating along the chain so that neighbours stand apart.
+const LINK_COLOURS: [[u8; 4]; 2] = [[110, 165, 230, 255], [215, 220, 232, 255]];
+
+/// A link visual's colour in the viewer: the URDF's when it is light enough to read on the viewer's dark
+/// background (relative luminance ≥ 0.35, as the JACO's grey rings), else one of [`LINK_COLOURS`] by the link's
+/// index (the JACO's carbon-black links and fingers would vanish into the background).
+fn visible_colour(rgba: [f32; 4], link: usize) -> [u8; 4] {
+    let luminance = 0.2126 * rgba[0] + 0.7152 * rgba[1] + 0.0722 * rgba[2];
+    if luminance >= 0.35 { rgba.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8) } else { LINK_COLOURS[link % 2] }
 }
 
 fn f32x3(v: [f64; 3]) -> [f32; 3] {
@@ -312,8 +331,9 @@ impl Recorder {
         ));
         let total: f64 = self.plan.iter().map(|(_, c)| c).sum();
         match self.replans {
-            0 => md.push_str(&format!("### Plan (cost {total:.3})\n\n")),
-            n => md.push_str(&format!("### Plan after replan {n} (cost {total:.3})\n\n")),
+            // Bold rather than a heading: the panel's height goes to the table's rows.
+            0 => md.push_str(&format!("**Plan (cost {total:.3})**\n\n")),
+            n => md.push_str(&format!("**Plan after replan {n} (cost {total:.3})**\n\n")),
         }
         // The current action above the table too: a long plan's table scrolls, this line does not.
         let in_plan = |c: ActionNumber| c.index().checked_sub(self.plan_first_action).and_then(|i| self.plan.get(i));
@@ -359,15 +379,24 @@ impl Recorder {
         }
         for r in scene.regions() {
             let z = scene.table.top_height + 0.001;
+            let entity = format!("{}/{}", paths::REGIONS, r.name);
             s.log_static(
-                format!("{}/{}", paths::REGIONS, r.name),
+                entity.as_str(),
                 &Boxes3D::from_centers_and_sizes(
                     [[r.centre[0] as f32, r.centre[1] as f32, z as f32]],
                     [[r.size[0] as f32, r.size[1] as f32, 0.002]],
                 )
                 .with_colors([rgba(r.colour)])
-                .with_fill_mode(FillMode::Solid)
-                .with_labels([format!("{} ({})", r.name, scene.label_name(r.label))]),
+                .with_fill_mode(FillMode::Solid),
+            )?;
+            // The label on a point of its own, in white: the viewer writes a label in its instance's colour,
+            // which a dark or saturated region's (grey prep, red heat, blue book) makes hard to read.
+            s.log_static(
+                format!("{entity}/label"),
+                &Points3D::new([[r.centre[0] as f32, r.centre[1] as f32, (z + 0.002) as f32]])
+                    .with_radii([0.001])
+                    .with_colors([[255, 255, 255, 255]])
+                    .with_labels([region_text(&r.name, scene.label_name(r.label))]),
             )?;
         }
         for o in scene.objects() {
@@ -385,7 +414,7 @@ impl Recorder {
             for (k, v) in link.visuals.iter().enumerate() {
                 let entity = format!("{base}/shape_{k}");
                 s.log_static(entity.as_str(), &transform(&v.link_from_shape))?;
-                let colour = v.rgba.map(|c| (c * 255.0).round() as u8);
+                let colour = visible_colour(v.rgba, i);
                 match v.shape {
                     Shape::Cylinder { radius, length } => s.log_static(
                         entity.as_str(),
@@ -584,9 +613,8 @@ impl Observer for Recorder {
                 keep(&mut self.error, result);
             }
             Event::Monitor { dfa_state, accepting, .. } => {
-                let state = s.log(format!("{}/state", paths::DFA), &Scalars::new([dfa_state.0 as f64]));
-                let accepting =
-                    s.log(format!("{}/accepting", paths::DFA), &Scalars::new([f64::from(u8::from(*accepting))]));
+                let state = s.log(paths::DFA_STATE, &Scalars::new([dfa_state.0 as f64]));
+                let accepting = s.log(paths::DFA_ACCEPTING, &Scalars::new([f64::from(u8::from(*accepting))]));
                 keep(&mut self.error, state.and(accepting));
             }
             Event::Failed { kind, .. } => self.outcome = Some((*kind).to_string()),
@@ -626,6 +654,21 @@ mod tests {
         let recorder = Recorder::create(&dir.join("x.rrd"), &scene, &model, &arm, &run, Default::default()).unwrap();
         recorder.stream.flush_blocking().unwrap();
         recorder
+    }
+
+    #[test]
+    fn a_region_named_as_its_label_shows_its_name_once() {
+        assert_eq!(region_text("prep", "prep"), "prep");
+        assert_eq!(region_text("pers_left", "pers"), "pers_left (pers)");
+    }
+
+    #[test]
+    fn dark_link_colours_are_replaced_by_light_ones_that_alternate_and_light_ones_are_kept() {
+        let carbon = [0.15, 0.15, 0.17, 1.0];
+        assert_eq!(visible_colour(carbon, 2), LINK_COLOURS[0]);
+        assert_eq!(visible_colour(carbon, 3), LINK_COLOURS[1]);
+        assert_ne!(LINK_COLOURS[0], LINK_COLOURS[1]);
+        assert_eq!(visible_colour([0.55, 0.55, 0.6, 1.0], 3), [140, 140, 153, 255]);
     }
 
     #[test]

@@ -821,8 +821,11 @@ fn the_recording_reads_back_in_rerun_with_the_reported_final_positions() {
     let rig = Rig::paper();
     for region in rig.scene.regions() {
         let label = rig.scene.label_name(region.label);
-        assert_eq!(recorded["region_labels"][&region.name], format!("{} ({label})", region.name));
+        let expected = if region.name == label { region.name.clone() } else { format!("{} ({label})", region.name) };
+        assert_eq!(recorded["region_labels"][&region.name], expected);
     }
+    assert_eq!(recorded["region_labels"]["prep"], "prep", "a region named as its label shows the name once");
+    assert_eq!(recorded["region_labels"]["pers_left"], "pers_left (pers)");
     for link in rig.model.links().iter().filter(|l| !l.visuals.is_empty()) {
         for path in [format!("/world/robot/{}", link.name), format!("/world/robot/{}/shape_0", link.name)] {
             assert!(entities.contains(&path.as_str()), "{path} in {entities:?}");
