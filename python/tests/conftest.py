@@ -1,9 +1,11 @@
 """What the tests share: the checkout's root, the CLI built from it (to compare with), and the timing keys that
 differ between two runs of the same thing."""
 
+import importlib.util
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -12,6 +14,24 @@ ROOT = Path(__file__).resolve().parents[2]
 TASK1 = ROOT / "specs" / "task1.toml"
 TASK2 = ROOT / "specs" / "task2.toml"
 SCENE = ROOT / "scenes" / "assistive_table.toml"
+
+
+def pytest_configure(config):
+    """The packages the tests need, else a message that says how to get them; `tmp_path` folders under
+    target/pytest-tmp rather than the system's temporary folder, which the tests leave
+    as they found it (issue 34): pytest empties the folder as a session starts, and keeps the last session's for a
+    look. `--basetemp DIR` still chooses another."""
+    for module in ("ltl_twin", "pandas", "matplotlib"):
+        if importlib.util.find_spec(module) is None:
+            pytest.exit(
+                f"the Python {sys.executable} has no module {module!r}: install the package and tests/requirements.txt "
+                "into a venv, in the checkout: python3 -m venv .venv && . .venv/bin/activate && "
+                "pip install -r tests/requirements.txt ./python (the README's test command)",
+                returncode=4,
+            )
+    if config.option.basetemp is None:
+        target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+        config.option.basetemp = str(target / "pytest-tmp")
 
 
 def binary() -> Path:
