@@ -2,7 +2,7 @@
 Monte Carlo batch of 50 randomised episodes, through the Python package. Between the markers is the README's
 "Python" example, verbatim (python/tests/test_readme.py checks that they agree and runs it).
 
-    python3 -m pip install ./python pandas==3.1.2 matplotlib==3.11.2
+    . .venv/bin/activate                           # the README test command's venv, which has all it needs
     python3 examples/batch_placement.py            # about a minute on 2 cores
 """
 
