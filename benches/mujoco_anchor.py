@@ -12,8 +12,8 @@ steps, implicitfast integrator, Newton solver, pyramidal cones, gravity compensa
     target/mujoco/bin/python benches/mujoco_anchor.py
 
 Prints the median of five timings of 5000 steps each, with and without contacts, and the contacts at the end
-(16 when the four cuboids rest on the table and the arm touches nothing). Compare it with `cargo bench --bench
-physics` run right before or after: this machine's speed varies more than the difference.
+(16 when the four cuboids rest on the table and the arm touches nothing). Compare it with `cargo bench -p
+ltl-twin-benches --bench physics` run right before or after: a machine's speed can vary more than the difference.
 """
 import os
 import statistics
