@@ -235,7 +235,8 @@ fn lock_output(problem: &Problem, out: &Path) -> Result<batch::OutputLock, Error
     let inputs = problem.inputs();
     let [episodes_file, summary_file] = batch::output_files(out);
     let outputs = [("--out", Some(episodes_file.as_path())), ("--out", Some(summary_file.as_path()))];
-    refuse_overwriting_inputs(&outputs, &inputs.map(|(what, path)| (what, Some(path))))?;
+    let given: Vec<(&str, Option<&Path>)> = inputs.iter().map(|&(what, path)| (what, Some(path))).collect();
+    refuse_overwriting_inputs(&outputs, &given)?;
     let recordings = std::fs::canonicalize(batch::recordings_dir(out))?;
     for (what, path) in inputs {
         // An input not on disk (a task built in code, the built-in defaults) is in no folder.

@@ -41,6 +41,21 @@ pub enum Error {
     /// The robot's URDF, named by the scene key that names it.
     #[error("{}: `robot.urdf`: the URDF the scene names", scene.display())]
     Urdf { scene: PathBuf, source: Box<robot::Error> },
+    /// The scene's URDF file is not there.
+    #[error(
+        "{}: `robot.urdf = {:?}`: no such file; a relative path is read from the scene file's folder ({}), not from \
+         the current folder: write the URDF's path from there or an absolute path, or name a URDF built into \
+         ltl-twin ({}), e.g. `urdf = \"{}\"`",
+        scene.display(), written.display().to_string(), folder.display(), known.join(", "), known[0]
+    )]
+    UrdfNotFound { scene: PathBuf, written: PathBuf, folder: PathBuf, known: Vec<String> },
+    /// `robot.urdf = "builtin:NAME"` with a name the binary has no URDF for.
+    #[error(
+        "{}: `robot.urdf`: ltl-twin has no built-in URDF `{name}`; the built-in ones are {}, or give a file's path \
+         (relative to the scene file's folder)",
+        scene.display(), known.join(", ")
+    )]
+    UnknownBuiltinUrdf { scene: PathBuf, name: String, known: Vec<String> },
     /// An episode could not be set up (the robot does not fit the scene, an interference that cannot apply).
     #[error(transparent)]
     Episode(Box<episode::Error>),
@@ -145,6 +160,8 @@ impl Error {
             | Error::Formula { .. }
             | Error::TaskFormula { .. }
             | Error::Urdf { .. }
+            | Error::UrdfNotFound { .. }
+            | Error::UnknownBuiltinUrdf { .. }
             | Error::Episode(_)
             | Error::Golden(_)
             | Error::BadValue { .. }

@@ -56,7 +56,7 @@ pub use batch_run::{
 };
 pub use error::{Error, ErrorKind};
 pub use inputs::{parse_search, task_from_parts};
-pub use problem::{Budgets, Problem, Robot};
+pub use problem::{BUILTIN_URDFS, Budgets, Problem, Robot, builtin_urdf_names};
 pub use report::{DfaFormat, DfaReport, PlanReport, PlanStats, RunReport, Step};
 pub use run::{InterferenceInput, PreparedRun, RunOptions, RunOutcome, default_recording, prepare_run};
 
@@ -149,8 +149,11 @@ pub struct Planned {
     pub abstraction_nodes: Option<usize>,
 }
 
-/// Translates the problem's formula and searches for the shortest plan, then verifies it independently.
+/// Checks what a run of the problem will need (the robot's URDF loads, the scene's arm and gripper fit it), so that
+/// a problem that plans also runs; then translates the problem's formula and searches for the shortest plan, and
+/// verifies it independently.
 pub fn plan(problem: &Problem, request: &PlanRequest) -> Result<Planned, Error> {
+    problem.robot()?;
     let started = (request.clock)();
     let dfa = problem.translate(&request.budgets.translate)?;
     let dfa_time = (request.clock)() - started;

@@ -8,18 +8,29 @@ use super::Error;
 use crate::episode;
 use crate::ltl::{Dfa, TranslateOptions};
 use crate::robot::{Arm, RobotModel};
-use crate::scene::{Scene, TaskBindings, TaskSpec};
+use crate::scene::{BUILTIN_URDF_PREFIX, Scene, TaskBindings, TaskSpec, UrdfSource};
 use crate::task::{self, Plan, PlanOptions, Search, SearchStats};
 
 /// The paper's Task 2: what runs when no task is named.
 pub const DEFAULT_TASK: &str = "specs/task2.toml";
 
-/// The default task, its scene and its robot, built into the library: used only when the default task is not on
-/// disk. Files on disk are used whenever they are there or named.
+/// The default task and its scene, built into the library: used only when the default task is not on disk. Files
+/// on disk are used whenever they are there or named.
 const BUILTIN_TASK: &str = include_str!("../../specs/task2.toml");
 const BUILTIN_SCENE: &str = include_str!("../../scenes/assistive_table.toml");
 const BUILTIN_SCENE_PATH: &str = "scenes/assistive_table.toml";
-const BUILTIN_URDF: &str = include_str!("../../assets/jaco/jaco.urdf");
+
+/// The URDFs built into the binary, by the name a scene writes after `builtin:` (`urdf = "builtin:jaco"`), so that
+/// a scene file works from any folder. Each is a copy of a file under `assets/`; another arm is one more entry.
+pub const BUILTIN_URDFS: &[(&str, &str)] = &[("jaco", include_str!("../../assets/jaco/jaco.urdf"))];
+
+/// The built-in URDFs as a scene writes them: `builtin:jaco`, ….
+pub fn builtin_urdf_names() -> Vec<String> {
+    BUILTIN_URDFS.iter().map(|(name, _)| format!("{BUILTIN_URDF_PREFIX}{name}")).collect()
+}
+
+/// The built-in URDF of the paper's scene (`paper_default` without the scene on disk).
+const PAPER_URDF: &str = "jaco";
 
 /// A task on a scene, its bindings resolved.
 #[derive(Clone, Debug)]
@@ -27,8 +38,6 @@ pub struct Problem {
     pub task: TaskSpec,
     pub scene: Scene,
     pub bindings: TaskBindings,
-    /// The scene is the built-in one, whose URDF is built in too.
-    builtin_robot: bool,
 }
 
 /// The scene's robot: its model and the arm resolved from the scene's names. Loaded once, shared by every
@@ -53,7 +62,7 @@ impl Problem {
                 .map_err(|source| Error::TaskScene { task: task.path.clone(), source: Box::new(source) })?,
             (None, None) => return Err(Error::NoScene { task: task.path.clone() }),
         };
-        Problem::on(task, scene, false)
+        Problem::on(task, scene)
     }
 
     /// What runs when no task is named: the paper's Task 2 from `specs/task2.toml` when that file is there (in
@@ -65,37 +74,69 @@ impl Problem {
         }
         let task = TaskSpec::parse(BUILTIN_TASK, Path::new(DEFAULT_TASK))?;
         match scene {
-            Some(path) => Problem::on(task, Scene::load(path)?, false),
-            None => Problem::on(task, Scene::parse(BUILTIN_SCENE, Path::new(BUILTIN_SCENE_PATH))?, true),
+            Some(path) => Problem::on(task, Scene::load(path)?),
+            None => {
+                // The built-in scene names the JACO's file in the repository, which is not there: its copy is.
+                let mut scene = Scene::parse(BUILTIN_SCENE, Path::new(BUILTIN_SCENE_PATH))?;
+                scene.robot.urdf = format!("{BUILTIN_URDF_PREFIX}{PAPER_URDF}").into();
+                scene.robot.urdf_source = UrdfSource::BuiltIn { name: PAPER_URDF.to_string() };
+                Problem::on(task, scene)
+            }
         }
     }
 
-    fn on(task: TaskSpec, scene: Scene, builtin_robot: bool) -> Result<Problem, Error> {
+    /// The task on the scene, its bindings resolved; a built-in URDF the binary does not have is refused here.
+    fn on(task: TaskSpec, scene: Scene) -> Result<Problem, Error> {
         let bindings = scene.bind(&task)?;
-        Ok(Problem { task, scene, bindings, builtin_robot })
+        if let UrdfSource::BuiltIn { name } = &scene.robot.urdf_source
+            && builtin_urdf(name).is_none()
+        {
+            let (scene, name, known) = (scene.path.clone(), name.clone(), builtin_urdf_names());
+            return Err(Error::UnknownBuiltinUrdf { scene, name, known });
+        }
+        Ok(Problem { task, scene, bindings })
     }
 
-    /// The scene's robot: its URDF (the one built in for the built-in scene; an error names the scene's key that
-    /// names the file) and the arm resolved from the scene's names.
+    /// The scene's robot: its URDF (a file, or one built in) and the arm resolved from the scene's names. An error
+    /// names the scene's `robot.urdf`; a file that is not there says where it was looked for and what to write.
     pub fn robot(&self) -> Result<Robot, Error> {
-        let urdf = &self.scene.robot.urdf;
-        let model = if self.builtin_robot {
-            RobotModel::from_urdf_str(BUILTIN_URDF, urdf)
-        } else {
-            RobotModel::from_urdf(urdf)
+        let mount = &self.scene.robot;
+        let urdf_error = |source| Error::Urdf { scene: self.scene.path.clone(), source: Box::new(source) };
+        let model = match &mount.urdf_source {
+            UrdfSource::BuiltIn { name } => {
+                let text = builtin_urdf(name).expect("`Problem::on` refuses an unknown built-in URDF");
+                RobotModel::from_urdf_str(text, &mount.urdf).map_err(urdf_error)?
+            }
+            UrdfSource::File { written } => RobotModel::from_urdf(&mount.urdf).map_err(|e| match e {
+                crate::robot::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+                    self.urdf_not_found(written)
+                }
+                e => urdf_error(e),
+            })?,
         };
-        let model = model.map_err(|source| Error::Urdf { scene: self.scene.path.clone(), source: Box::new(source) })?;
         let (model, arm) = episode::robot_for(&self.scene, model)?;
         Ok(Robot { model, arm })
     }
 
-    /// The files the problem was read from, with what each is (the built-in files are not on disk).
-    pub fn inputs(&self) -> [(&'static str, &Path); 3] {
-        [
-            ("the task file", self.task.path.as_path()),
-            ("the scene file", self.scene.path.as_path()),
-            ("the robot's URDF", self.scene.robot.urdf.as_path()),
-        ]
+    fn urdf_not_found(&self, written: &Path) -> Error {
+        let folder = self.scene.path.parent().filter(|f| !f.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        Error::UrdfNotFound {
+            scene: self.scene.path.clone(),
+            written: written.to_owned(),
+            folder: std::fs::canonicalize(folder).unwrap_or_else(|_| folder.to_owned()),
+            known: builtin_urdf_names(),
+        }
+    }
+
+    /// The files the problem was read from, with what each is (the built-in files are not on disk, and a built-in
+    /// URDF is not listed).
+    pub fn inputs(&self) -> Vec<(&'static str, &Path)> {
+        let mut inputs =
+            vec![("the task file", self.task.path.as_path()), ("the scene file", self.scene.path.as_path())];
+        if let UrdfSource::File { .. } = self.scene.robot.urdf_source {
+            inputs.push(("the robot's URDF", self.scene.robot.urdf.as_path()));
+        }
+        inputs
     }
 
     /// The task's formula as a DFA; errors name the task file.
@@ -119,6 +160,11 @@ impl Problem {
     pub fn output_stem(&self) -> String {
         super::file_name(&self.task.name)
     }
+}
+
+/// The text of the built-in URDF `name` (as written after `builtin:`).
+fn builtin_urdf(name: &str) -> Option<&'static str> {
+    BUILTIN_URDFS.iter().find(|(n, _)| *n == name).map(|&(_, text)| text)
 }
 
 /// How much work translation and search may do before they stop with an error that says what was explored.

@@ -29,8 +29,9 @@ pub struct SceneFile {
     pub controller: ControllerParams,
     #[serde(default)]
     pub simulation: SimulationParams,
+    /// `None` when the file has no `[randomize]` table (a batch then uses the defaults; `run --seed` refuses it).
     #[serde(default)]
-    pub randomize: RandomizeParams,
+    pub randomize: Option<RandomizeParams>,
 }
 
 /// The table: a box whose top face is at `top_height`.
@@ -70,7 +71,9 @@ pub struct WallFile {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotFile {
-    /// The URDF, relative to the scene file.
+    /// The robot's URDF: `builtin:NAME` for a URDF built into ltl-twin (`builtin:jaco`, the Kinova JACO of
+    /// `assets/jaco/`), or a path to a file. A relative path is read from the scene file's folder (not from the
+    /// current folder); an absolute one as it is.
     pub urdf: PathBuf,
     /// Base position `[x, y]` on the table top (m).
     #[serde(deserialize_with = "exactly")]

@@ -145,8 +145,11 @@ pub struct Wall {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct RobotMount {
-    /// Resolved against the scene file's folder.
+    /// The URDF's file, resolved against the scene file's folder; for a built-in URDF, `builtin:NAME` (no file:
+    /// shown in messages only).
     pub urdf: PathBuf,
+    /// Where the URDF comes from, as the scene file writes it.
+    pub urdf_source: UrdfSource,
     /// Base position on the table top, `[x, y, z]` with z the table-top height.
     pub base: [f64; 3],
     pub yaw: f64,
@@ -161,6 +164,18 @@ pub struct RobotMount {
     /// The gripper as the scene describes it (checked against the URDF by `episode::robot_for`).
     pub gripper: file::GripperFile,
 }
+
+/// How a scene names its robot's URDF (`robot.urdf`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum UrdfSource {
+    /// A file, as written: relative to the scene file's folder, or absolute.
+    File { written: PathBuf },
+    /// `builtin:NAME`: one of the URDFs built into the binary (the front door has the list, `api::BUILTIN_URDFS`).
+    BuiltIn { name: String },
+}
+
+/// What a scene writes before the name of a built-in URDF: `urdf = "builtin:jaco"`.
+pub const BUILTIN_URDF_PREFIX: &str = "builtin:";
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Region {
@@ -215,7 +230,10 @@ pub struct Scene {
     pub planner: PlannerParams,
     pub controller: ControllerParams,
     pub simulation: SimulationParams,
+    /// The file's `[randomize]`, or the defaults when it has none.
     pub randomize: RandomizeParams,
+    /// The file has a `[randomize]` table (`run --seed` replays a batch's draw only from one).
+    pub randomize_given: bool,
     regions: Vec<Region>,
     labels: Vec<String>,
     objects: Vec<Object>,
@@ -272,7 +290,9 @@ impl Scene {
         v.no_overlaps(&regions)?;
         let objects = v.objects(&file.objects, &regions)?;
         v.params(&file)?;
-        file.randomize.check().map_err(|(key, message)| v.bad(&format!("randomize.{key}"), &message))?;
+        if let Some(randomize) = &file.randomize {
+            randomize.check().map_err(|(key, message)| v.bad(&format!("randomize.{key}"), &message))?;
+        }
         Scene::assemble(file, path, base, regions, labels, objects)
     }
 
@@ -288,6 +308,13 @@ impl Scene {
     ) -> Result<Scene, Error> {
         let folder = path.parent().unwrap_or(Path::new(""));
         let name = file_or_given_name(file.name, path, "scene")?;
+        let builtin = file.robot.urdf.to_str().and_then(|text| text.strip_prefix(BUILTIN_URDF_PREFIX));
+        let (urdf, urdf_source) = match builtin {
+            Some(name) => {
+                (PathBuf::from(format!("{BUILTIN_URDF_PREFIX}{name}")), UrdfSource::BuiltIn { name: name.into() })
+            }
+            None => (folder.join(&file.robot.urdf), UrdfSource::File { written: file.robot.urdf.clone() }),
+        };
         Ok(Scene {
             path: path.to_owned(),
             name,
@@ -300,7 +327,8 @@ impl Scene {
             },
             walls: file.walls.into_iter().map(|w| Wall { name: w.name, centre: w.centre, size: w.size }).collect(),
             robot: RobotMount {
-                urdf: folder.join(&file.robot.urdf),
+                urdf,
+                urdf_source,
                 base,
                 yaw: file.robot.yaw,
                 home: file.robot.home,
@@ -314,7 +342,8 @@ impl Scene {
             planner: file.planner,
             controller: file.controller,
             simulation: file.simulation,
-            randomize: file.randomize,
+            randomize_given: file.randomize.is_some(),
+            randomize: file.randomize.unwrap_or_default(),
             regions,
             labels,
             objects,

@@ -88,7 +88,7 @@ pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Erro
         planner: Default::default(),
         controller: Default::default(),
         simulation: Default::default(),
-        randomize: Default::default(),
+        randomize: None,
     };
     Scene::from_file(file, path)
 }

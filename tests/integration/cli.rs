@@ -207,3 +207,56 @@ fn an_action_that_times_out_fails_the_run_with_exit_1_and_its_kind() {
     assert!(text.contains("(carry book to wait) timed out in its Descend phase"), "{}", report["failure"]);
     assert_eq!(report["actions"][6]["outcome"], "timed_out");
 }
+
+#[test]
+fn a_scene_copied_out_of_the_repository_is_refused_by_plan_with_what_to_write_and_runs_with_the_built_in_urdf() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("ltl-twin-cli-{}-copied-scene", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = std::fs::read_to_string(root.join("scenes/assistive_table.toml")).unwrap();
+    std::fs::write(dir.join("scene.toml"), &scene).unwrap();
+    let task = root.join("specs/task1.toml");
+    let in_dir = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_ltl-twin")).args(args).current_dir(&dir).output();
+    let plan = ["plan", task.to_str().unwrap(), "--scene", "scene.toml"];
+    // `../assets/jaco/jaco.urdf` from the copy's folder is nowhere: `plan` says so, where it looked and what to write.
+    let refused = in_dir(&plan).unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    let folder = std::fs::canonicalize(&dir).unwrap();
+    for part in [
+        "scene.toml: `robot.urdf = \"../assets/jaco/jaco.urdf\"`: no such file",
+        &format!("read from the scene file's folder ({})", folder.display()),
+        "not from the current folder",
+        "`urdf = \"builtin:jaco\"`",
+    ] {
+        assert!(err.contains(part), "{part:?} in {err}");
+    }
+    // With the URDF built into the binary, the copy plans and runs from any folder.
+    let builtin = scene.replace("urdf = \"../assets/jaco/jaco.urdf\"", "urdf = \"builtin:jaco\"");
+    assert_ne!(builtin, scene);
+    std::fs::write(dir.join("scene.toml"), builtin).unwrap();
+    let planned = in_dir(&plan).unwrap();
+    assert!(planned.status.success(), "{}", String::from_utf8_lossy(&planned.stderr));
+    let ran = in_dir(&["run", task.to_str().unwrap(), "--scene", "scene.toml", "--no-record", "--json"]).unwrap();
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&ran.stdout).unwrap();
+    assert_eq!(report["success"], true);
+    // A path relative to the scene file's folder works too: the repository's JACO, named from the copy.
+    let relative = pathdiff(&root.join("assets/jaco/jaco.urdf"), &folder);
+    let by_path = scene.replace("../assets/jaco/jaco.urdf", &relative);
+    std::fs::write(dir.join("scene.toml"), by_path).unwrap();
+    let planned = Command::new(env!("CARGO_BIN_EXE_ltl-twin")).args(&plan[..3]).arg(dir.join("scene.toml")).output();
+    let planned = planned.unwrap();
+    assert!(planned.status.success(), "{relative}: {}", String::from_utf8_lossy(&planned.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `target` written relative to the folder `from` (both absolute): `../../work/…/jaco.urdf`.
+fn pathdiff(target: &std::path::Path, from: &std::path::Path) -> String {
+    let target = std::fs::canonicalize(target).unwrap();
+    let (t, f): (Vec<_>, Vec<_>) = (target.components().collect(), from.components().collect());
+    let common = t.iter().zip(&f).take_while(|(a, b)| a == b).count();
+    let mut parts: Vec<String> = vec!["..".to_string(); f.len() - common];
+    parts.extend(t[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
+    parts.join("/")
+}
