@@ -163,6 +163,7 @@ def run(
     replan: bool = True,
     max_replans: int = 8,
     knock_limit: float = 0.01,
+    seed: Optional[int] = None,
     search: Literal["astar", "dijkstra"] = "astar",
     max_nodes: Optional[int] = None,
     max_states: Optional[int] = None,
@@ -178,7 +179,8 @@ def run(
     region cool as action 4 starts), 7 (the held cuboid slips halfway through action 7), "salad@5:0.03,0,0" (slide
     the salad 3 cm as action 5 starts); actions count from 1. `replan=False` runs the first plan open loop;
     `max_replans` bounds the replans; a cuboid no action moved that moves farther than `knock_limit` metres fails the
-    run as "knocked". `search` and the budgets are as for plan.
+    run as "knocked". `seed` replays the episode of that seed of a batch (its start drawn from the scene's
+    [randomize], as `ltl-twin run --seed`). `search` and the budgets are as for plan.
 
     A failed episode is a report (success False), not an exception. Bad input raises before anything runs
     (InputError, NoPlanError, BudgetError); a recording that cannot be written raises OutputError after the run,

@@ -139,7 +139,8 @@ enum RunDone {
 /// salad down in region cool as action 4 starts), `7` (the held cuboid slips halfway through action 7),
 /// `"salad@5:0.03,0,0"` (slide the salad 3 cm as action 5 starts); actions count from 1. `replan=False` runs the
 /// first plan open loop; `max_replans` bounds the replans; a cuboid no action moved that moves farther than
-/// `knock_limit` metres fails the run as `knocked`. `search` and the budgets are as for `plan`.
+/// `knock_limit` metres fails the run as `knocked`. `seed` replays the episode of that seed of a batch (its
+/// start drawn from the scene's `[randomize]`, as `run --seed`). `search` and the budgets are as for `plan`.
 ///
 /// A failed episode is a report (`success` False), not an exception. Bad input raises before anything runs
 /// (`InputError`, `NoPlanError`, `BudgetError`); a recording that cannot be written raises `OutputError` after the
@@ -148,7 +149,7 @@ enum RunDone {
 #[pyfunction]
 #[pyo3(signature = (
     task, scene=None, *, record=None, r#move=None, drop=None, nudge=None, replan=true, max_replans=8,
-    knock_limit=0.01, search="astar", max_nodes=None, max_states=None, max_table=None, max_bdd_nodes=None
+    knock_limit=0.01, seed=None, search="astar", max_nodes=None, max_states=None, max_table=None, max_bdd_nodes=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn run<'py>(
@@ -162,6 +163,7 @@ pub fn run<'py>(
     replan: bool,
     max_replans: usize,
     knock_limit: f64,
+    seed: Option<u64>,
     search: &str,
     max_nodes: Option<usize>,
     max_states: Option<usize>,
@@ -183,6 +185,7 @@ pub fn run<'py>(
         interference,
         replanning: replanning(replan, max_replans),
         knock_limit,
+        seed,
         stop: Some(Arc::clone(&stop)),
         ..RunOptions::default()
     };

@@ -56,6 +56,13 @@ pub enum Error {
         scene.display(), known.join(", ")
     )]
     UnknownBuiltinUrdf { scene: PathBuf, name: String, known: Vec<String> },
+    /// `run --seed` on a scene without `[randomize]`, which is what the seed draws from.
+    #[error(
+        "--seed: {} has no `[randomize]` table, from which a batch draws each episode's start; add one (every key \
+         optional: `[randomize]` alone takes the defaults) or run without --seed",
+        scene.display()
+    )]
+    SeedWithoutRandomize { scene: PathBuf },
     /// An episode could not be set up (the robot does not fit the scene, an interference that cannot apply).
     #[error(transparent)]
     Episode(Box<episode::Error>),
@@ -162,6 +169,7 @@ impl Error {
             | Error::Urdf { .. }
             | Error::UrdfNotFound { .. }
             | Error::UnknownBuiltinUrdf { .. }
+            | Error::SeedWithoutRandomize { .. }
             | Error::Episode(_)
             | Error::Golden(_)
             | Error::BadValue { .. }

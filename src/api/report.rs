@@ -205,6 +205,10 @@ pub struct RunReport {
     pub recording_bytes: Option<u64>,
     /// The comparison with the golden, when one was given.
     pub golden: Option<Vec<PlacementCheck>>,
+    /// The batch episode seed replayed (`run --seed`), when one was given.
+    pub seed: Option<u64>,
+    /// What was drawn from that seed (as a batch line's `randomization`).
+    pub randomization: Option<crate::batch::Draw>,
 }
 
 impl RunReport {
@@ -238,6 +242,10 @@ impl RunReport {
         value["recording_bytes"] = self.recording_bytes.into();
         if let Some(checks) = &self.golden {
             value["golden"] = serde_json::to_value(checks)?;
+        }
+        if let (Some(seed), Some(draw)) = (self.seed, &self.randomization) {
+            value["seed"] = seed.into();
+            value["randomization"] = serde_json::to_value(draw)?;
         }
         Ok(value)
     }

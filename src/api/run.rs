@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use super::report::RunReport;
 use super::{Budgets, Error, Problem, Robot};
+use crate::batch::{self, Draw};
 use crate::episode::{self, ActionNumber, Disturbance, EpisodeOptions, Golden, Interference, Observer, Replanning};
 use crate::ltl::Dfa;
 use crate::record::{self, Recorder, RunInfo};
@@ -49,6 +50,11 @@ pub struct RunOptions {
     pub expect: Option<PathBuf>,
     /// How far (m) an object may lie from its golden position. Default 0.005.
     pub tolerance: f64,
+    /// Replays the episode of this seed of a batch (`batch --seed S` gives episode `i` the seed `S + i`): the
+    /// variation and the people's moves drawn from the scene's `[randomize]`, as the batch draws them
+    /// ([`batch::draw`]), added to `interference`. A scene without `[randomize]` is refused. Default none: the
+    /// scene as written.
+    pub seed: Option<u64>,
     /// Once set, the run stops at its next control tick (its recording closed whole). Default none.
     pub stop: Option<Arc<AtomicBool>>,
     /// Default `Instant::now`.
@@ -68,6 +74,7 @@ impl Default for RunOptions {
             write_golden: None,
             expect: None,
             tolerance: 0.005,
+            seed: None,
             stop: None,
             clock: Instant::now,
         }
@@ -93,6 +100,8 @@ pub struct PreparedRun<'p> {
     record: Option<PathBuf>,
     write_golden: Option<PathBuf>,
     tolerance: f64,
+    /// `seed` and what was drawn from it.
+    drawn: Option<(u64, Draw)>,
     discard_interrupted: bool,
 }
 
@@ -128,6 +137,9 @@ pub fn prepare_run(problem: &Problem, options: RunOptions) -> Result<PreparedRun
         return Err(bad_value("--tolerance", tolerance, "expected a distance in metres ≥ 0"));
     }
     check_outputs(problem, &options)?;
+    if options.seed.is_some() && !problem.scene.randomize_given {
+        return Err(Error::SeedWithoutRandomize { scene: problem.scene.path.clone() });
+    }
     let robot = problem.robot()?;
     let planning = (options.clock)();
     let dfa = problem.translate(&options.budgets.translate)?;
@@ -140,6 +152,11 @@ pub fn prepare_run(problem: &Problem, options: RunOptions) -> Result<PreparedRun
     episode.knock_limit = knock_limit(options.knock_limit)?;
     episode.clock = Some(options.clock);
     episode.stop = options.stop.clone();
+    // As `batch` sets up the episode of this seed: the draw needs the plan (its length bounds the people's moves).
+    let drawn = options.seed.map(|seed| (seed, batch::draw(&problem.scene, &plan, &problem.scene.randomize, seed)));
+    if let Some((_, draw)) = &drawn {
+        episode = batch::episode_options(&problem.scene, &episode, draw);
+    }
     Ok(PreparedRun {
         problem,
         robot,
@@ -151,6 +168,7 @@ pub fn prepare_run(problem: &Problem, options: RunOptions) -> Result<PreparedRun
         record: options.record,
         write_golden: options.write_golden,
         tolerance: options.tolerance,
+        drawn,
         discard_interrupted: false,
     })
 }
@@ -185,7 +203,7 @@ impl PreparedRun<'_> {
         let (scene, Robot { model, arm }) = (&problem.scene, &self.robot);
         let recorder = match &self.record {
             Some(out) => {
-                let info = run_info(problem, &self.dfa, None);
+                let info = run_info(problem, &self.dfa, self.drawn.as_ref().map(|(seed, _)| *seed));
                 let mut recorder = Recorder::create(out, scene, model, arm, &info, Default::default())?;
                 recorder.set_plan(scene, &self.plan);
                 Some(recorder)
@@ -228,6 +246,8 @@ impl PreparedRun<'_> {
             recording,
             recording_bytes,
             golden,
+            seed: self.drawn.as_ref().map(|(seed, _)| *seed),
+            randomization: self.drawn.map(|(_, draw)| draw),
         };
         Ok(RunOutcome { report, golden_not_written, unwritten })
     }

@@ -285,8 +285,9 @@ pub fn draw(scene: &Scene, plan: &Plan, randomize: &RandomizeParams, seed: u64) 
     Draw { objects, interference }
 }
 
-/// The episode options of a drawn episode: `base` with the draw's variation and interference added.
-fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> EpisodeOptions {
+/// The episode options of a drawn episode: `base` with the draw's variation and interference added (after `base`'s
+/// own disturbances). `run --seed` replays a batch's episode through this too.
+pub fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> EpisodeOptions {
     let mut options = base.clone();
     options.variation = scene
         .objects()

@@ -65,6 +65,10 @@ pub struct RunArgs {
     /// How far (m) an object may lie from its golden position under --expect.
     #[arg(long, default_value_t = 0.005, value_name = "METRES", requires = "expect")]
     tolerance: f64,
+    /// Replay the episode of seed S of a batch (`batch --seed B` gives episode i the seed B + i): the start, masses,
+    /// frictions and people's moves drawn from the scene's `[randomize]`.
+    #[arg(long, value_name = "S", value_parser = whole::<u64>)]
+    seed: Option<u64>,
 }
 
 impl RunArgs {
@@ -86,6 +90,7 @@ impl RunArgs {
             write_golden: self.write_golden.clone(),
             expect: self.expect.clone(),
             tolerance: self.tolerance,
+            seed: self.seed,
             stop: Some(signals.flag()),
             clock: Instant::now,
         }
@@ -169,6 +174,9 @@ fn print_report(problem: &Problem, report: &RunReport) {
     let (task, episode) = (&problem.task, &report.episode);
     println!("task:      {} ({})", task.name, task.formula_text);
     println!("plan:      {} actions, planned in {:.1} ms", report.plan_length, report.planning_time_s * 1e3);
+    if let Some(seed) = report.seed {
+        println!("seed:      {seed}, as a batch's episode of that seed (its start drawn from the scene's [randomize])");
+    }
     for i in &episode.interferences {
         match &i.skipped {
             None => println!("interfered: action {} at {:.1} s: {}", i.action, i.time_s, i.text),

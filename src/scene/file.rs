@@ -256,7 +256,8 @@ impl Default for SimulationParams {
     }
 }
 
-/// How `ltl-twin batch` varies each episode (drawn from the episode's seed; `run` uses the scene as written).
+/// How `ltl-twin batch` varies each episode (drawn from the episode's seed; `run` uses the scene as written, or
+/// with `--seed S` the draw of seed S).
 #[derive(Clone, Debug, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RandomizeParams {

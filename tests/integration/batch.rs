@@ -400,3 +400,49 @@ fn a_folder_another_batch_is_writing_or_whose_failed_folder_links_elsewhere_is_r
     std::fs::remove_dir_all(&out).ok();
     std::fs::remove_dir_all(&elsewhere).ok();
 }
+
+#[test]
+fn run_seed_replays_the_batch_episode_of_that_seed_and_is_refused_on_a_scene_without_randomize() {
+    let dir = temp("seed");
+    std::fs::create_dir_all(&dir).unwrap();
+    // People move cuboids now and then, so that the replay covers the drawn moves as well as the starts.
+    let text = std::fs::read_to_string(root().join("scenes/assistive_table.toml")).unwrap();
+    let people = text
+        .replace("interference_rate = 0.0 ", "interference_rate = 0.15")
+        .replace("urdf = \"../assets/jaco/jaco.urdf\"", "urdf = \"builtin:jaco\"");
+    assert!(people.contains("interference_rate = 0.15") && people.contains("builtin:jaco"));
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, &people).unwrap();
+    let (scene_arg, out) = (scene.to_str().unwrap(), dir.join("out"));
+    let args = ["batch", "specs/task1.toml", "--scene", scene_arg, "--episodes", "3", "--seed", "40", "--out"];
+    let ran = ltl_twin(&[&args[..], &[out.to_str().unwrap(), "--json"]].concat());
+    assert!(matches!(ran.status.code(), Some(0 | 1)), "{}", String::from_utf8_lossy(&ran.stderr));
+    let episodes = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = episodes.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 3);
+    assert!(lines.iter().any(|l| l["interferences"].as_u64() > Some(0)), "no person moved anything: {episodes}");
+    for line in &lines {
+        let seed = line["seed"].to_string();
+        let run =
+            ltl_twin(&["run", "specs/task1.toml", "--scene", scene_arg, "--seed", &seed, "--no-record", "--json"]);
+        assert!(matches!(run.status.code(), Some(0 | 1)), "{}", String::from_utf8_lossy(&run.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        assert_eq!(report["seed"], line["seed"]);
+        assert_eq!(report["randomization"], line["randomization"], "seed {seed}");
+        assert_eq!(report["success"], line["success"], "seed {seed}");
+        assert_eq!(report["failure"]["kind"], line["failure_kind"], "seed {seed}");
+        assert_eq!(report["replans"].as_array().unwrap().len() as u64, line["replans"].as_u64().unwrap());
+        let happened = report["interferences"].as_array().unwrap().iter().filter(|i| i["skipped"].is_null()).count();
+        assert_eq!(happened as u64, line["interferences"].as_u64().unwrap(), "seed {seed}");
+        // The same placements, to the last bit.
+        assert_eq!(report["final_objects"], line["final_objects"], "seed {seed}");
+    }
+    // Without a [randomize] table there is nothing to replay.
+    let start = people.find("[randomize]").unwrap();
+    std::fs::write(&scene, &people[..start]).unwrap();
+    let refused = ltl_twin(&["run", "specs/task1.toml", "--scene", scene_arg, "--seed", "1", "--no-record"]);
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("--seed: {scene_arg} has no `[randomize]` table")), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
