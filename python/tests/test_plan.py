@@ -63,7 +63,8 @@ def test_a_task_built_in_code_is_checked_as_a_task_file_is():
         ltl_twin.Task("F p & G q", {"p": ("meat", "heat"), "q": ("meat", "pers")})
     assert str(raised.value).splitlines() == [
         "task `task`: in `formula`: `G q` is not co-safe: `G` (always) is never satisfied by a finite prefix: only "
-        "an infinite run can show it holds",
+        "an infinite run can show it holds; to keep `q` until the task is done, write `q U p` (it must hold until the "
+        "goal does)",
         "  F p & G q",
         "        ^^^",
     ]

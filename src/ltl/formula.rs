@@ -436,6 +436,49 @@ fn nnf(f: &Formula, spans: Option<&SpanTree>, polarity: Polarity) -> Nnf {
     }
 }
 
+/// What to write instead of the refused subformula `bad` of `whole` (both in NNF), as a finite task says it:
+/// `g U goal` for `G g` ("keep `g` until the goal"; with the goal itself when `whole` is `F goal & G g`), the
+/// strong `U` for `W` and `M` for `R` (the right side must then come).
+fn co_safe_suggestion(whole: &Nnf, bad: &Nnf) -> String {
+    let until = |l: Formula, r: Formula| Formula::binary(BinaryOp::Until, l, r).to_string();
+    match &bad.kind {
+        NnfKind::Globally(g) => {
+            // `F goal & G g`, in either order: the goal is the formula's own.
+            let goal = match &whole.kind {
+                NnfKind::Binary(BinaryOp::And, l, r) if std::ptr::eq(&**r, bad) || std::ptr::eq(&**l, bad) => {
+                    let other = if std::ptr::eq(&**r, bad) { l } else { r };
+                    match &other.kind {
+                        NnfKind::Finally(goal) => Some(goal.to_formula()),
+                        _ => None,
+                    }
+                }
+                _ => None,
+            };
+            match goal {
+                Some(goal) => format!(
+                    "to keep `{}` until the task is done, write `{}` (it must hold until the goal does)",
+                    g.to_formula(),
+                    until(g.to_formula(), goal)
+                ),
+                None => format!(
+                    "a finite task says until when: write `{}` with the task's goal for `goal` (`{}` holds until it does)",
+                    until(g.to_formula(), Formula::atom("goal".to_string())),
+                    g.to_formula()
+                ),
+            }
+        }
+        NnfKind::Binary(op @ (BinaryOp::WeakUntil | BinaryOp::Release), l, r) => {
+            let (strong, name) = match op {
+                BinaryOp::WeakUntil => (BinaryOp::Until, "`U`, which requires the right side to come"),
+                _ => (BinaryOp::StrongRelease, "`M`, which requires the left side to come"),
+            };
+            let written = Formula::binary(strong, l.to_formula(), r.to_formula());
+            format!("write `{written}` ({name})")
+        }
+        _ => String::new(),
+    }
+}
+
 /// A formula that passed the co-safety check: the input as written and its NNF in the co-safe fragment.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CoSafe {
@@ -452,7 +495,13 @@ impl CoSafe {
     pub(crate) fn checked(formula: Formula, spans: Option<&SpanTree>) -> Result<CoSafe, Error> {
         let normal = nnf(&formula, spans, Polarity::Positive);
         if let Some((bad, reason)) = normal.first_non_co_safe() {
-            return Err(Error::NotCoSafe { subformula: bad.to_formula().to_string(), reason, span: bad.span });
+            let suggestion = co_safe_suggestion(&normal, bad);
+            return Err(Error::NotCoSafe {
+                subformula: bad.to_formula().to_string(),
+                reason,
+                suggestion,
+                span: bad.span,
+            });
         }
         let nnf = normal.to_formula();
         Ok(CoSafe { original: formula, nnf })

@@ -110,8 +110,9 @@ impl fmt::Display for ParseErrorKind {
 pub enum Error {
     #[error(transparent)]
     Parse(#[from] ParseError),
-    #[error("`{subformula}` is not co-safe: {reason}")]
-    NotCoSafe { subformula: String, reason: &'static str, span: Option<Span> },
+    /// `suggestion` is the co-safe way to say what was most likely meant (`!p U goal` for `G !p`).
+    #[error("`{subformula}` is not co-safe: {reason}; {suggestion}")]
+    NotCoSafe { subformula: String, reason: &'static str, suggestion: String, span: Option<Span> },
     #[error("the formula uses {count} propositions; at most {max} are supported")]
     TooManyPropositions { count: usize, max: usize },
     /// `states` counts the states found before minimisation, which can be many times the minimal DFA's.
@@ -236,6 +237,25 @@ mod tests {
         assert_eq!(subformula, "G !b");
         assert_eq!(&input[span.unwrap().start..span.unwrap().end], "!F b");
         assert_eq!(caret_lines(input, span.unwrap()), "F a & !F b\n      ^^^^");
+    }
+
+    #[test]
+    fn a_formula_refused_as_not_co_safe_comes_with_the_co_safe_way_to_say_it() {
+        for (input, suggested) in [
+            ("F a & G !p", "!p U a"),
+            ("G !p & F(a & X F b)", "!p U (a & X F b)"),
+            ("G !p", "!p U goal"),
+            ("F a -> b", "!a U goal"),
+            ("a W b", "a U b"),
+            ("F c & a R b", "a M b"),
+        ] {
+            let err = parse_co_safe(input).unwrap_err();
+            let Error::NotCoSafe { suggestion, .. } = &err else { panic!("{err:?}") };
+            assert!(suggestion.contains(&format!("write `{suggested}`")), "{input}: {err}");
+            assert!(err.to_string().ends_with(suggestion.as_str()), "{err}");
+            // What it suggests is co-safe.
+            assert!(parse_co_safe(suggested).is_ok(), "{suggested}");
+        }
     }
 
     #[test]
