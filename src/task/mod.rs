@@ -8,6 +8,7 @@
 //! * [`verify`](mod@verify): an independent check against the rules and the reference semantics.
 
 pub mod abstraction;
+mod diagnose;
 mod heuristic;
 pub mod plan;
 pub mod search;
@@ -19,8 +20,10 @@ pub(crate) use search::Labeller;
 pub use search::{HeuristicCache, PlanOptions, Search, SearchStats, Start, plan, plan_from, plan_from_with};
 pub use verify::{VerifyError, verify, verify_from};
 
-fn no_plan(explored: usize) -> String {
-    if explored == 0 {
+fn no_plan(explored: usize, reason: &Option<String>) -> String {
+    if let Some(reason) = reason {
+        format!("no plan: {reason} (explored {explored} product nodes)")
+    } else if explored == 0 {
         "no plan: the start already rules the task out (reading it leaves the DFA no way to accept: the formula \
          is unsatisfiable, or asks of the start what does not hold there)"
             .to_string()
@@ -32,9 +35,10 @@ fn no_plan(explored: usize) -> String {
 /// Errors of planning. "No plan" is an error that says how much was explored.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum Error {
-    /// `explored` is 0 when the start itself leaves the DFA no way to accept.
-    #[error("{}", no_plan(*explored))]
-    NoPlan { explored: usize, settled: usize },
+    /// `explored` is 0 when the start itself leaves the DFA no way to accept; `reason` is the likely cause, when
+    /// the analysis of [`diagnose`] finds one (more objects wanted at a label than it has regions, …).
+    #[error("{}", no_plan(*explored, reason))]
+    NoPlan { explored: usize, settled: usize, reason: Option<String> },
     #[error("proposition `{name}` of the DFA has no binding")]
     UnboundProposition { name: String },
     #[error("cannot plan from this start: {reason}")]

@@ -272,7 +272,8 @@ fn search(
         }
     }
     let stats = frontier.stats();
-    Err(Error::NoPlan { explored: stats.product_nodes_generated, settled: stats.product_nodes_settled })
+    let reason = super::diagnose::no_plan_reason(abstraction.scene(), &labeller.bits, dfa, z0);
+    Err(Error::NoPlan { explored: stats.product_nodes_generated, settled: stats.product_nodes_settled, reason })
 }
 
 /// The A* heuristic `h(v, z, L(v))` of the module docs, 0 under Dijkstra: the relaxed problem's costs-to-go, or the

@@ -164,6 +164,72 @@ fn two_objects_that_must_share_a_single_region_label_have_no_plan() {
     }
 }
 
+#[test]
+fn no_plan_names_the_likely_reason_when_the_scene_cannot_hold_what_the_task_asks() {
+    let (_, scene, ..) = paper("specs/task1.toml");
+    let text = std::fs::read_to_string(root().join("scenes/assistive_table.toml")).unwrap();
+    // The book 13 cm long: it fits the person areas (14 cm) and no other region (12 cm).
+    let long_book = text.replace("size = [0.09, 0.06, 0.025]", "size = [0.13, 0.06, 0.025]");
+    let long_book = Scene::parse(&long_book, &root().join("scenes/long_book.toml")).unwrap();
+    let bind = |p: &str| {
+        let [name, object, label] = p.split(':').collect::<Vec<_>>()[..] else { panic!("{p}") };
+        format!("{name} = {{ object = \"{object}\", label = \"{label}\" }}\n")
+    };
+    for (scene, formula, props, reason) in [
+        (
+            &scene,
+            "F(p_mp & p_sp & p_bp)",
+            &["p_mp:meat:pers", "p_sp:salad:pers", "p_bp:book:pers"][..],
+            Some(
+                "the task needs the meat, the salad and the book at `pers` at once (`p_mp & p_sp & p_bp`), but the \
+                 scene has 2 regions labelled `pers` (pers_left, pers_right)",
+            ),
+        ),
+        (
+            &scene,
+            "F p_sh & F(p_mh & X F(p_mh & p_sh))",
+            &["p_mh:meat:heat", "p_sh:salad:heat"],
+            Some("the task needs the meat and the salad at `heat` at once (`p_sh & p_mh`), but the scene has 1 region"),
+        ),
+        (
+            &scene,
+            "F(a & b)",
+            &["a:meat:heat", "b:meat:pers"],
+            Some(
+                "the task needs the meat at `heat` and at `pers` at once (`a` and `b`), and no region has both labels",
+            ),
+        ),
+        (
+            &long_book,
+            "F p_bh",
+            &["p_bh:book:heat"],
+            Some("the task needs the book at `heat` (`p_bh`), but no region labelled `heat` fits its 0.130 x 0.060 m"),
+        ),
+        // Every letter is possible; the order is not (the node after the start is a move, where the meat is
+        // still at prep): no reason is made up.
+        (&scene, "X p_mh", &["p_mh:meat:heat"], None),
+    ] {
+        let props: String = props.iter().map(|p| bind(p)).collect();
+        let text = format!("formula = \"{formula}\"\n[propositions]\n{props}");
+        let task = TaskSpec::parse(&text, Path::new("unsat.toml")).unwrap();
+        let bindings = scene.bind(&task).unwrap();
+        let dfa = Dfa::translate(&task.formula, &TranslateOptions::default()).unwrap();
+        let err = plan_with(scene, &bindings, &dfa, Search::AStar).unwrap_err();
+        let task::Error::NoPlan { reason: got, .. } = &err else { panic!("{formula}: {err:?}") };
+        match reason {
+            Some(reason) => {
+                assert!(got.as_deref().is_some_and(|g| g.starts_with(reason)), "{formula}: {err}");
+                assert!(err.to_string().starts_with(&format!("no plan: {reason}")), "{err}");
+                assert!(err.to_string().ends_with(" product nodes)"), "{err}");
+            }
+            None => {
+                assert_eq!(got, &None, "{formula}: {err}");
+                assert!(err.to_string().contains("no reachable state of the scene satisfies the task"), "{err}");
+            }
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // Lazy search against brute force on small generated scenes.
 
