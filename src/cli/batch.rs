@@ -136,7 +136,8 @@ pub fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     }
     let result = match outcome {
         BatchOutcome::Interrupted { ran } => {
-            eprintln!("interrupted: {ran} episodes ran or were cut short; nothing written to {}", out.display());
+            let ran = if ran == 1 { "1 episode ran or was".to_string() } else { format!("{ran} episodes ran or were") };
+            eprintln!("interrupted: {ran} cut short; nothing written to {}", out.display());
             return Ok(signals.exit_code());
         }
         BatchOutcome::Finished(result) => result,
@@ -145,8 +146,16 @@ pub fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
         eprintln!("warning: episode {index} ran differently with the recorder; its recording may not show the failure");
     }
     print_summary(&result.summary, &out, args.json)?;
-    for r in result.recordings.iter().filter(|_| !args.json) {
-        println!("recorded:  {} (a failed episode, run again)", r.display());
+    for line in result.lines.iter().filter(|l| !l.success && !args.json) {
+        let path = ltl_twin::batch::failed_recording(&out, line.index);
+        if result.recordings.contains(&path) {
+            println!(
+                "recorded:  {}: episode {} (seed {}) failed; recorded as it ran again",
+                path.display(),
+                line.index,
+                line.seed
+            );
+        }
     }
     if let Some(e) = result.unwritten {
         return Err(e.into());

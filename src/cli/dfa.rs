@@ -59,7 +59,7 @@ pub fn dfa(args: &DfaArgs) -> Result<ExitCode> {
         println!("states:           {}", report.states);
         println!("edges:            {}", report.edges);
         println!("accepting states: {}", report.accepting_states);
-        println!("translated in     {:.1} µs", report.translate_us);
+        println!("translated in     {}", super::render::duration(report.translate_us / 1e6));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -8,7 +8,7 @@ use anyhow::Result;
 use ltl_twin::api::{self, PlanRequest, Problem};
 
 use super::args::{Budgets, SearchArg, search_progress};
-use super::render::search_done;
+use super::render::{counted, duration, search_done};
 
 #[derive(clap::Args, Debug)]
 pub struct PlanArgs {
@@ -52,20 +52,26 @@ pub fn plan(args: &PlanArgs) -> Result<ExitCode> {
         println!("        \"{sentence}\"");
     }
     println!("scene:  {} ({} regions, {} objects)", scene.name, scene.regions().len(), scene.objects().len());
-    println!("plan:   {} actions over {} abstraction nodes, cost {:.3}", report.steps.len(), report.nodes, report.cost);
+    let actions = counted(report.steps.len(), "action", "actions");
+    println!("plan:   {actions} over {} abstraction nodes, cost {:.3}", report.nodes, report.cost);
     for (i, step) in report.steps.iter().enumerate() {
         println!("  {:>2}. {}", i + 1, step.text());
     }
     let finals: Vec<String> = report.final_locations.iter().map(|(o, l)| format!("{o} → {l}")).collect();
     println!("final:  {}", finals.join(", "));
     let stats = &report.stats;
-    println!("dfa:    {} states, {} edges, {:.0} µs", stats.dfa_states, stats.dfa_edges, stats.dfa_us);
     println!(
-        "search: {}, {} product nodes generated, {} settled, {:.2} ms, {:.1} MiB",
+        "dfa:    {}, {}, {}",
+        counted(stats.dfa_states, "state", "states"),
+        counted(stats.dfa_edges, "edge", "edges"),
+        duration(stats.dfa_us / 1e6)
+    );
+    println!(
+        "search: {}, {} product nodes generated, {} settled, {}, {:.1} MiB",
         report.search.name(),
         stats.product_nodes_generated,
         stats.product_nodes_settled,
-        stats.search_us / 1e3,
+        duration(stats.search_us / 1e6),
         stats.memory_bytes as f64 / (1 << 20) as f64
     );
     if let Some(n) = stats.abstraction_nodes {

@@ -60,7 +60,8 @@ pub fn print_summary(s: &Summary, out: &Path, json: bool) -> anyhow::Result<()> 
     }
     let c = &s.config;
     let shard = if c.shard.count > 1 { format!(", shard {}/{}", c.shard.index, c.shard.count) } else { String::new() };
-    println!("batch:     {} on {}, seed {}, {} episodes{shard}", c.task, c.scene, c.seed, s.episodes);
+    let episodes = counted(s.episodes, "episode", "episodes");
+    println!("batch:     {} on {}, seed {}, {episodes}{shard}", c.task, c.scene, c.seed);
     match s.success_rate {
         Some(rate) => println!(
             "success:   {}/{} = {:.1} % (95 % Wilson interval {:.1}–{:.1} %)",
@@ -71,7 +72,8 @@ pub fn print_summary(s: &Summary, out: &Path, json: bool) -> anyhow::Result<()> 
             s.success_rate_95[1] * 100.0
         ),
         None => {
-            println!("success:   no episodes in this shard ({} episodes over {} shards)", c.episodes, c.shard.count)
+            let of = (counted(c.episodes, "episode", "episodes"), counted(c.shard.count, "shard", "shards"));
+            println!("success:   no episodes in this shard ({} over {})", of.0, of.1)
         }
     }
     for (kind, n) in &s.failures_by_kind {
@@ -85,12 +87,12 @@ pub fn print_summary(s: &Summary, out: &Path, json: bool) -> anyhow::Result<()> 
         mm(s.placement_error_m.max)
     );
     let clearance = s.min_clearance_m.map_or("–".to_string(), |c| format!("{:+.1} mm", c * 1e3));
-    println!("clearance: smallest {clearance}; {} replans in all", s.replans);
+    println!("clearance: smallest {clearance}; {} in all", counted(s.replans, "replan", "replans"));
     println!(
-        "contacts:  deepest {} mm, largest knock {} mm, {} unplanned touches in all",
+        "contacts:  deepest {} mm, largest knock {} mm, {} in all",
         mm(s.max_penetration_m),
         mm(s.max_knock_m),
-        s.unplanned_touches
+        counted(s.unplanned_touches, "unplanned touch", "unplanned touches")
     );
     if let (Some(wall), Some(rate)) = (s.wall_time_s, s.episodes_per_minute) {
         let threads = s.threads.map_or(String::new(), |t| format!(" on {t} threads"));
@@ -101,6 +103,20 @@ pub fn print_summary(s: &Summary, out: &Path, json: bool) -> anyhow::Result<()> 
     }
     println!("output:    {}/episodes.jsonl, {}/summary.json", out.display(), out.display());
     Ok(())
+}
+
+/// `n` with its noun: `1 replan`, `2 replans`, `0 unplanned touches`.
+pub fn counted(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// A duration in the unit that fits it: `57.3 µs`, `339.5 ms`, `2.41 s`.
+pub fn duration(seconds: f64) -> String {
+    match seconds {
+        s if s < 1e-3 => format!("{:.1} µs", s * 1e6),
+        s if s < 1.0 => format!("{:.1} ms", s * 1e3),
+        s => format!("{s:.2} s"),
+    }
 }
 
 /// `path` as a POSIX shell word, for a command the user may paste: as it is when every character is safe, else in
@@ -127,5 +143,15 @@ mod tests {
         assert_eq!(shell_quoted(Path::new("it's $HOME.rrd")), r"'it'\''s $HOME.rrd'");
         assert_eq!(shell_quoted(Path::new("")), "''");
         assert_eq!(shell_quoted(Path::new("-x.rrd")), "./-x.rrd");
+    }
+
+    #[test]
+    fn counts_take_the_plural_but_for_one_and_durations_the_unit_that_fits() {
+        assert_eq!(counted(1, "replan", "replans"), "1 replan");
+        assert_eq!((counted(0, "tick", "ticks"), counted(2, "tick", "ticks")), ("0 ticks".into(), "2 ticks".into()));
+        assert_eq!(duration(339_498.9e-6), "339.5 ms");
+        assert_eq!(duration(57.26e-6), "57.3 µs");
+        assert_eq!(duration(2.414), "2.41 s");
+        assert_eq!(duration(0.0), "0.0 µs");
     }
 }

@@ -9,7 +9,7 @@ use ltl_twin::api::{self, InterferenceInput, Problem, RunOptions, RunReport};
 use ltl_twin::episode::{self, Outcome, Replanning};
 
 use super::args::{Budgets, SearchArg, search_progress, whole};
-use super::render::{progress_bar, search_done, shell_quoted};
+use super::render::{counted, duration, progress_bar, search_done, shell_quoted};
 use super::{EXIT_EPISODE_FAILED, EXIT_GOLDEN_MISMATCH, Signals};
 
 #[derive(clap::Args, Debug)]
@@ -133,7 +133,7 @@ pub fn run(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
     if args.json {
         println!("{}", report.to_json()?);
     } else {
-        print_report(&problem, report);
+        print_report(&problem, report, args.expect.as_deref(), args.tolerance);
     }
     outcome.unwritten.map_or(Ok(code), |e| Err(e.into()))
 }
@@ -169,11 +169,12 @@ impl episode::Observer for Progress {
     }
 }
 
-/// The text report of a run.
-fn print_report(problem: &Problem, report: &RunReport) {
+/// The text report of a run (`expect`: the golden it was compared with).
+fn print_report(problem: &Problem, report: &RunReport, expect: Option<&Path>, tolerance: f64) {
     let (task, episode) = (&problem.task, &report.episode);
     println!("task:      {} ({})", task.name, task.formula_text);
-    println!("plan:      {} actions, planned in {:.1} ms", report.plan_length, report.planning_time_s * 1e3);
+    let actions = counted(report.plan_length, "action", "actions");
+    println!("plan:      {actions}, planned in {}", duration(report.planning_time_s));
     if let Some(seed) = report.seed {
         println!("seed:      {seed}, as a batch's episode of that seed (its start drawn from the scene's [randomize])");
     }
@@ -191,7 +192,7 @@ fn print_report(problem: &Problem, report: &RunReport) {
         let mark = match (a.outcome, a.retried) {
             (Outcome::Finished, false) => "ok".to_string(),
             (Outcome::Finished, true) => "ok (grasp retried)".to_string(),
-            (outcome, _) => format!("{outcome:?}"),
+            (outcome, _) => outcome.name(),
         };
         println!("  {:>2}. {:<32} {:>6.2} s  {mark}", i + 1, a.text, a.duration_s);
         while let Some(r) = replans.next_if(|r| r.after_action == i + 1) {
@@ -199,9 +200,29 @@ fn print_report(problem: &Problem, report: &RunReport) {
         }
     }
     print_figures(report);
+    if let (Some(checks), Some(path)) = (&report.golden, expect) {
+        let off = checks.iter().filter(|c| !c.ok).count();
+        let mm = tolerance * 1e3;
+        match off {
+            0 => println!("golden:    every object within {mm:.1} mm of its place in {}", path.display()),
+            n => println!(
+                "golden:    {} of {} off their place in {} by more than {mm:.1} mm (the table is on stderr)",
+                n,
+                counted(checks.len(), "object", "objects"),
+                path.display()
+            ),
+        }
+    }
+    let replans = counted(episode.replans.len(), "replan", "replans");
     match &episode.failure {
+        // Exit 3: the task was done, but not where the golden says.
+        None if !report.golden_ok() => {
+            println!(
+                "DIFFERS:   the task is done (the monitor accepts), but the placements differ from the golden: exit 3"
+            )
+        }
         None if episode.replans.is_empty() => println!("success:   every action finished and the monitor accepts"),
-        None => println!("success:   the monitor accepts, after {} replans", episode.replans.len()),
+        None => println!("success:   the monitor accepts, after {replans}"),
         Some(why) => println!("FAILED:    {why} ({})", why.kind()),
     }
 }
@@ -216,19 +237,20 @@ fn print_figures(report: &RunReport) {
         report.real_time_factor()
     );
     println!(
-        "control:   {} ticks, {} QP failures, min clearance {:+.1} mm, {:.0} µs mean QP",
-        episode.qp.ticks,
-        episode.qp.infeasible + episode.qp.failed,
+        "control:   {}, {}, min clearance {:+.1} mm, {:.0} µs mean QP",
+        counted(episode.qp.ticks, "tick", "ticks"),
+        counted(episode.qp.infeasible + episode.qp.failed, "QP failure", "QP failures"),
         episode.min_constraint_distance_m * 1e3,
         episode.qp.mean_solver_time_us
     );
     let c = &episode.contacts;
     println!(
-        "contacts:  deepest {:.1} mm, {} unplanned touches, largest knock {:.1} mm{}, grasp slip {:.1} mm",
+        "contacts:  deepest {:.1} mm, {}, largest knock {:.1} mm{}, grasp slip {:.1} mm",
         c.max_penetration_m * 1e3,
-        c.unplanned_touches,
+        counted(c.unplanned_touches, "unplanned touch", "unplanned touches"),
         c.max_knock_m * 1e3,
-        c.knocked_object.as_ref().filter(|_| c.max_knock_m >= 0.0005).map_or(String::new(), |o| format!(" ({o})")),
+        // Named from the settling noise on (`episode::contacts::KNOCK_NOISE_M`, 0.5 mm).
+        c.knocked_object.as_ref().map_or(String::new(), |o| format!(" ({o})")),
         c.max_grasp_slip_m * 1e3
     );
     for o in &episode.final_objects {

@@ -20,11 +20,16 @@ pub struct ContactReport {
     pub unplanned_touches: usize,
     /// Largest displacement of a cuboid that no action moved (m).
     pub max_knock_m: f64,
-    /// The cuboid that moved `max_knock_m`, when one moved at all.
+    /// The cuboid that moved `max_knock_m`, once that is at least [`KNOCK_NOISE_M`] (less is the physics settling,
+    /// not a knock).
     pub knocked_object: Option<String>,
     /// Largest movement of a held cuboid relative to the hand since its grasp (m).
     pub max_grasp_slip_m: f64,
 }
+
+/// How far a cuboid no action moved may drift while the physics settles (0.5 mm, the bound the outcome checks of
+/// `tests/outcomes.sh` allow): below it a knock names no cuboid (the paper runs' largest is about 0.01 mm).
+pub const KNOCK_NOISE_M: f64 = 0.0005;
 
 /// A contact the action did not ask for, as it began.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -114,7 +119,7 @@ impl ContactWatch {
             self.current = self.current.max(d);
             if d > r.max_knock_m {
                 r.max_knock_m = d;
-                r.knocked_object = Some(names(o));
+                r.knocked_object = (d >= KNOCK_NOISE_M).then(|| names(o));
             }
             if d > self.limit && worst.is_none_or(|(_, w)| d > w) {
                 worst = Some((o, d));
@@ -205,6 +210,19 @@ mod tests {
         assert_eq!((r.unplanned_touches, r.max_penetration_m, r.max_grasp_slip_m), (3, 0.004, 0.003));
         assert_eq!((r.max_knock_m, r.knocked_object.clone()), (0.0, None));
         assert_eq!((watch.knocked(), watch.current_knock()), (None, 0.0));
+    }
+
+    #[test]
+    fn a_drift_below_the_settling_noise_is_measured_but_names_no_knocked_cuboid() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        let mut watch = ContactWatch::new(&obs, 0.01);
+        obs.objects[BOOK.index()].position[0] += 9e-6;
+        watch.observe(&obs, name);
+        assert_eq!((watch.report().max_knock_m > 8e-6, watch.report().knocked_object.clone()), (true, None));
+        obs.objects[BOOK.index()].position[0] += KNOCK_NOISE_M;
+        watch.observe(&obs, name);
+        assert_eq!(watch.report().knocked_object.as_deref(), Some("book"));
     }
 
     #[test]

@@ -50,11 +50,20 @@ fn small_distance(metres: f64) -> String {
     if metres >= 1e-4 { format!("{:.1} mm", metres * 1e3) } else { format!("{:.2} µm", metres * 1e6) }
 }
 
+/// A unit enum's name as its JSON spells it (`descend`, `close_gripper`): one name for a user to read in the text
+/// and in the JSON.
+fn snake_case<T: serde::Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(name)) => name,
+        _ => unreachable!("a unit enum serialises to its name"),
+    }
+}
+
 /// Why an episode failed. Serialised with a machine-readable `kind` beside the sentence (`text`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, thiserror::Error)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Failure {
-    #[error("action {action} ({text}) timed out in its {phase:?} phase")]
+    #[error("action {action} ({text}) timed out in its {} phase", snake_case(phase))]
     TimedOut { action: ActionNumber, text: String, phase: Phase },
     #[error(
         "action {action} ({text}): the grasp missed, no finger on {} touched the {object} (its centre at {:.3}, {:.3}, {:.3} m in the tool frame)",
@@ -182,6 +191,13 @@ pub enum Outcome {
     Knocked,
 }
 
+impl Outcome {
+    /// As in the JSON (`grasp_missed`), and as the failure kinds are named: the one name a user reads.
+    pub fn name(self) -> String {
+        snake_case(&self)
+    }
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ActionReport {
     /// What ran (not in the JSON, which has `text`).
@@ -307,6 +323,15 @@ mod tests {
         assert_eq!(small_distance(4.96e-6), "4.96 µm");
         assert_eq!(small_distance(1e-4), "0.1 mm");
         assert_eq!(serde_json::to_string(&WithFailure { failure: None }).unwrap(), r#"{"failure":null}"#);
+    }
+
+    #[test]
+    fn outcomes_and_phases_read_in_the_text_as_in_the_json() {
+        assert_eq!(Outcome::GraspMissed.name(), "grasp_missed");
+        assert_eq!(serde_json::to_value(Outcome::TimedOut).unwrap(), Outcome::TimedOut.name());
+        let timed_out = &every_failure()[0];
+        assert_eq!(timed_out.to_string(), "action 2 (grasp meat at prep) timed out in its descend phase");
+        assert_eq!(snake_case(&Phase::CloseGripper), "close_gripper");
     }
 
     #[test]

@@ -251,7 +251,7 @@ fn merge_joins_shards_and_refuses_overlapping_or_mismatched_ones() {
     let text =
         ltl_twin(&["batch", "specs/task1.toml", "--episodes", "1", "--shard", "1/2", "--out", e.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&text.stdout);
-    assert!(stdout.contains("success:   no episodes in this shard (1 episodes over 2 shards)"), "{stdout}");
+    assert!(stdout.contains("success:   no episodes in this shard (1 episode over 2 shards)"), "{stdout}");
     let empty =
         ltl_twin(&["batch", "merge", d.to_str().unwrap(), e.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
     assert_eq!(empty.status.code(), Some(0), "{}", String::from_utf8_lossy(&empty.stderr));
@@ -326,12 +326,19 @@ fn expect_passes_on_its_own_golden_and_fails_with_exit_3_on_one_moved_two_centim
     assert_eq!(write.status.code(), Some(0), "{}", String::from_utf8_lossy(&write.stderr));
     let same = ltl_twin(&["run", "specs/task1.toml", "--no-record", "--expect", g]);
     assert_eq!(same.status.code(), Some(0), "{}", String::from_utf8_lossy(&same.stderr));
+    let said = String::from_utf8_lossy(&same.stdout);
+    assert!(said.contains(&format!("golden:    every object within 5.0 mm of its place in {g}\n")), "{said}");
     let mut value: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&golden).unwrap()).unwrap();
     let x = value["final_objects"]["meat"]["position"][0].as_f64().unwrap();
     value["final_objects"]["meat"]["position"][0] = (x + 0.02).into();
     std::fs::write(&golden, value.to_string()).unwrap();
     let moved = ltl_twin(&["run", "specs/task1.toml", "--no-record", "--expect", g]);
     assert_eq!(moved.status.code(), Some(3));
+    // Exit 3 is a task done but placed elsewhere: stdout says that, not "success".
+    let said = String::from_utf8_lossy(&moved.stdout);
+    assert!(!said.contains("success"), "{said}");
+    assert!(said.contains(&format!("golden:    1 of 4 objects off their place in {g} by more than 5.0 mm")), "{said}");
+    assert!(said.contains("DIFFERS:   the task is done (the monitor accepts), but the placements differ"), "{said}");
     let table = String::from_utf8_lossy(&moved.stderr);
     let meat = table.lines().find(|l| l.trim_start().starts_with("meat")).unwrap_or_default();
     assert!(meat.contains("20.0 mm") && meat.contains("differs"), "{table}");

@@ -204,7 +204,7 @@ fn an_action_that_times_out_fails_the_run_with_exit_1_and_its_kind() {
     assert_eq!(report["failure"]["kind"], "timed_out", "{}", report["failure"]);
     assert_eq!(report["failure"]["action"], 7);
     let text = report["failure"]["text"].as_str().unwrap();
-    assert!(text.contains("(carry book to wait) timed out in its Descend phase"), "{}", report["failure"]);
+    assert!(text.contains("(carry book to wait) timed out in its descend phase"), "{}", report["failure"]);
     assert_eq!(report["actions"][6]["outcome"], "timed_out");
 }
 
