@@ -260,3 +260,66 @@ fn pathdiff(target: &std::path::Path, from: &std::path::Path) -> String {
     parts.extend(t[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
     parts.join("/")
 }
+
+/// The README's paragraph (between blank lines, however its lines wrap) that holds `marker`, from the marker on:
+/// the names it writes in backticks.
+fn readme_keys(marker: &str) -> std::collections::BTreeSet<String> {
+    let readme = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let paragraphs: Vec<String> =
+        readme.split("\n\n").map(|p| p.split_whitespace().collect::<Vec<_>>().join(" ")).collect();
+    let paragraph = paragraphs.iter().find_map(|p| p.find(marker).map(|at| &p[at..]));
+    let paragraph = paragraph.unwrap_or_else(|| panic!("the README has no paragraph with `{marker}`"));
+    paragraph.split('`').skip(1).step_by(2).map(str::to_owned).collect()
+}
+
+/// Every key of a JSON value, at every level, but the keys of the maps whose keys are data (object names).
+fn json_keys(value: &serde_json::Value, data_maps: &[&str], keys: &mut std::collections::BTreeSet<String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (key, inner) in map {
+                keys.insert(key.clone());
+                match inner {
+                    serde_json::Value::Object(named) if data_maps.contains(&key.as_str()) => {
+                        named.values().for_each(|v| json_keys(v, data_maps, keys))
+                    }
+                    _ => json_keys(inner, data_maps, keys),
+                }
+            }
+        }
+        serde_json::Value::Array(items) => items.iter().for_each(|v| json_keys(v, data_maps, keys)),
+        _ => {}
+    }
+}
+
+#[test]
+fn every_key_of_plan_json_and_run_json_is_in_the_readme() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = ltl_twin(args);
+        assert!(matches!(out.status.code(), Some(0 | 1 | 3)), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let data_maps = ["final_locations", "final_objects", "objects"];
+    let mut plan_keys = std::collections::BTreeSet::new();
+    json_keys(&json(&["plan", "specs/task1.toml", "--json"]), &data_maps, &mut plan_keys);
+    // A run with a replan, an interference, a golden and a seed; and one that fails (a failure's own fields).
+    let mut run_keys = std::collections::BTreeSet::new();
+    for args in [
+        &["run", "specs/task2.toml", "--move", "salad@4:cool", "--seed", "3", "--expect", "tests/golden/task2.json"][..],
+        &["run", "specs/task1.toml", "--move", "salad@2:cool", "--no-replan"],
+    ] {
+        let report = json(&[args, &["--no-record", "--json"]].concat());
+        json_keys(&report, &data_maps, &mut run_keys);
+    }
+    for key in ["replans", "action_costs", "skipped", "golden", "distance_m", "randomization", "untouched", "outcome"] {
+        assert!(run_keys.contains(key), "the runs print `{key}`: {run_keys:?}");
+    }
+    for (command, marker, keys) in [
+        ("plan --json", "`plan --json` prints one object", &plan_keys),
+        ("run --json", "`run --json` prints the report", &run_keys),
+    ] {
+        let documented = readme_keys(marker);
+        let missing: Vec<&String> = keys.iter().filter(|k| !documented.contains(*k)).collect();
+        assert!(missing.is_empty(), "keys `{command}` prints that its README paragraph does not list: {missing:?}");
+        assert!(keys.len() >= 25, "{command}: {keys:?}");
+    }
+}
