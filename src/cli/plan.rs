@@ -51,7 +51,9 @@ pub fn plan(args: &PlanArgs) -> Result<ExitCode> {
     if let Some(sentence) = &task.sentence {
         println!("        \"{sentence}\"");
     }
-    println!("scene:  {} ({} regions, {} objects)", scene.name, scene.regions().len(), scene.objects().len());
+    let (regions, objects) = (scene.regions().len(), scene.objects().len());
+    let sizes = (counted(regions, "region", "regions"), counted(objects, "object", "objects"));
+    println!("scene:  {} ({}, {})", scene.name, sizes.0, sizes.1);
     let actions = counted(report.steps.len(), "action", "actions");
     println!("plan:   {actions} over {} abstraction nodes, cost {:.3}", report.nodes, report.cost);
     for (i, step) in report.steps.iter().enumerate() {
