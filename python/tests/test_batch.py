@@ -33,6 +33,10 @@ def test_a_batch_returns_what_it_writes_and_what_the_cli_writes(cli, tmp_path):
     ]
     assert [l["seed"] for l in ours["episodes"]] == [5, 6]
     assert all(set(l["placement_errors_m"]) == {"book", "meat", "salad"} for l in ours["episodes"])
+    # run(seed=S) replays the episode of seed S: the same draw and placements as its line.
+    replay = ltl_twin.run(TASK1, seed=6)
+    assert (replay["seed"], replay["randomization"]) == (6, ours["episodes"][1]["randomization"])
+    assert replay["final_objects"] == ours["episodes"][1]["final_objects"]
 
 
 def test_randomize_overrides_shards_and_threads_reach_the_batch():
