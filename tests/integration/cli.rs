@@ -251,7 +251,7 @@ fn a_scene_copied_out_of_the_repository_is_refused_by_plan_with_what_to_write_an
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// `target` written relative to the folder `from` (both absolute): `../../work/…/jaco.urdf`.
+/// `target` written relative to the folder `from` (both absolute): `../../…/assets/jaco/jaco.urdf`.
 fn pathdiff(target: &std::path::Path, from: &std::path::Path) -> String {
     let target = std::fs::canonicalize(target).unwrap();
     let (t, f): (Vec<_>, Vec<_>) = (target.components().collect(), from.components().collect());
