@@ -204,6 +204,122 @@ fn an_action_that_times_out_fails_the_run_with_exit_1_and_its_kind() {
     assert_eq!(report["failure"]["kind"], "timed_out", "{}", report["failure"]);
     assert_eq!(report["failure"]["action"], 7);
     let text = report["failure"]["text"].as_str().unwrap();
-    assert!(text.contains("(carry book to wait) timed out in its Descend phase"), "{}", report["failure"]);
+    assert!(text.contains("(carry book to wait) timed out in its descend phase"), "{}", report["failure"]);
     assert_eq!(report["actions"][6]["outcome"], "timed_out");
+}
+
+#[test]
+fn a_scene_copied_out_of_the_repository_is_refused_by_plan_with_what_to_write_and_runs_with_the_built_in_urdf() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("ltl-twin-cli-{}-copied-scene", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = std::fs::read_to_string(root.join("scenes/assistive_table.toml")).unwrap();
+    std::fs::write(dir.join("scene.toml"), &scene).unwrap();
+    let task = root.join("specs/task1.toml");
+    let in_dir = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_ltl-twin")).args(args).current_dir(&dir).output();
+    let plan = ["plan", task.to_str().unwrap(), "--scene", "scene.toml"];
+    // `../assets/jaco/jaco.urdf` from the copy's folder is nowhere: `plan` says so, where it looked and what to write.
+    let refused = in_dir(&plan).unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    let folder = std::fs::canonicalize(&dir).unwrap();
+    for part in [
+        "scene.toml: `robot.urdf = \"../assets/jaco/jaco.urdf\"`: no such file",
+        &format!("read from the scene file's folder ({})", folder.display()),
+        "not from the current folder",
+        "`urdf = \"builtin:jaco\"`",
+    ] {
+        assert!(err.contains(part), "{part:?} in {err}");
+    }
+    // With the URDF built into the binary, the copy plans and runs from any folder.
+    let builtin = scene.replace("urdf = \"../assets/jaco/jaco.urdf\"", "urdf = \"builtin:jaco\"");
+    assert_ne!(builtin, scene);
+    std::fs::write(dir.join("scene.toml"), builtin).unwrap();
+    let planned = in_dir(&plan).unwrap();
+    assert!(planned.status.success(), "{}", String::from_utf8_lossy(&planned.stderr));
+    let ran = in_dir(&["run", task.to_str().unwrap(), "--scene", "scene.toml", "--no-record", "--json"]).unwrap();
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&ran.stdout).unwrap();
+    assert_eq!(report["success"], true);
+    // A path relative to the scene file's folder works too: the repository's JACO, named from the copy.
+    let relative = pathdiff(&root.join("assets/jaco/jaco.urdf"), &folder);
+    let by_path = scene.replace("../assets/jaco/jaco.urdf", &relative);
+    std::fs::write(dir.join("scene.toml"), by_path).unwrap();
+    let planned = Command::new(env!("CARGO_BIN_EXE_ltl-twin")).args(&plan[..3]).arg(dir.join("scene.toml")).output();
+    let planned = planned.unwrap();
+    assert!(planned.status.success(), "{relative}: {}", String::from_utf8_lossy(&planned.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `target` written relative to the folder `from` (both absolute): `../../…/assets/jaco/jaco.urdf`.
+fn pathdiff(target: &std::path::Path, from: &std::path::Path) -> String {
+    let target = std::fs::canonicalize(target).unwrap();
+    let (t, f): (Vec<_>, Vec<_>) = (target.components().collect(), from.components().collect());
+    let common = t.iter().zip(&f).take_while(|(a, b)| a == b).count();
+    let mut parts: Vec<String> = vec!["..".to_string(); f.len() - common];
+    parts.extend(t[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
+    parts.join("/")
+}
+
+/// The README's paragraph (between blank lines, however its lines wrap) that holds `marker`, from the marker on:
+/// the names it writes in backticks.
+fn readme_keys(marker: &str) -> std::collections::BTreeSet<String> {
+    let readme = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let paragraphs: Vec<String> =
+        readme.split("\n\n").map(|p| p.split_whitespace().collect::<Vec<_>>().join(" ")).collect();
+    let paragraph = paragraphs.iter().find_map(|p| p.find(marker).map(|at| &p[at..]));
+    let paragraph = paragraph.unwrap_or_else(|| panic!("the README has no paragraph with `{marker}`"));
+    paragraph.split('`').skip(1).step_by(2).map(str::to_owned).collect()
+}
+
+/// Every key of a JSON value, at every level, but the keys of the maps whose keys are data (object names).
+fn json_keys(value: &serde_json::Value, data_maps: &[&str], keys: &mut std::collections::BTreeSet<String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (key, inner) in map {
+                keys.insert(key.clone());
+                match inner {
+                    serde_json::Value::Object(named) if data_maps.contains(&key.as_str()) => {
+                        named.values().for_each(|v| json_keys(v, data_maps, keys))
+                    }
+                    _ => json_keys(inner, data_maps, keys),
+                }
+            }
+        }
+        serde_json::Value::Array(items) => items.iter().for_each(|v| json_keys(v, data_maps, keys)),
+        _ => {}
+    }
+}
+
+#[test]
+fn every_key_of_plan_json_and_run_json_is_in_the_readme() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = ltl_twin(args);
+        assert!(matches!(out.status.code(), Some(0 | 1 | 3)), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let data_maps = ["final_locations", "final_objects", "objects"];
+    let mut plan_keys = std::collections::BTreeSet::new();
+    json_keys(&json(&["plan", "specs/task1.toml", "--json"]), &data_maps, &mut plan_keys);
+    // A run with a replan, an interference, a golden and a seed; and one that fails (a failure's own fields).
+    let mut run_keys = std::collections::BTreeSet::new();
+    for args in [
+        &["run", "specs/task2.toml", "--move", "salad@4:cool", "--seed", "3", "--expect", "tests/golden/task2.json"][..],
+        &["run", "specs/task1.toml", "--move", "salad@2:cool", "--no-replan"],
+    ] {
+        let report = json(&[args, &["--no-record", "--json"]].concat());
+        json_keys(&report, &data_maps, &mut run_keys);
+    }
+    for key in ["replans", "action_costs", "skipped", "golden", "distance_m", "randomization", "untouched", "outcome"] {
+        assert!(run_keys.contains(key), "the runs print `{key}`: {run_keys:?}");
+    }
+    for (command, marker, keys) in [
+        ("plan --json", "`plan --json` prints one object", &plan_keys),
+        ("run --json", "`run --json` prints the report", &run_keys),
+    ] {
+        let documented = readme_keys(marker);
+        let missing: Vec<&String> = keys.iter().filter(|k| !documented.contains(*k)).collect();
+        assert!(missing.is_empty(), "keys `{command}` prints that its README paragraph does not list: {missing:?}");
+        assert!(keys.len() >= 25, "{command}: {keys:?}");
+    }
 }
