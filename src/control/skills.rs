@@ -57,6 +57,21 @@ pub enum Phase {
     Settle,
 }
 
+impl std::fmt::Display for Phase {
+    /// The phase as the JSON writes it (`close_gripper`), in every text a user reads.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Phase::Rise => "rise",
+            Phase::Via => "via",
+            Phase::Enter => "enter",
+            Phase::Descend => "descend",
+            Phase::CloseGripper => "close_gripper",
+            Phase::OpenGripper => "open_gripper",
+            Phase::Settle => "settle",
+        })
+    }
+}
+
 /// Tunables of the skills.
 #[derive(Clone, Copy, Debug)]
 pub struct SkillOptions {

@@ -63,7 +63,7 @@ fn snake_case<T: serde::Serialize>(value: &T) -> String {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, thiserror::Error)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Failure {
-    #[error("action {action} ({text}) timed out in its {} phase", snake_case(phase))]
+    #[error("action {action} ({text}) timed out in its {phase} phase")]
     TimedOut { action: ActionNumber, text: String, phase: Phase },
     #[error(
         "action {action} ({text}): the grasp missed, no finger on {} touched the {object} (its centre at {:.3}, {:.3}, {:.3} m in the tool frame)",
@@ -331,7 +331,10 @@ mod tests {
         assert_eq!(serde_json::to_value(Outcome::TimedOut).unwrap(), Outcome::TimedOut.name());
         let timed_out = &every_failure()[0];
         assert_eq!(timed_out.to_string(), "action 2 (grasp meat at prep) timed out in its descend phase");
-        assert_eq!(snake_case(&Phase::CloseGripper), "close_gripper");
+        use Phase::*;
+        for phase in [Rise, Via, Enter, Descend, CloseGripper, OpenGripper, Settle] {
+            assert_eq!(phase.to_string(), snake_case(&phase), "{phase:?}");
+        }
     }
 
     #[test]

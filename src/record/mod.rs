@@ -544,7 +544,7 @@ impl Observer for Recorder {
                 keep(&mut self.error, result);
                 format!("action {index} done in {duration_s:.2} s: {text}")
             }
-            Event::PhaseStarted { index, phase } => format!("action {index}: {phase:?}"),
+            Event::PhaseStarted { index, phase } => format!("action {index}: {phase}"),
             Event::Grasped { object } => format!("grasped {object}"),
             Event::GraspFailed { object, untouched, offset } => format!(
                 "grasp failed: no finger on {} touched the {object} (its centre at [{:.3}, {:.3}, {:.3}] m in the tool frame)",
