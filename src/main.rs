@@ -1,6 +1,6 @@
 //! The `ltl-twin` command line: parses the arguments, runs the command, prints, and maps outcomes to exit codes
-//! (0 success, 1 a run that failed, 2 bad input, 3 placements off their golden, 130/143 interrupted by
-//! SIGINT/SIGTERM).
+//! (0 success, 1 a run that failed, 2 bad input or output that cannot be written, 3 placements off their golden,
+//! 130/143 interrupted by SIGINT/SIGTERM, 141 standard output closed before everything was printed).
 
 mod cli;
 

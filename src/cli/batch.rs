@@ -149,7 +149,7 @@ pub fn batch(args: &BatchArgs, signals: &Signals) -> Result<ExitCode> {
     for line in result.lines.iter().filter(|l| !l.success && !args.json) {
         let path = ltl_twin::batch::failed_recording(&out, line.index);
         if result.recordings.contains(&path) {
-            println!(
+            outln!(
                 "recorded:  {}: episode {} (seed {}) failed; recorded as it ran again",
                 path.display(),
                 line.index,

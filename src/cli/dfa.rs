@@ -49,17 +49,17 @@ pub fn dfa(args: &DfaArgs) -> Result<ExitCode> {
         FormatArg::Hoa => Some(DfaFormat::Hoa),
     };
     if args.json {
-        println!("{}", serde_json::to_string(&translation.report(format))?);
+        outln!("{}", serde_json::to_string(&translation.report(format))?);
     } else if let Some(format) = format {
-        print!("{}", translation.export(format));
+        out!("{}", translation.export(format));
     } else {
         let report = translation.report(None);
-        println!("formula:          {}", report.formula);
-        println!("propositions:     {}", report.propositions.join(", "));
-        println!("states:           {}", report.states);
-        println!("edges:            {}", report.edges);
-        println!("accepting states: {}", report.accepting_states);
-        println!("translated in     {}", super::render::duration(report.translate_us / 1e6));
+        outln!("formula:          {}", report.formula);
+        outln!("propositions:     {}", report.propositions.join(", "));
+        outln!("states:           {}", report.states);
+        outln!("edges:            {}", report.edges);
+        outln!("accepting states: {}", report.accepting_states);
+        outln!("translated in     {}", super::render::duration(report.translate_us / 1e6));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -32,7 +32,7 @@ pub fn merge(args: &MergeArgs, signals: &Signals) -> Result<ExitCode> {
     };
     print_summary(merge.summary(), &args.out, args.json)?;
     for r in written.recordings.iter().filter(|_| !args.json) {
-        println!("recorded:  {} (copied from its shard)", r.display());
+        outln!("recorded:  {} (copied from its shard)", r.display());
     }
     // A shard interrupted while it recorded its failures lacks some recordings: say which, rather than nothing.
     if !written.unrecorded.is_empty() {

@@ -2,6 +2,16 @@
 //! ([`ltl_twin::api`]). A command parses its flags, calls the door and prints. Only this layer prints, owns the
 //! signal handling and uses `anyhow`.
 
+/// Prints to standard output like `print!`; see [`write_stdout`].
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::cli::write_stdout(format_args!($($arg)*)) };
+}
+
+/// Prints a line to standard output like `println!`; see [`write_stdout`].
+macro_rules! outln {
+    ($($arg:tt)*) => { $crate::cli::write_stdout(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
 mod args;
 mod batch;
 mod dfa;
@@ -28,6 +38,26 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 
 /// Exit code of `run --expect` when an object is not where its golden says.
 pub const EXIT_GOLDEN_MISMATCH: u8 = 3;
+
+/// Exit code when standard output is closed before everything is printed (`ltl-twin dfa … | head -1`): 128 +
+/// SIGPIPE, as a shell reports a program that signal stopped; nothing more is printed.
+pub const EXIT_STDOUT_CLOSED: u8 = 141;
+
+/// Writes what a command prints. Every file a command writes is whole before it prints about it, so when standard
+/// output is closed (a pipe's reader gone) the process ends there, quietly, with [`EXIT_STDOUT_CLOSED`]; when it
+/// cannot take the text (a full disk) it says so and ends with [`EXIT_BAD_INPUT`], as other output errors do.
+/// `println!` would panic in both cases.
+pub fn write_stdout(text: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(error) = stdout.write_fmt(text).and_then(|()| stdout.flush()) {
+        if error.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(EXIT_STDOUT_CLOSED.into());
+        }
+        eprintln!("ltl-twin: cannot write to standard output: {error}");
+        std::process::exit(EXIT_BAD_INPUT.into());
+    }
+}
 
 #[derive(Parser, Debug)]
 #[command(

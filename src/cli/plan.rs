@@ -43,32 +43,32 @@ pub fn plan(args: &PlanArgs) -> Result<ExitCode> {
     search_done();
     let report = planned?.report(&problem);
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?);
         return Ok(ExitCode::SUCCESS);
     }
     let (task, scene) = (&problem.task, &problem.scene);
-    println!("task:   {} ({})", task.name, task.formula_text);
+    outln!("task:   {} ({})", task.name, task.formula_text);
     if let Some(sentence) = &task.sentence {
-        println!("        \"{sentence}\"");
+        outln!("        \"{sentence}\"");
     }
     let (regions, objects) = (scene.regions().len(), scene.objects().len());
     let sizes = (counted(regions, "region", "regions"), counted(objects, "object", "objects"));
-    println!("scene:  {} ({}, {})", scene.name, sizes.0, sizes.1);
+    outln!("scene:  {} ({}, {})", scene.name, sizes.0, sizes.1);
     let actions = counted(report.steps.len(), "action", "actions");
-    println!("plan:   {actions} over {} abstraction nodes, cost {:.3}", report.nodes, report.cost);
+    outln!("plan:   {actions} over {} abstraction nodes, cost {:.3}", report.nodes, report.cost);
     for (i, step) in report.steps.iter().enumerate() {
-        println!("  {:>2}. {}", i + 1, step.text());
+        outln!("  {:>2}. {}", i + 1, step.text());
     }
     let finals: Vec<String> = report.final_locations.iter().map(|(o, l)| format!("{o} → {l}")).collect();
-    println!("final:  {}", finals.join(", "));
+    outln!("final:  {}", finals.join(", "));
     let stats = &report.stats;
-    println!(
+    outln!(
         "dfa:    {}, {}, {}",
         counted(stats.dfa_states, "state", "states"),
         counted(stats.dfa_edges, "edge", "edges"),
         duration(stats.dfa_us / 1e6)
     );
-    println!(
+    outln!(
         "search: {}, {} product nodes generated, {} settled, {}, {:.1} MiB",
         report.search.name(),
         stats.product_nodes_generated,
@@ -77,8 +77,8 @@ pub fn plan(args: &PlanArgs) -> Result<ExitCode> {
         stats.memory_bytes as f64 / (1 << 20) as f64
     );
     if let Some(n) = stats.abstraction_nodes {
-        println!("abstraction: {n} reachable nodes");
+        outln!("abstraction: {n} reachable nodes");
     }
-    println!("verified: every step obeys the abstraction and the label trace satisfies the formula");
+    outln!("verified: every step obeys the abstraction and the label trace satisfies the formula");
     Ok(ExitCode::SUCCESS)
 }

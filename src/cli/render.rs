@@ -55,15 +55,15 @@ pub fn progress_bar(len: usize, template: &str) -> Option<indicatif::ProgressBar
 /// A batch's or a merge's summary, as text or as the JSON of `summary.json`.
 pub fn print_summary(s: &Summary, out: &Path, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string(s)?);
+        outln!("{}", serde_json::to_string(s)?);
         return Ok(());
     }
     let c = &s.config;
     let shard = if c.shard.count > 1 { format!(", shard {}/{}", c.shard.index, c.shard.count) } else { String::new() };
     let episodes = counted(s.episodes, "episode", "episodes");
-    println!("batch:     {} on {}, seed {}, {episodes}{shard}", c.task, c.scene, c.seed);
+    outln!("batch:     {} on {}, seed {}, {episodes}{shard}", c.task, c.scene, c.seed);
     match s.success_rate {
-        Some(rate) => println!(
+        Some(rate) => outln!(
             "success:   {}/{} = {:.1} % (95 % Wilson interval {:.1}–{:.1} %)",
             s.successes,
             s.episodes,
@@ -73,22 +73,22 @@ pub fn print_summary(s: &Summary, out: &Path, json: bool) -> anyhow::Result<()> 
         ),
         None => {
             let of = (counted(c.episodes, "episode", "episodes"), counted(c.shard.count, "shard", "shards"));
-            println!("success:   no episodes in this shard ({} over {})", of.0, of.1)
+            outln!("success:   no episodes in this shard ({} over {})", of.0, of.1)
         }
     }
     for (kind, n) in &s.failures_by_kind {
-        println!("  failed:  {n} × {kind}");
+        outln!("  failed:  {n} × {kind}");
     }
     let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1}", v * 1e3));
-    println!(
+    outln!(
         "placement: distance from region centre p50 {} mm, p95 {} mm, max {} mm",
         mm(s.placement_error_m.p50),
         mm(s.placement_error_m.p95),
         mm(s.placement_error_m.max)
     );
     let clearance = s.min_clearance_m.map_or("–".to_string(), |c| format!("{:+.1} mm", c * 1e3));
-    println!("clearance: smallest {clearance}; {} in all", counted(s.replans, "replan", "replans"));
-    println!(
+    outln!("clearance: smallest {clearance}; {} in all", counted(s.replans, "replan", "replans"));
+    outln!(
         "contacts:  deepest {} mm, largest knock {} mm, {} in all",
         mm(s.max_penetration_m),
         mm(s.max_knock_m),
@@ -96,12 +96,12 @@ pub fn print_summary(s: &Summary, out: &Path, json: bool) -> anyhow::Result<()> 
     );
     if let (Some(wall), Some(rate)) = (s.wall_time_s, s.episodes_per_minute) {
         let threads = s.threads.map_or(String::new(), |t| format!(" on {t} threads"));
-        println!(
+        outln!(
             "time:      {:.1} s simulated in {wall:.1} s wall{threads}, {rate:.1} episodes per minute",
             s.sim_time_s
         );
     }
-    println!("output:    {}/episodes.jsonl, {}/summary.json", out.display(), out.display());
+    outln!("output:    {}/episodes.jsonl, {}/summary.json", out.display(), out.display());
     Ok(())
 }
 

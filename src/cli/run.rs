@@ -131,7 +131,7 @@ pub fn run(args: &RunArgs, signals: &Signals) -> Result<ExitCode> {
         eprint!("{}", golden_table(checks, args.tolerance));
     }
     if args.json {
-        println!("{}", report.to_json()?);
+        outln!("{}", report.to_json()?);
     } else {
         print_report(&problem, report, args.expect.as_deref(), args.tolerance);
     }
@@ -172,16 +172,16 @@ impl episode::Observer for Progress {
 /// The text report of a run (`expect`: the golden it was compared with).
 fn print_report(problem: &Problem, report: &RunReport, expect: Option<&Path>, tolerance: f64) {
     let (task, episode) = (&problem.task, &report.episode);
-    println!("task:      {} ({})", task.name, task.formula_text);
+    outln!("task:      {} ({})", task.name, task.formula_text);
     let actions = counted(report.plan_length, "action", "actions");
-    println!("plan:      {actions}, planned in {}", duration(report.planning_time_s));
+    outln!("plan:      {actions}, planned in {}", duration(report.planning_time_s));
     if let Some(seed) = report.seed {
-        println!("seed:      {seed}, as a batch's episode of that seed (its start drawn from the scene's [randomize])");
+        outln!("seed:      {seed}, as a batch's episode of that seed (its start drawn from the scene's [randomize])");
     }
     for i in &episode.interferences {
         match &i.skipped {
-            None => println!("interfered: action {} at {:.1} s: {}", i.action, i.time_s, i.text),
-            Some(why) => println!("skipped:   action {}: {} ({why})", i.action, i.text),
+            None => outln!("interfered: action {} at {:.1} s: {}", i.action, i.time_s, i.text),
+            Some(why) => outln!("skipped:   action {}: {} ({why})", i.action, i.text),
         }
     }
     let mut replans = episode.replans.iter().peekable();
@@ -194,7 +194,7 @@ fn print_report(problem: &Problem, report: &RunReport, expect: Option<&Path>, to
             (Outcome::Finished, true) => "ok (grasp retried)".to_string(),
             (outcome, _) => outcome.name(),
         };
-        println!("  {:>2}. {:<32} {:>6.2} s  {mark}", i + 1, a.text, a.duration_s);
+        outln!("  {:>2}. {:<32} {:>6.2} s  {mark}", i + 1, a.text, a.duration_s);
         while let Some(r) = replans.next_if(|r| r.after_action == i + 1) {
             print_replan(r);
         }
@@ -204,8 +204,8 @@ fn print_report(problem: &Problem, report: &RunReport, expect: Option<&Path>, to
         let off = checks.iter().filter(|c| !c.ok).count();
         let mm = tolerance * 1e3;
         match off {
-            0 => println!("golden:    every object within {mm:.1} mm of its place in {}", path.display()),
-            n => println!(
+            0 => outln!("golden:    every object within {mm:.1} mm of its place in {}", path.display()),
+            n => outln!(
                 "golden:    {} of {} off their place in {} by more than {mm:.1} mm (the table is on stderr)",
                 n,
                 counted(checks.len(), "object", "objects"),
@@ -217,26 +217,26 @@ fn print_report(problem: &Problem, report: &RunReport, expect: Option<&Path>, to
     match &episode.failure {
         // Exit 3: the task was done, but not where the golden says.
         None if !report.golden_ok() => {
-            println!(
+            outln!(
                 "DIFFERS:   the task is done (the monitor accepts), but the placements differ from the golden: exit 3"
             )
         }
-        None if episode.replans.is_empty() => println!("success:   every action finished and the monitor accepts"),
-        None => println!("success:   the monitor accepts, after {replans}"),
-        Some(why) => println!("FAILED:    {why} ({})", why.kind()),
+        None if episode.replans.is_empty() => outln!("success:   every action finished and the monitor accepts"),
+        None => outln!("success:   the monitor accepts, after {replans}"),
+        Some(why) => outln!("FAILED:    {why} ({})", why.kind()),
     }
 }
 
 /// Time, control, contacts, final placements and the recording.
 fn print_figures(report: &RunReport) {
     let episode = &report.episode;
-    println!(
+    outln!(
         "time:      {:.1} s simulated in {:.2} s wall, {:.0}x real time",
         episode.sim_time_s,
         report.wall_time_s,
         report.real_time_factor()
     );
-    println!(
+    outln!(
         "control:   {}, {}, min clearance {:+.1} mm, {:.0} µs mean QP",
         counted(episode.qp.ticks, "tick", "ticks"),
         counted(episode.qp.infeasible + episode.qp.failed, "QP failure", "QP failures"),
@@ -244,7 +244,7 @@ fn print_figures(report: &RunReport) {
         episode.qp.mean_solver_time_us
     );
     let c = &episode.contacts;
-    println!(
+    outln!(
         "contacts:  deepest {:.1} mm, {}, largest knock {:.1} mm{}, grasp slip {:.1} mm",
         c.max_penetration_m * 1e3,
         counted(c.unplanned_touches, "unplanned touch", "unplanned touches"),
@@ -256,10 +256,10 @@ fn print_figures(report: &RunReport) {
     for o in &episode.final_objects {
         let p = o.position;
         let region = o.region.as_deref().unwrap_or(if o.held { "gripper" } else { "no region" });
-        println!("  {:<6} {region:<11} at ({:.3}, {:.3}, {:.3})", o.name, p[0], p[1], p[2]);
+        outln!("  {:<6} {region:<11} at ({:.3}, {:.3}, {:.3})", o.name, p[0], p[1], p[2]);
     }
     if let Some(r) = &report.recording {
-        println!(
+        outln!(
             "recording: {} ({:.1} KiB); view it with `rerun {}`",
             r.display(),
             report.recording_bytes.unwrap_or(0) as f64 / 1024.0,
@@ -270,7 +270,7 @@ fn print_figures(report: &RunReport) {
 
 fn print_replan(r: &episode::Replan) {
     let timing = r.planning_ms.map_or(String::new(), |ms| format!(" in {ms:.2} ms"));
-    println!(
+    outln!(
         "      replanned ({}) at {:.1} s{timing}: remaining cost {:.3} → {:.3}",
         r.cause.name(),
         r.time_s,
@@ -278,7 +278,7 @@ fn print_replan(r: &episode::Replan) {
         r.new_cost
     );
     for d in &r.differences {
-        println!("        {d}");
+        outln!("        {d}");
     }
 }
 

@@ -137,6 +137,36 @@ fn a_task_without_a_scene_is_refused_with_a_hint() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--scene"));
 }
 
+/// The binary with `args`, its standard output `stdout`.
+fn ltl_twin_printing_to(args: &[&str], stdout: impl Into<std::process::Stdio>) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ltl-twin"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(stdout)
+        .output()
+        .expect("the binary runs")
+}
+
+#[test]
+fn a_closed_standard_output_ends_the_command_quietly_with_141_and_a_full_one_with_2_and_a_message() {
+    // A pipe whose reader is gone before the command writes (`ltl-twin dfa … | head -1` once head has exited).
+    for args in [&["dfa", "specs/task2.toml", "--format", "dot"][..], &["plan", "specs/task1.toml"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = ltl_twin_printing_to(args, writer);
+        assert_eq!(out.status.code(), Some(141), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.stderr.is_empty(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let full = std::path::Path::new("/dev/full");
+    if full.exists() {
+        let out = ltl_twin_printing_to(&["dfa", "specs/task2.toml"], std::fs::File::create(full).unwrap());
+        assert_eq!(out.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.starts_with("ltl-twin: cannot write to standard output: No space left on device"), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
 #[test]
 fn dfa_format_dot_draws_task_two_with_its_eight_states_and_json_embeds_the_text() {
     let out = ltl_twin(&["dfa", "specs/task2.toml", "--format", "dot"]);
