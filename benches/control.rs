@@ -38,7 +38,9 @@ fn data(s: &Setup) -> KinematicsData {
 /// Entering the person area on the right at transit height, three obstacle cylinders present.
 fn target(s: &Setup, data: &KinematicsData, controller: &Controller) -> Target {
     let objects = skills::start_poses(&s.scene);
-    let view = WorldView { scene: &s.scene, objects: &objects, held: None, hand_depth: controller.hand_depth(data) };
+    let boxes = skills::upright_boxes(&s.scene, &objects);
+    let hand_depth = controller.hand_depth(data);
+    let view = WorldView { scene: &s.scene, objects: &objects, boxes: &boxes, held: None, hand_depth };
     let tool = data.world_from_link(s.arm.tool).translation.vector;
     let action = Action::Move { to: Location::Region(s.scene.find_region("pers_left").unwrap()) };
     skills::target(Phase::Enter, &action, &view, [tool.x, tool.y, tool.z], &SkillOptions::default())

@@ -175,7 +175,8 @@ def run(
 
     `record` is where to write the Rerun recording (a path), True for recordings/<task>.rrd, None for none. `move`,
     `drop` and `nudge` take the CLI's text forms, one or a list: "salad@4:cool" (a person sets the salad down in
-    region cool as action 4 starts), 7 (the held cuboid slips halfway through action 7), "salad@5:0.03,0,0" (slide
+    region cool as action 4 starts), 7 (the held cuboid slips halfway through action 7, a carry; "7@0.25" a quarter
+    of the way), "salad@5:0.03,0,0" (slide
     the salad 3 cm as action 5 starts); actions count from 1. `replan=False` runs the first plan open loop;
     `max_replans` bounds the replans; a cuboid no action moved that moves farther than `knock_limit` metres fails the
     run as "knocked". `search` and the budgets are as for plan.

@@ -54,6 +54,18 @@ pub fn task_from_parts(
     })
 }
 
+/// The forms `--drop` takes.
+pub(super) const DROP: &str = "ACTION or ACTION@FRACTION, e.g. --drop 6 or --drop 6@0.25";
+
+/// `--drop`'s text split into its action (still text) and the fraction of the carry (0.5 when none is given).
+pub(super) fn parse_drop(text: &str) -> Result<(&str, f64), String> {
+    let Some((action, fraction)) = text.split_once('@') else { return Ok((text, 0.5)) };
+    match fraction.trim().parse::<f64>() {
+        Ok(f) if f > 0.0 && f < 1.0 => Ok((action, f)),
+        _ => Err(format!("`{fraction}` is not a fraction of the carry between 0 and 1 (exclusive); expected {DROP}")),
+    }
+}
+
 /// `astar` or `dijkstra` (as `--search` takes them).
 pub fn parse_search(text: &str) -> Result<Search, Error> {
     [Search::AStar, Search::Dijkstra].into_iter().find(|s| s.name() == text).ok_or_else(|| Error::BadText {
@@ -109,6 +121,17 @@ mod tests {
         let other = task_from_parts(None, "F p", bindings(&[("p", "meat", "pers")]), None).unwrap();
         assert_ne!(one.digest, other.digest);
         assert_eq!(one.digest, task_from_parts(None, "F p", one.bindings.clone(), None).unwrap().digest);
+    }
+
+    #[test]
+    fn a_drop_names_its_action_and_optionally_the_fraction_of_the_carry() {
+        assert_eq!(parse_drop("3"), Ok(("3", 0.5)));
+        assert_eq!(parse_drop("3@0.25"), Ok(("3", 0.25)));
+        assert_eq!(parse_drop("12@ 0.75"), Ok(("12", 0.75)));
+        for bad in ["3@0", "3@1", "3@-0.2", "3@1.5", "3@half", "3@", "3@NaN", "3@inf"] {
+            let err = parse_drop(bad).unwrap_err();
+            assert!(err.contains("between 0 and 1") && err.contains("ACTION@FRACTION"), "{bad}: {err}");
+        }
     }
 
     #[test]

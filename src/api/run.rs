@@ -21,7 +21,8 @@ pub enum InterferenceInput {
     Nudge(String),
     /// `OBJECT@ACTION:REGION`, e.g. `salad@4:cool`: a person sets the object down in the region.
     Move(String),
-    /// `ACTION`, e.g. `7`: the held cuboid slips from the gripper halfway through the action.
+    /// `ACTION` or `ACTION@FRACTION`, e.g. `7` or `7@0.25`: the held cuboid slips from the gripper once that
+    /// fraction of the carry's way is covered (halfway without one).
     Drop(String),
     /// Already a value.
     Given(Disturbance),
@@ -339,8 +340,9 @@ impl InterferenceInput {
                 Ok(Disturbance { action, interference: Interference::Move { object, region } })
             }
             InterferenceInput::Drop(_) => {
-                let action = parse_action(&text, "ACTION, e.g. --drop 6").map_err(bad)?;
-                Ok(Disturbance { action, interference: Interference::Drop })
+                let (action, fraction) = super::inputs::parse_drop(&text).map_err(bad)?;
+                let action = parse_action(action, super::inputs::DROP).map_err(bad)?;
+                Ok(Disturbance { action, interference: Interference::Drop { fraction } })
             }
             InterferenceInput::Given(d) => Ok(*d),
         }
@@ -348,7 +350,7 @@ impl InterferenceInput {
 }
 
 /// `ACTION`, as the user counts (from 1).
-fn parse_action(action: &str, usage: &str) -> Result<ActionNumber, String> {
+pub(super) fn parse_action(action: &str, usage: &str) -> Result<ActionNumber, String> {
     match action.trim().parse::<usize>().ok().and_then(ActionNumber::from_ordinal) {
         Some(n) => Ok(n),
         None => Err(format!("`{action}` is not an action number (they count from 1); expected {usage}")),

@@ -31,7 +31,7 @@ use crate::episode::{
     self, ActionNumber, ContactReport, Disturbance, EpisodeOptions, EpisodeReport, FinalObject, Interference,
     NoObserver, ObjectVariation, Observer, Setup,
 };
-use crate::scene::{RandomizeParams, Scene};
+use crate::scene::{Face, RandomizeParams, Scene};
 use crate::task::{Action, Plan};
 
 /// Errors of a batch: bad options, unreadable or mismatched shard outputs, files that cannot be written.
@@ -293,7 +293,13 @@ fn episode_options(scene: &Scene, base: &EpisodeOptions, draw: &Draw) -> Episode
         .iter()
         .map(|o| {
             let d = draw.objects[&o.name];
-            ObjectVariation { offset: d.offset, yaw: d.yaw, mass_scale: d.mass_scale, friction_scale: d.friction_scale }
+            ObjectVariation {
+                offset: d.offset,
+                yaw: d.yaw,
+                mass_scale: d.mass_scale,
+                friction_scale: d.friction_scale,
+                face_down: Face::Bottom,
+            }
         })
         .collect();
     options.disturbances.extend(draw.interference.iter().map(|&(n, pick)| Disturbance {

@@ -44,8 +44,9 @@ pub struct RunArgs {
     /// repeated.
     #[arg(long = "move", value_name = "OBJECT@ACTION:REGION")]
     moves: Vec<String>,
-    /// The held cuboid slips from the gripper halfway through action ACTION (a carry). May be repeated.
-    #[arg(long = "drop", value_name = "ACTION")]
+    /// The held cuboid slips from the gripper during action ACTION (a carry): halfway, or once FRACTION (between 0
+    /// and 1) of the carry's way is covered, e.g. `3@0.25`. May be repeated.
+    #[arg(long = "drop", value_name = "ACTION[@FRACTION]")]
     drops: Vec<String>,
     /// Run the first plan open loop: no replanning when the world leaves it (for comparison).
     #[arg(long, conflicts_with = "max_replans")]

@@ -11,24 +11,37 @@
 //!
 //! A move between two regions thus passes through `loc_inter` as the paper's location graph says: out of the first
 //! region's planes up to transit height, then into the second's. The descent ends at the grasp height (the
-//! object's observed centre, the tool inside a small square around it, the closing axis along the object's short
-//! side) or the place height (the held cuboid just above the table, the tool inside the region shrunk by the
-//! cuboid's half extents, the cuboid aligned with the region's axes), never so low that the fingertips would
-//! break the table clearance. Every other object is an obstacle cylinder.
+//! object's observed centre, the tool inside a small square around it, the closing axis along the narrower
+//! horizontal side of the cuboid *as it lies*, on whichever face: [`WorldView::boxes`]) or the place height (the
+//! held cuboid just above the table, the tool inside the region shrunk by the footprint it has in the hand,
+//! [`place_footprint`], the cuboid aligned with the region's axes), never so low that the fingertips would break
+//! the table clearance. Every other object is an obstacle cylinder around its footprint as it lies, as tall as it
+//! stands then.
 
 use nalgebra::Vector3;
 
 use super::controller::{Obstacle, Target, Tick};
 pub use crate::scene::ObjectPose;
-use crate::scene::{ObjectId, Scene};
+use crate::scene::{LyingBox, ObjectId, Scene};
 use crate::task::{Action, Location};
 
 /// The object in the gripper and how it hangs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Held {
     pub object: ObjectId,
-    /// Height of the tool point above the cuboid's bottom face (m).
+    /// Height of the tool point above the cuboid's lowest face (m).
     pub tool_above_bottom: f64,
+    /// The cuboid's horizontal extents as it hangs (m): across the fingers (along the closing axis), then along
+    /// them. Its footprint when placed.
+    pub footprint: [f64; 2],
+}
+
+impl Held {
+    /// Held across the narrower horizontal side of `lying`, as [`target`]'s grasp closes (tool `tool_above_bottom`
+    /// above its lowest face).
+    pub fn across_narrow_side(object: ObjectId, lying: &LyingBox, tool_above_bottom: f64) -> Held {
+        Held { object, tool_above_bottom, footprint: [lying.narrow_side().0, lying.wide_side()] }
+    }
 }
 
 /// What the skills see of the world this tick.
@@ -37,6 +50,8 @@ pub struct WorldView<'a> {
     pub scene: &'a Scene,
     /// Observed pose of every object, by id.
     pub objects: &'a [ObjectPose],
+    /// Every object as it lies (the face down, its footprint and height then), by id.
+    pub boxes: &'a [LyingBox],
     pub held: Option<Held>,
     /// How far below the tool point the hand reaches now ([`super::Controller::hand_depth`]) (m).
     pub hand_depth: f64,
@@ -109,6 +124,12 @@ pub fn start_poses(scene: &Scene) -> Vec<ObjectPose> {
         .collect()
 }
 
+/// Every object upright (on its bottom face) at the yaw of its pose in `poses`: the boxes of a world where nothing
+/// has fallen over (the scene as it starts, or a test's).
+pub fn upright_boxes(scene: &Scene, poses: &[ObjectPose]) -> Vec<LyingBox> {
+    scene.objects().iter().zip(poses).map(|(o, pose)| LyingBox::upright(o.size, pose.yaw)).collect()
+}
+
 /// The phases of an action.
 pub fn phases(action: &Action) -> &'static [Phase] {
     match action {
@@ -127,14 +148,10 @@ pub fn transit_height(scene: &Scene) -> f64 {
     scene.table.top_height + scene.planner.transit[2]
 }
 
-fn half_diagonal(size: &[f64; 3]) -> f64 {
-    (size[0] * size[0] + size[1] * size[1]).sqrt() / 2.0
-}
-
-/// The horizontal unit vector along an object's shorter side, given its yaw.
-fn short_axis(size: &[f64; 3], yaw: f64) -> Vector3<f64> {
-    let along_x = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
-    if size[0] <= size[1] { along_x } else { Vector3::new(-yaw.sin(), yaw.cos(), 0.0) }
+/// The horizontal unit vector along an object's narrower side as it lies.
+fn short_axis(lying: &LyingBox) -> Vector3<f64> {
+    let (_, [x, y]) = lying.narrow_side();
+    Vector3::new(x, y, 0.0)
 }
 
 /// Every object but `except` (and the held one) as a keep-out cylinder; while holding, the tops rise by the held
@@ -145,12 +162,12 @@ fn obstacles(view: &WorldView, except: Option<ObjectId>, options: &SkillOptions)
         .object_ids()
         .filter(|&o| Some(o) != except && Some(o) != view.held.map(|h| h.object))
         .map(|o| {
-            let size = view.scene.object(o).size;
+            let lying = view.boxes[o.index()];
             let p = view.objects[o.index()].position;
             Obstacle {
                 centre: [p[0], p[1]],
-                radius: half_diagonal(&size) + options.obstacle_margin,
-                top: p[2] + size[2] / 2.0 + extra_top + options.obstacle_margin,
+                radius: lying.half_diagonal() + options.obstacle_margin,
+                top: p[2] + lying.height / 2.0 + extra_top + options.obstacle_margin,
             }
         })
         .collect()
@@ -158,7 +175,19 @@ fn obstacles(view: &WorldView, except: Option<ObjectId>, options: &SkillOptions)
 
 /// Half diagonal of the held cuboid, 0 with an empty gripper.
 fn held_radius(view: &WorldView) -> f64 {
-    view.held.map_or(0.0, |h| half_diagonal(&view.scene.object(h.object).size))
+    view.held.map_or(0.0, |h| h.footprint[0].hypot(h.footprint[1]) / 2.0)
+}
+
+/// How a held cuboid whose footprint is `[across, along]` the fingers is set down in a region of `region` size: the
+/// closing direction (world) and its footprint along the world's x and y. Axis aligned, its narrower side along y
+/// (along x when the two are equal), as the cuboids start; turned a quarter when only that fits the region.
+pub fn place_footprint(held: [f64; 2], region: [f64; 2]) -> (Vector3<f64>, [f64; 2]) {
+    let [across, along] = held;
+    let across_y = (Vector3::y(), [along, across]);
+    let across_x = (Vector3::x(), [across, along]);
+    let (preferred, other) = if across < along { (across_y, across_x) } else { (across_x, across_y) };
+    let fits = |f: [f64; 2]| f[0] <= region[0] && f[1] <= region[1];
+    if !fits(preferred.1) && fits(other.1) { other } else { preferred }
 }
 
 /// Where a move or carry to `to` (a region or a spot) ends: the area planes, the final height, the closing
@@ -177,8 +206,8 @@ fn destination(
         let p = pose.position;
         let w = options.grasp_window;
         let area = [p[0] - w, p[1] - w, p[0] + w, p[1] + w];
-        let size = scene.object(o).size;
-        (area, (p[2] + options.grasp_offset).max(lowest), Some(short_axis(&size, pose.yaw)), Some(o))
+        let closing = short_axis(&view.boxes[o.index()]);
+        (area, (p[2] + options.grasp_offset).max(lowest), Some(closing), Some(o))
     };
     let region = match to {
         Location::Region(r) => r,
@@ -189,10 +218,8 @@ fn destination(
     let r = scene.region(region);
     match view.held {
         Some(held) => {
-            let size = scene.object(held.object).size;
-            // Placed with its short side along the world axis it had at the start (objects start axis aligned).
-            let closing = short_axis(&size, 0.0);
-            let half = [size[0] / 2.0 + options.place_margin, size[1] / 2.0 + options.place_margin];
+            let (closing, footprint) = place_footprint(held.footprint, r.size);
+            let half = [footprint[0] / 2.0 + options.place_margin, footprint[1] / 2.0 + options.place_margin];
             let hx = (r.size[0] / 2.0 - half[0]).max(0.0);
             let hy = (r.size[1] / 2.0 - half[1]).max(0.0);
             let area = [r.centre[0] - hx, r.centre[1] - hy, r.centre[0] + hx, r.centre[1] + hy];

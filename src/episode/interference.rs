@@ -13,13 +13,22 @@ pub enum Interference {
     Nudge { object: ObjectId, delta: [f64; 3] },
     /// As the action starts, a person sets `object` down upright, axis aligned, at the centre of `region`.
     Move { object: ObjectId, region: RegionId },
-    /// The held cuboid slips from the gripper halfway through the action's carrying phase and falls wherever
-    /// physics takes it.
-    Drop,
+    /// The held cuboid slips from the gripper once the tool has covered `fraction` (between 0 and 1) of the way of
+    /// the action's carrying phase, and falls wherever physics takes it.
+    Drop { fraction: f64 },
     /// As the action starts, a person moves a cuboid that is not in the gripper to a free region it fits and
     /// that is clear of the hand, as `Move` does: pair `pick % n` of the `n` such (cuboid, region) pairs in the
     /// world as observed then (a batch's random interference; `pick` comes from the episode's seed).
     MoveAny { pick: u64 },
+}
+
+impl Interference {
+    /// A drop halfway through the carry (`--drop N`).
+    pub const HALFWAY_DROP: Interference = Interference::Drop { fraction: 0.5 };
+
+    pub fn is_drop(&self) -> bool {
+        matches!(self, Interference::Drop { .. })
+    }
 }
 
 /// How much is known of the world when an interference happens, before the episode runs.
@@ -49,13 +58,15 @@ impl Disturbance {
             Interference::Move { object, region } => {
                 format!("{} moved to {}", scene.object(object).name, scene.region(region).name)
             }
-            Interference::Drop => "the held cuboid slips".to_string(),
+            Interference::Drop { fraction: 0.5 } => "the held cuboid slips".to_string(),
+            Interference::Drop { fraction } => format!("the held cuboid slips at {fraction} of the carry"),
             Interference::MoveAny { .. } => "a person moves a cuboid to a free region".to_string(),
         }
     }
 
     /// The checks of [`Disturbance::check`] that hold in any world, whatever the plan: a nudge is finite, upward or
-    /// level, and smaller than the table; a moved object fits its region.
+    /// level, and smaller than the table; a moved object fits its region; a drop's fraction lies strictly between
+    /// 0 and 1.
     pub fn check_values(&self, scene: &Scene) -> Result<(), String> {
         let table = &scene.table;
         match self.interference {
@@ -69,6 +80,9 @@ impl Disturbance {
                 if delta[0].hypot(delta[1]).hypot(delta[2]) > table.size[0].hypot(table.size[1]) =>
             {
                 Err("the displacement is larger than the table".into())
+            }
+            Interference::Drop { fraction } if !(fraction > 0.0 && fraction < 1.0) => {
+                Err(format!("the fraction of the carry must lie between 0 and 1 (not {fraction})"))
             }
             Interference::Move { object, region } if !scene.object(object).fits(scene.region(region)) => {
                 Err(format!("{} does not fit {}", scene.object(object).name, scene.region(region).name))
@@ -107,7 +121,7 @@ impl Disturbance {
                 *node = Abstraction::new(scene).node(node.action, node.end_effector, node.held, &locations);
                 Ok(())
             }
-            Interference::Drop => match planned.action {
+            Interference::Drop { .. } => match planned.action {
                 Action::Carry { .. } => Ok(()),
                 other => Err(format!(
                     "action {} is `{}`, not a carry: only a held cuboid can slip",
@@ -260,7 +274,7 @@ mod tests {
     }
 
     fn drop(action: usize) -> Disturbance {
-        Disturbance { action: ActionNumber::from_index(action), interference: Interference::Drop }
+        Disturbance { action: ActionNumber::from_index(action), interference: Interference::HALFWAY_DROP }
     }
 
     /// `d` checked against Task 1's plan, as the world it expects when the action starts (`Predictable`), and
@@ -281,6 +295,8 @@ mod tests {
         assert_eq!(nudge(0, MEAT, [0.03, -0.001, 0.0]).describe(&scene), "meat slid by (0.030, -0.001, 0.000) m");
         assert_eq!(moved(0, SALAD, region(&scene, "cool")).describe(&scene), "salad moved to cool");
         assert_eq!(drop(0).describe(&scene), "the held cuboid slips");
+        let early = Disturbance { interference: Interference::Drop { fraction: 0.25 }, ..drop(0) };
+        assert_eq!(early.describe(&scene), "the held cuboid slips at 0.25 of the carry");
         let any = Disturbance { action: ActionNumber::from_index(0), interference: Interference::MoveAny { pick: 3 } };
         assert_eq!(any.describe(&scene), "a person moves a cuboid to a free region");
     }

@@ -49,7 +49,7 @@ use crate::control::skills::{self, Held, Phase, SkillOptions, WorldView};
 use crate::control::{Controller, QpStatus, Target, Tick};
 use crate::ltl::{Dfa, StateId};
 use crate::robot::{self, Arm, FingerNames, GripperNames, KinematicsData, RobotModel, Sides};
-use crate::scene::{ObjectId, ObjectPose, Scene, TaskBindings};
+use crate::scene::{Face, ObjectId, ObjectPose, Scene, TaskBindings};
 use crate::sim::{GraspOutcome, GripperCommand, Observation, SimOptions, SimWorld};
 use crate::task::{self, AbstractNode, Action, Labeller, Location, Plan, PlanNode, PlanOptions, Search, Start};
 use contacts::ContactWatch;
@@ -195,10 +195,12 @@ impl EpisodeOptions {
 pub struct ObjectVariation {
     /// Start offset from the region's centre, world `[x, y]` (m).
     pub offset: [f64; 2],
-    /// Start yaw (rad).
+    /// Start yaw (rad): of the cuboid's first horizontal axis on the face it lies on ([`Face::axes`]).
     pub yaw: f64,
     pub mass_scale: f64,
     pub friction_scale: f64,
+    /// The face it lies on at the start ([`Face::Bottom`]: upright, as the scene places it).
+    pub face_down: Face,
 }
 
 /// The immutable models an episode runs on, shared by reference.
@@ -341,11 +343,12 @@ enum Goal<'b> {
     HoldStill,
 }
 
-/// Whether the held cuboid slips during a phase (a `Drop` interference, by its index in the options).
-#[derive(Clone, Copy, PartialEq, Eq)]
+/// Whether the held cuboid slips during a carry (a `Drop` interference, by its index in the options): once the
+/// tool has travelled `at` metres of the carry's way (`covered` so far).
+#[derive(Clone, Copy, PartialEq)]
 enum Slip {
     Never,
-    Halfway(usize),
+    At { index: usize, at: f64, covered: f64 },
 }
 
 enum PhaseEnd {
@@ -419,6 +422,8 @@ pub struct Episode<'a, O: Observer> {
     watch: ContactWatch,
     /// The A* heuristic's costs, built once for the episode's replans.
     heuristic: task::HeuristicCache,
+    /// How wide a cuboid the open gripper takes ([`Arm::opening`]) (m).
+    opening: f64,
 }
 
 /// The cuboids `action` may move ([`contacts`]): the one it grasps, carries or places, or the one lying where a
@@ -436,13 +441,6 @@ fn about(scene: &Scene, action: &Action, now: &Observation) -> Vec<ObjectId> {
             .collect(),
         Action::Move { to: Location::Transit } => Vec::new(),
     }
-}
-
-/// How far `tool` is from `target`'s goal: the centre of its region at its height, or straight above or below the
-/// tool when it has no region (m).
-fn distance_to_goal(tool: [f64; 3], target: &Target) -> f64 {
-    let [x, y] = target.region.map_or([tool[0], tool[1]], |a| [(a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0]);
-    contacts::distance(tool, [x, y, target.height])
 }
 
 /// The location an action leaves the hand at.
@@ -469,9 +467,10 @@ impl<'a, O: Observer> Episode<'a, O> {
         let mut sim = SimWorld::new(setup.scene, setup.model, setup.arm, options.sim)?;
         for (o, v) in setup.scene.object_ids().zip(&options.variation) {
             let (object, region) = (setup.scene.object(o), setup.scene.region(setup.scene.object(o).start));
-            let position =
-                [region.centre[0] + v.offset[0], region.centre[1] + v.offset[1], setup.scene.resting_height(o)];
-            sim.set_object_pose(o, ObjectPose { position, yaw: v.yaw });
+            let ([_, _], vertical) = v.face_down.axes();
+            let height = setup.scene.table.top_height + object.size[vertical] / 2.0;
+            let position = [region.centre[0] + v.offset[0], region.centre[1] + v.offset[1], height];
+            sim.set_object_lying(o, ObjectPose { position, yaw: v.yaw }, v.face_down);
             sim.set_object_material(o, object.mass * v.mass_scale, object.friction * v.friction_scale);
         }
         let mut kinematics = KinematicsData::new(setup.model);
@@ -496,6 +495,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             edited: false,
             watch,
             heuristic: task::HeuristicCache::default(),
+            opening: setup.arm.opening(setup.model, setup.scene.robot.fingertip_radius),
         })
     }
 
@@ -519,7 +519,9 @@ impl<'a, O: Observer> Episode<'a, O> {
     /// The abstract state of the world as observed now, and the monitor's DFA state.
     pub fn observed_state(&self) -> (ObservedState<'a>, StateId) {
         let obs = self.sim.observe();
-        (observe::observed_state(self.setup.scene, &obs, self.end_effector, &self.options.rest), self.monitor.state())
+        let observed =
+            observe::observed_state(self.setup.scene, &obs, self.end_effector, &self.options.rest, self.opening);
+        (observed, self.monitor.state())
     }
 
     /// The monitor reads the observed world's label `times` times (module docs of [`monitor`]).
@@ -568,6 +570,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         let view = WorldView {
             scene: self.setup.scene,
             objects: &obs.objects,
+            boxes: &obs.object_boxes,
             held: self.held,
             hand_depth: self.controller.hand_depth(&self.kinematics).max(closed_depth),
         };
@@ -608,14 +611,15 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 
     /// Runs `phase` of `action` until it is done, the deadline passes, or the held object is lost; with
-    /// `Slip::Halfway`, the held cuboid is released once the tool has covered half the distance to the phase's goal.
+    /// `Slip::At(_, f)`, the held cuboid is released once the tool has covered the fraction `f` of the distance to the
+    /// phase's goal.
     fn run_phase(
         &mut self,
         action: &Action,
         number: ActionNumber,
         phase: Phase,
         deadline: f64,
-        slip: Slip,
+        slip: &mut Slip,
     ) -> PhaseEnd {
         self.event(&Event::PhaseStarted { index: number, phase });
         match phase {
@@ -628,20 +632,19 @@ impl<'a, O: Observer> Episode<'a, O> {
             }
             _ => {}
         }
-        let mut initial_distance = None;
-        let mut slip = slip;
         loop {
-            let (target, tick, obs) = self.tick(Goal::Phase(phase, action), number);
+            let before = self.tool();
+            let (_, tick, obs) = self.tick(Goal::Phase(phase, action), number);
             if let Some(held) = self.held
                 && obs.attached != Some(held.object)
             {
                 return PhaseEnd::Lost(held.object);
             }
-            if let Slip::Halfway(i) = slip {
-                let d = distance_to_goal(self.tool(), &target);
-                let d0 = *initial_distance.get_or_insert(d);
-                if d <= d0 / 2.0 {
-                    slip = Slip::Never;
+            if let Slip::At { index, at, covered } = slip {
+                *covered += contacts::distance(before, self.tool());
+                if *covered >= *at {
+                    let i = *index;
+                    *slip = Slip::Never;
                     self.settle_disturbance(i, None);
                     self.sim.release();
                 }
@@ -669,7 +672,13 @@ impl<'a, O: Observer> Episode<'a, O> {
     fn phase_needed(&mut self, phase: Phase, action: &Action) -> bool {
         let obs = self.sim.observe();
         robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
-        let view = WorldView { scene: self.setup.scene, objects: &obs.objects, held: self.held, hand_depth: 0.0 };
+        let view = WorldView {
+            scene: self.setup.scene,
+            objects: &obs.objects,
+            boxes: &obs.object_boxes,
+            held: self.held,
+            hand_depth: 0.0,
+        };
         skills::phase_needed(phase, action, &view, self.tool(), &self.options.skills)
     }
 
@@ -685,7 +694,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                     .setup
                     .scene
                     .object_ids()
-                    .any(|o| obs.attached != Some(o) && obs.object_speeds[o.index()] >= self.options.rest.speed);
+                    .any(|o| obs.attached != Some(o) && observe::settling(&obs, o, &self.options.rest));
             if !moving || self.sim.time() >= until || self.stopped() {
                 return;
             }
@@ -730,7 +739,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         let mut changed = false;
         for i in 0..self.options.disturbances.len() {
             let mut d = self.options.disturbances[i];
-            if self.disturbances_settled[i] || d.action != number || d.interference == Interference::Drop {
+            if self.disturbances_settled[i] || d.action != number || d.interference.is_drop() {
                 continue;
             }
             if let Interference::MoveAny { pick } = d.interference {
@@ -775,7 +784,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                         Err(reason) => Some(reason),
                     }
                 }
-                Interference::Drop | Interference::MoveAny { .. } => unreachable!("resolved above"),
+                Interference::Drop { .. } | Interference::MoveAny { .. } => unreachable!("resolved above"),
             };
             changed |= skipped.is_none();
             match (skipped, self.options.disturbances[i].interference) {
@@ -803,16 +812,18 @@ impl<'a, O: Observer> Episode<'a, O> {
         let started = self.sim.time();
         let drop = (0..self.options.disturbances.len()).find(|&i| {
             let d = self.options.disturbances[i];
-            !self.disturbances_settled[i] && d.action == number && d.interference == Interference::Drop
+            !self.disturbances_settled[i] && d.action == number && d.interference.is_drop()
         });
-        let slip = match (drop, action) {
-            (Some(i), Action::Carry { .. }) => Slip::Halfway(i),
+        let slip = match (drop.map(|i| (i, self.options.disturbances[i].interference)), action) {
+            (Some((index, Interference::Drop { fraction })), Action::Carry { to, .. }) => {
+                Slip::At { index, at: fraction * self.carry_way(*to), covered: 0.0 }
+            }
             _ => Slip::Never,
         };
         let outcome = self.perform(number, action, skills::phases(action), started, slip);
         if let Some(i) = drop.filter(|&i| !self.disturbances_settled[i]) {
             let reason = match action {
-                Action::Carry { .. } => "the carry ended before its halfway point",
+                Action::Carry { .. } => "the carry ended before the cuboid was to slip",
                 _ => "the action carries nothing (the plan changed)",
             };
             self.settle_disturbance(i, Some(reason.to_string()));
@@ -868,6 +879,35 @@ impl<'a, O: Observer> Episode<'a, O> {
         }
     }
 
+    /// The length of the tool's way on a carry to `to` from where it is now (m): up to transit height, across (via
+    /// the transit point when the carry passes it) and down again to the height it starts at (where a placed
+    /// cuboid hangs about as it hung when grasped). A drop's fraction is of this way.
+    fn carry_way(&mut self, to: Location) -> f64 {
+        let tool = {
+            let obs = self.sim.observe();
+            robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
+            self.tool()
+        };
+        let scene = self.setup.scene;
+        let rise = (skills::transit_height(scene) - tool[2]).max(0.0);
+        let goal = match to {
+            Location::Region(r) => scene.region(r).centre,
+            Location::Spot(o) => {
+                let p = self.sim.observe().objects[o.index()].position;
+                [p[0], p[1]]
+            }
+            Location::Transit => return rise,
+        };
+        let carry = Action::Carry { object: ObjectId(0), to };
+        let across = if self.phase_needed(Phase::Via, &carry) {
+            let t = scene.planner.transit;
+            (t[0] - tool[0]).hypot(t[1] - tool[1]) + (goal[0] - t[0]).hypot(goal[1] - t[1])
+        } else {
+            (goal[0] - tool[0]).hypot(goal[1] - tool[1])
+        };
+        2.0 * rise + across
+    }
+
     /// Runs `phases` of `action`; `started` is when the action began (its timeout counts from there).
     fn perform(
         &mut self,
@@ -875,18 +915,15 @@ impl<'a, O: Observer> Episode<'a, O> {
         action: &Action,
         phases: &[Phase],
         started: f64,
-        slip: Slip,
+        mut slip: Slip,
     ) -> ActionOutcome {
         let scene = self.setup.scene;
         let deadline = started + self.options.action_timeout;
-        // The carrying phase: the lateral travel into the destination, or the rise for a carry to transit.
-        let carrying = phases.iter().rev().find(|p| matches!(p, Phase::Enter | Phase::Rise)).copied();
         for &phase in phases {
             if !self.phase_needed(phase, action) {
                 continue;
             }
-            let slip_here = if Some(phase) == carrying { slip } else { Slip::Never };
-            match self.run_phase(action, number, phase, deadline, slip_here) {
+            match self.run_phase(action, number, phase, deadline, &mut slip) {
                 PhaseEnd::Done => {}
                 PhaseEnd::TimedOut => {
                     let text = action.describe(scene);
@@ -907,7 +944,8 @@ impl<'a, O: Observer> Episode<'a, O> {
             match (phase, *action) {
                 (Phase::CloseGripper, Action::Grasp { object, .. }) => match self.sim.try_grasp(object) {
                     GraspOutcome::Attached { tool_above_bottom } => {
-                        self.held = Some(Held { object, tool_above_bottom });
+                        let lying = self.sim.observe().object_boxes[object.index()];
+                        self.held = Some(Held::across_narrow_side(object, &lying, tool_above_bottom));
                         self.event(&Event::Grasped { object: scene.object(object).name.clone() });
                     }
                     GraspOutcome::NoContact { sides, offset } => {
@@ -1000,7 +1038,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         let obs = self.sim.observe();
         robot::forward_kinematics(self.setup.model, &mut self.kinematics, &obs.q);
         self.observer.on_finish(self.sim.time(), &obs, &self.kinematics);
-        let observed = observe::observed_state(scene, &obs, self.end_effector, &self.options.rest);
+        let observed = observe::observed_state(scene, &obs, self.end_effector, &self.options.rest, self.opening);
         let final_objects = scene
             .object_ids()
             .map(|o| FinalObject {
@@ -1101,7 +1139,10 @@ pub fn run<O: Observer>(
     // The plan node the world should be at, and why it is not, when it is not.
     let mut pending = {
         let (observed, z) = episode.observed_state();
-        (observed.node != plan.nodes[0].node || z != plan.nodes[0].dfa_state).then_some(ReplanCause::Deviation)
+        // A cuboid the hand cannot take from its region makes the plan's grasp of it void: plan around it.
+        let ungraspable = scene.object_ids().any(|o| observed.abstraction.ungraspable_in_region(o));
+        (observed.node != plan.nodes[0].node || z != plan.nodes[0].dfa_state || ungraspable)
+            .then_some(ReplanCause::Deviation)
     };
     let mut expected_node = 0;
     let mut next = 0;
@@ -1207,7 +1248,7 @@ mod tests {
         let scene = paper_scene();
         let mut now = at_rest(&scene);
         let observed =
-            |now: &Observation| observe::observed_state(&scene, now, Location::Transit, &RestOptions::default());
+            |now: &Observation| observe::observed_state(&scene, now, Location::Transit, &RestOptions::default(), 0.08);
         let (wait, cool) = (Location::Region(region(&scene, "wait")), Location::Region(region(&scene, "cool")));
         let grasp = |at| Action::Grasp { object: SALAD, at };
         assert!(still_where_planned(&observed(&now).node, &grasp(wait)));
@@ -1276,23 +1317,6 @@ mod tests {
         assert!((qp.mean_solver_time_us - 500.0).abs() < 1e-9, "{qp:?}");
         assert!((qp.max_solver_time_us - 1000.0).abs() < 1e-9, "{qp:?}");
         assert_eq!(stats.min_clearance, 0.01);
-    }
-
-    #[test]
-    fn the_distance_to_a_goal_is_to_its_region_centre_at_its_height_or_vertical_without_a_region() {
-        let target = |region| Target {
-            height: 0.9,
-            region,
-            closing_direction: None,
-            obstacles: Vec::new(),
-            held_radius: 0.0,
-            floor: None,
-        };
-        // Region centre (0.3, -0.2); the tool 0.3, 0.4 and 1.2 away from it along x, y and z: 1.3 m.
-        let boxed = target(Some([0.2, -0.3, 0.4, -0.1]));
-        assert!((distance_to_goal([0.6, 0.2, 2.1], &boxed) - 1.3).abs() < 1e-12);
-        assert!((distance_to_goal([0.0, -0.6, -0.3], &boxed) - 1.3).abs() < 1e-12);
-        assert!((distance_to_goal([0.6, 0.2, 0.5], &target(None)) - 0.4).abs() < 1e-12);
     }
 
     #[test]

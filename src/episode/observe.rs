@@ -1,21 +1,26 @@
 //! From an observation of the physics to the abstract state the planner understands.
 //!
-//! Each object is classified from its observed pose:
+//! Each object is classified from its observed pose and the box it lies as ([`LyingBox`]: the face nearest to
+//! facing down, its footprint and height on that face):
 //!
 //! * attached to the hand: at `Transit` (in the gripper);
-//! * **resting** (slower than [`RestOptions::speed`], upright within [`RestOptions::tilt`], its centre at its
-//!   resting height on the table top within [`RestOptions::height_tolerance`]) with its centre inside a region's
-//!   footprint: at that region. When two resting objects share a region, the one nearer its centre is there and
-//!   the other lies at its own spot;
+//! * **resting** (slower than [`RestOptions::speed`], flat on *any* face within [`RestOptions::tilt`], its centre
+//!   at the resting height of that face on the table top within [`RestOptions::height_tolerance`]) with its centre
+//!   inside a region's footprint: at that region, whichever face is down (labels are about location only). When
+//!   two resting objects share a region, the one nearer its centre is there and the other lies at its own spot;
 //! * anywhere else: at its own spot ([`crate::task::Spot`]), graspable when it rests on the table within the arm's
-//!   reach, not graspable when it lies tilted, on another object, off the table or still moves.
+//!   reach, not graspable when it leans (on another cuboid, a wall, the hand), lies on another cuboid, off the
+//!   table or still moves.
+//!
+//! A resting cuboid is graspable only if the narrower side of its footprint fits between the open fingers
+//! (`opening`): one that does not is not graspable where it lies, in a region too, and the reason says so.
 //!
 //! The end effector is where the caller says (the location the last action reached, or `Transit` after an
 //! interrupted one). At a spot whose object it has just grasped, the spot stays (at the object's position) so the
 //! hand can leave it; a spot its object has left otherwise is `Transit`.
 
-use crate::scene::{ObjectId, Scene};
-use crate::sim::Observation;
+use crate::scene::{LyingBox, ObjectId, Scene};
+use crate::sim::{Observation, Support};
 use crate::task::{AbstractNode, Abstraction, ActionKind, Location, Spot};
 
 /// When an observed object counts as resting. Defaults are stated per field.
@@ -23,15 +28,22 @@ use crate::task::{AbstractNode, Abstraction, ActionKind, Location, Spot};
 pub struct RestOptions {
     /// Largest linear speed of a resting object (m/s). Default 0.05.
     pub speed: f64,
-    /// Largest distance of a resting object's centre from its upright resting height (m). Default 0.01.
+    /// Largest distance of a resting object's centre from its resting height on the face it lies on (m). Default
+    /// 0.01.
     pub height_tolerance: f64,
-    /// Largest angle between a resting object's z axis and the vertical (rad). Default 0.17 (about 10°).
+    /// Largest angle between the normal of the face a resting object lies on and the vertical (rad). Default 0.17
+    /// (about 10°).
     pub tilt: f64,
+    /// A cuboid on the table nearer the robot's base than its `min_reach` plus this cannot be grasped (m): the arm
+    /// cannot bring the hand down upright so close to its base. Default 0.05 (the skills' `via_margin`, within
+    /// which the arm stalls over its base). Measured: a book 0.15 m from the base left the JACO's joint 3 at its
+    /// lower limit (19°) with the hand tilted 8°; 0.198 m from it the hand stopped 13 mm above the grasp height.
+    pub base_margin: f64,
 }
 
 impl Default for RestOptions {
     fn default() -> Self {
-        RestOptions { speed: 0.05, height_tolerance: 0.01, tilt: 0.17 }
+        RestOptions { speed: 0.05, height_tolerance: 0.01, tilt: 0.17, base_margin: 0.05 }
     }
 }
 
@@ -41,54 +53,133 @@ impl Default for RestOptions {
 pub struct ObservedState<'a> {
     pub abstraction: Abstraction<'a>,
     pub node: AbstractNode,
-    /// Why each object at a spot that cannot be grasped cannot be ("book lies on its side, tilted 89°").
+    /// Why each object that cannot be grasped where it lies cannot be ("book leans on salad (tilted 31° off its
+    /// bottom)").
     pub unreachable: Vec<String>,
 }
 
-/// Why object `o` does not rest upright on the table top (module docs), if it does not.
+/// "salad", "salad and a wall", "the hand": what `o` touches besides the table.
+fn leaning_on(scene: &Scene, contacts: &[Support]) -> Option<String> {
+    let names: Vec<String> = contacts
+        .iter()
+        .filter_map(|s| match s {
+            Support::Table => None,
+            Support::Wall => Some("a wall".to_string()),
+            Support::Object(other) => Some(scene.object(*other).name.clone()),
+            Support::Hand => Some("the hand".to_string()),
+            Support::Arm => Some("the arm".to_string()),
+        })
+        .collect();
+    match names.as_slice() {
+        [] => None,
+        [one] => Some(one.clone()),
+        [init @ .., last] => Some(format!("{} and {last}", init.join(", "))),
+    }
+}
+
+/// Centimetres for a message: `9`, `2.5`.
+fn cm(metres: f64) -> String {
+    let c = (metres * 1e3).round() / 10.0;
+    if c.fract() == 0.0 { format!("{c:.0}") } else { format!("{c:.1}") }
+}
+
+/// Why object `o` does not rest flat on a face on the table top (module docs), if it does not.
 fn not_resting(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> Option<String> {
     let name = &scene.object(o).name;
     let p = obs.objects[o.index()].position;
-    let tilt = obs.object_tilts[o.index()];
+    let lying = obs.object_boxes[o.index()];
+    let contacts = obs.object_contacts.get(o.index()).map_or(&[][..], Vec::as_slice);
+    let height = p[2] - (scene.table.top_height + lying.height / 2.0);
     if !scene.on_table([p[0], p[1]]) || p[2] < scene.table.top_height {
         Some(format!("{name} fell off the table"))
-    } else if tilt >= rest.tilt {
-        Some(format!("{name} lies on its side (tilted {:.0}°)", tilt.to_degrees()))
+    } else if lying.tilt >= rest.tilt {
+        let tilted = format!("tilted {:.0}° off its {}", lying.tilt.to_degrees(), lying.face_down.name());
+        Some(match leaning_on(scene, contacts) {
+            Some(on) => format!("{name} leans on {on} ({tilted})"),
+            None => format!("{name} is still tipping over, on an edge of it ({tilted})"),
+        })
     } else if obs.object_speeds[o.index()] >= rest.speed {
         Some(format!("{name} is still moving"))
-    } else if (p[2] - scene.resting_height(o)).abs() >= rest.height_tolerance {
-        Some(format!(
-            "{name} does not lie on the table top ({:.0} mm above it)",
-            (p[2] - scene.resting_height(o)) * 1e3
-        ))
+    } else if height.abs() >= rest.height_tolerance {
+        let mm = height * 1e3;
+        Some(match contacts.iter().find_map(|s| if let Support::Object(u) = s { Some(*u) } else { None }) {
+            Some(under) if height > 0.0 => {
+                format!("{name} lies on {} ({mm:.0} mm above the table top)", scene.object(under).name)
+            }
+            _ => format!("{name} does not lie on the table top ({mm:.0} mm above it)"),
+        })
     } else {
         None
     }
 }
 
-/// Does object `o` rest upright on the table top, out of the gripper (module docs)?
-fn rests_upright(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
+/// Is object `o` still coming to rest: moving at [`RestOptions::speed`] or faster, or tilted off every face while
+/// touching nothing but the table (a cuboid on an edge with nothing to lean on is tipping one way or the other)?
+pub fn settling(obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
+    let leans_on_nothing = obs.object_contacts.get(o.index()).is_some_and(|c| c.iter().all(|s| *s == Support::Table));
+    obs.object_speeds[o.index()] >= rest.speed || (obs.object_boxes[o.index()].tilt >= rest.tilt && leans_on_nothing)
+}
+
+/// Does object `o` rest flat on the table top, out of the gripper (module docs)?
+fn rests_flat(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
     obs.attached != Some(o) && not_resting(scene, obs, o, rest).is_none()
 }
 
-/// Why the hand cannot grasp object `o` where it lies, if it cannot: it does not rest upright, or lies out of reach.
-fn why_not_graspable(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> Option<String> {
-    let p = obs.objects[o.index()].position;
-    not_resting(scene, obs, o, rest).or_else(|| {
-        (!scene.within_reach([p[0], p[1]])).then(|| format!("{} lies out of the arm's reach", scene.object(o).name))
+/// Why the hand cannot take a resting cuboid lying as `lying`: its footprint's narrower side does not fit
+/// between the fingers open by `opening` (m).
+fn too_wide(name: &str, lying: &LyingBox, opening: f64) -> Option<String> {
+    let (narrow, _) = lying.narrow_side();
+    (narrow > opening).then(|| {
+        format!(
+            "{name} lies on its {}, {} × {} cm: no side of it fits the gripper (it opens {} cm)",
+            lying.face_down.name(),
+            cm(lying.extents[0]),
+            cm(lying.extents[1]),
+            cm(opening)
+        )
     })
 }
 
-/// Classifies `obs` (module docs); `end_effector` is where the hand is in the abstraction's terms.
+/// Why the hand cannot grasp object `o` where it lies, if it cannot: it does not rest flat, lies out of reach, or
+/// is too wide for the gripper.
+fn why_not_graspable(
+    scene: &Scene,
+    obs: &Observation,
+    o: ObjectId,
+    rest: &RestOptions,
+    opening: f64,
+) -> Option<String> {
+    let p = obs.objects[o.index()].position;
+    let name = &scene.object(o).name;
+    let base = scene.robot.base;
+    let from_base = (p[0] - base[0]).hypot(p[1] - base[1]);
+    let nearest = scene.robot.min_reach + rest.base_margin;
+    not_resting(scene, obs, o, rest)
+        .or_else(|| (!scene.within_reach([p[0], p[1]])).then(|| format!("{name} lies out of the arm's reach")))
+        .or_else(|| {
+            (from_base < nearest).then(|| {
+                format!(
+                    "{name} lies {from_base:.2} m from the robot's base: too near it for the hand to get down to it \
+                     upright (nearer than {nearest:.2} m)"
+                )
+            })
+        })
+        .or_else(|| too_wide(name, &obs.object_boxes[o.index()], opening))
+}
+
+/// Classifies `obs` (module docs); `end_effector` is where the hand is in the abstraction's terms, `opening` how
+/// wide the open gripper takes a cuboid (m).
 pub fn observed_state<'a>(
     scene: &'a Scene,
     obs: &Observation,
     end_effector: Location,
     rest: &RestOptions,
+    opening: f64,
 ) -> ObservedState<'a> {
     let count = scene.objects().len();
     let mut locations = vec![Location::Transit; count];
     let mut spots: Vec<Option<Spot>> = vec![None; count];
+    let mut ungraspable = vec![false; count];
     // Resting objects inside a region, nearest its centre first.
     let mut in_regions = Vec::new();
     let mut unreachable = Vec::new();
@@ -98,13 +189,13 @@ pub fn observed_state<'a>(
         }
         let p = obs.objects[o.index()].position;
         let xy = [p[0], p[1]];
-        match scene.region_at(xy).filter(|_| rests_upright(scene, obs, o, rest)) {
+        match scene.region_at(xy).filter(|_| rests_flat(scene, obs, o, rest)) {
             Some(r) => {
                 let c = scene.region(r).centre;
                 in_regions.push(((xy[0] - c[0]).hypot(xy[1] - c[1]), o, r));
             }
             None => {
-                let why = why_not_graspable(scene, obs, o, rest);
+                let why = why_not_graspable(scene, obs, o, rest, opening);
                 locations[o.index()] = Location::Spot(o);
                 spots[o.index()] = Some(Spot { centre: xy, graspable: why.is_none() });
                 unreachable.extend(why);
@@ -113,15 +204,16 @@ pub fn observed_state<'a>(
     }
     in_regions.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     for (_, o, r) in in_regions {
+        let why = why_not_graspable(scene, obs, o, rest, opening);
         if locations.contains(&Location::Region(r)) {
             let p = obs.objects[o.index()].position;
-            let why = why_not_graspable(scene, obs, o, rest);
             locations[o.index()] = Location::Spot(o);
             spots[o.index()] = Some(Spot { centre: [p[0], p[1]], graspable: why.is_none() });
-            unreachable.extend(why);
         } else {
             locations[o.index()] = Location::Region(r);
+            ungraspable[o.index()] = why.is_some();
         }
+        unreachable.extend(why);
     }
     let end_effector = match end_effector {
         // The hand that just took `o` from its spot is still there.
@@ -133,7 +225,7 @@ pub fn observed_state<'a>(
         Location::Spot(o) if locations[o.index()] != Location::Spot(o) => Location::Transit,
         other => other,
     };
-    let abstraction = Abstraction::with_spots(scene, &spots);
+    let abstraction = Abstraction::with_spots(scene, &spots).with_ungraspable(&ungraspable);
     let held = obs.attached;
     let action = if held.is_some() { ActionKind::Hold } else { ActionKind::Move };
     let node = abstraction.node(action, end_effector, held, &locations);
@@ -171,11 +263,14 @@ pub fn differences(scene: &Scene, expected: &AbstractNode, observed: &AbstractNo
 mod tests {
     use super::*;
     use crate::episode::testkit::{BOOK, MEAT, PEN, SALAD, at_rest, paper_scene, region};
-    use crate::scene::RegionId;
+    use crate::scene::{Face, LyingBox, RegionId};
     use crate::sim::Observation;
 
+    /// The JACO's opening ([`crate::robot::Arm::opening`]: 0.178 m).
+    const OPENING: f64 = 0.178;
+
     fn observe<'a>(scene: &'a Scene, obs: &Observation, hand: Location) -> ObservedState<'a> {
-        observed_state(scene, obs, hand, &RestOptions::default())
+        observed_state(scene, obs, hand, &RestOptions::default(), OPENING)
     }
 
     fn place(obs: &mut Observation, o: ObjectId, xy: [f64; 2]) {
@@ -210,7 +305,9 @@ mod tests {
             ("meat fell off the table", |o, _| o.objects[0].position[0] = 0.81),
             ("meat fell off the table", |o, top| o.objects[0].position[2] = top - 1e-9),
             ("meat does not lie on the table top (-20 mm above it)", |o, top| o.objects[0].position[2] = top),
-            ("meat lies on its side (tilted 10°)", |o, _| o.object_tilts[0] = 0.17),
+            ("meat is still tipping over, on an edge of it (tilted 10° off its bottom)", |o, _| {
+                o.object_boxes[0].tilt = 0.17
+            }),
             ("meat is still moving", |o, _| o.object_speeds[0] = 0.05),
             ("meat does not lie on the table top (10 mm above it)", |o, _| o.objects[0].position[2] += 0.01),
             ("meat does not lie on the table top (-15 mm above it)", |o, _| o.objects[0].position[2] -= 0.015),
@@ -225,7 +322,7 @@ mod tests {
         }
         // Just inside every limit, it rests in its region.
         let mut obs = at_rest(&scene);
-        obs.object_tilts[0] = 0.1699;
+        obs.object_boxes[0].tilt = 0.1699;
         obs.object_speeds[0] = 0.0499;
         obs.objects[0].position[2] += 0.0099;
         assert_eq!(location(&observe(&scene, &obs, Location::Transit), MEAT), in_region(&scene, "prep"));
@@ -242,11 +339,83 @@ mod tests {
         assert_eq!(state.abstraction.spot(MEAT).unwrap().centre, [0.2, 0.2]);
         assert_eq!(location(&state, PEN), (Location::Spot(PEN), Some(false)));
         assert_eq!(state.unreachable, ["pen lies out of the arm's reach"]);
-        // Tilted inside its region, the salad is not there.
-        obs.object_tilts[SALAD.index()] = 1.5;
+        // Leaning inside its region, the salad is not there.
+        obs.object_boxes[SALAD.index()].tilt = 0.6;
+        obs.object_contacts[SALAD.index()] = vec![Support::Table, Support::Wall, Support::Object(BOOK)];
         let state = observe(&scene, &obs, Location::Transit);
         assert_eq!(location(&state, SALAD), (Location::Spot(SALAD), Some(false)));
-        assert_eq!(state.unreachable, ["salad lies on its side (tilted 86°)", "pen lies out of the arm's reach"]);
+        let leans = "salad leans on a wall and book (tilted 34° off its bottom)";
+        assert_eq!(state.unreachable, [leans, "pen lies out of the arm's reach"]);
+    }
+
+    #[test]
+    fn a_cuboid_lying_flat_on_any_face_in_a_region_is_there_and_graspable_across_its_narrow_side() {
+        let scene = paper_scene();
+        let size = scene.object(BOOK).size; // 9 × 6 × 2.5 cm
+        for face in Face::ALL {
+            let mut obs = at_rest(&scene);
+            let rotation = LyingBox::rotation(face, 0.3);
+            let lying = LyingBox::of(size, &rotation);
+            assert_eq!(lying.face_down, face);
+            obs.object_boxes[BOOK.index()] = lying;
+            obs.objects[BOOK.index()].position[2] = scene.table.top_height + lying.height / 2.0;
+            let state = observe(&scene, &obs, Location::Transit);
+            assert_eq!(location(&state, BOOK), in_region(&scene, "pers_right"), "{face:?}");
+            assert!(state.unreachable.is_empty(), "{face:?}: {:?}", state.unreachable);
+            // Resting at the height of another face, it does not lie on the table top.
+            obs.objects[BOOK.index()].position[2] = scene.resting_height(BOOK) + 0.06;
+            obs.object_contacts[BOOK.index()] = vec![Support::Object(MEAT)];
+            let state = observe(&scene, &obs, Location::Transit);
+            assert_eq!(location(&state, BOOK), (Location::Spot(BOOK), Some(false)), "{face:?}");
+            assert!(state.unreachable[0].starts_with("book lies on meat ("), "{:?}", state.unreachable);
+        }
+    }
+
+    #[test]
+    fn a_cuboid_too_wide_for_the_gripper_or_too_near_the_base_is_not_graspable_and_says_why() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        // The gripper opening 5 cm: the meat (6 × 6) and the salad (7 × 7) fit no way; the book (9 × 6) neither.
+        let state = observed_state(&scene, &obs, Location::Transit, &RestOptions::default(), 0.05);
+        assert_eq!(location(&state, MEAT), in_region(&scene, "prep"), "labels are about location only");
+        assert!(state.abstraction.ungraspable_in_region(MEAT));
+        assert!(!state.abstraction.ungraspable_in_region(PEN), "the pen is 2 cm wide");
+        assert_eq!(
+            state.unreachable[0],
+            "meat lies on its bottom, 6 × 6 cm: no side of it fits the gripper (it opens 5 cm)"
+        );
+        let mut successors = Vec::new();
+        let prep = Location::Region(region(&scene, "prep"));
+        let at_prep = state.abstraction.node(ActionKind::Move, prep, None, state.node.object_locations());
+        state.abstraction.successors(&at_prep, &mut successors);
+        assert!(successors.iter().all(|(n, _)| n.action != ActionKind::Grasp), "no grasp of the meat");
+        // Lying on its side the book is 2.5 cm across: it fits.
+        obs.object_boxes[BOOK.index()] = LyingBox::of(scene.object(BOOK).size, &LyingBox::rotation(Face::PlusY, 0.0));
+        obs.objects[BOOK.index()].position[2] = scene.table.top_height + 0.03;
+        let state = observed_state(&scene, &obs, Location::Transit, &RestOptions::default(), 0.05);
+        assert!(!state.abstraction.ungraspable_in_region(BOOK));
+        // 0.15 m from the base (0, 0): within the scene's reach band, but nearer than min_reach + base_margin.
+        let mut obs = at_rest(&scene);
+        place(&mut obs, MEAT, [0.09, 0.12]);
+        let state = observe(&scene, &obs, Location::Transit);
+        assert_eq!(location(&state, MEAT), (Location::Spot(MEAT), Some(false)));
+        let near = "meat lies 0.15 m from the robot's base: too near it for the hand to get down to it upright \
+                    (nearer than 0.20 m)";
+        assert_eq!(state.unreachable, [near]);
+    }
+
+    #[test]
+    fn a_tilted_cuboid_touching_only_the_table_is_still_settling_and_one_leaning_is_not() {
+        let scene = paper_scene();
+        let mut obs = at_rest(&scene);
+        let rest = RestOptions::default();
+        assert!(!settling(&obs, MEAT, &rest));
+        obs.object_boxes[MEAT.index()].tilt = 0.3;
+        assert!(settling(&obs, MEAT, &rest));
+        obs.object_contacts[MEAT.index()].push(Support::Object(SALAD));
+        assert!(!settling(&obs, MEAT, &rest));
+        obs.object_speeds[MEAT.index()] = 0.05;
+        assert!(settling(&obs, MEAT, &rest));
     }
 
     #[test]

@@ -3,8 +3,8 @@
 use std::path::Path;
 
 use crate::ltl::{Dfa, TranslateOptions};
-use crate::scene::{ObjectId, ObjectPose, RegionId, Scene, TaskSpec};
-use crate::sim::Observation;
+use crate::scene::{LyingBox, ObjectId, ObjectPose, RegionId, Scene, TaskSpec};
+use crate::sim::{Observation, Support};
 use crate::task::{self, Plan, PlanOptions};
 
 pub const MEAT: ObjectId = ObjectId(0);
@@ -54,7 +54,8 @@ pub fn at_rest(scene: &Scene) -> Observation {
         q_dot: Vec::new(),
         objects,
         object_speeds: vec![0.0; n],
-        object_tilts: vec![0.0; n],
+        object_boxes: scene.objects().iter().map(|o| LyingBox::upright(o.size, 0.0)).collect(),
+        object_contacts: vec![vec![Support::Table]; n],
         attached: None,
         held_slip: 0.0,
         touches: Vec::new(),

@@ -116,6 +116,136 @@ pub struct ObjectPose {
     pub yaw: f64,
 }
 
+/// A face of a cuboid, named by the object axis its outward normal points along.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Face {
+    /// −z: the face it stands on at the start.
+    #[default]
+    Bottom,
+    /// +z.
+    Top,
+    /// −x, +x, −y, +y.
+    MinusX,
+    PlusX,
+    MinusY,
+    PlusY,
+}
+
+impl Face {
+    pub const ALL: [Face; 6] = [Face::Bottom, Face::Top, Face::MinusX, Face::PlusX, Face::MinusY, Face::PlusY];
+
+    /// The object axis (0 x, 1 y, 2 z) of the face's normal, and its sign.
+    pub fn axis(self) -> (usize, f64) {
+        match self {
+            Face::Bottom => (2, -1.0),
+            Face::Top => (2, 1.0),
+            Face::MinusX => (0, -1.0),
+            Face::PlusX => (0, 1.0),
+            Face::MinusY => (1, -1.0),
+            Face::PlusY => (1, 1.0),
+        }
+    }
+
+    /// "bottom", "top", "-x side", "+x side", "-y side", "+y side".
+    pub fn name(self) -> &'static str {
+        match self {
+            Face::Bottom => "bottom",
+            Face::Top => "top",
+            Face::MinusX => "-x side",
+            Face::PlusX => "+x side",
+            Face::MinusY => "-y side",
+            Face::PlusY => "+y side",
+        }
+    }
+
+    /// The cuboid's two horizontal axes (in increasing order) and its vertical one when it lies on this face.
+    pub fn axes(self) -> ([usize; 2], usize) {
+        match self.axis().0 {
+            0 => ([1, 2], 0),
+            1 => ([0, 2], 1),
+            _ => ([0, 1], 2),
+        }
+    }
+}
+
+/// A cuboid as it lies ([`LyingBox::of`]): the face nearest to facing down, the horizontal extents and the height it
+/// has lying on that face, and the yaw of its first horizontal extent.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct LyingBox {
+    pub face_down: Face,
+    /// Extents along the cuboid's two horizontal axes (m), the lower-numbered object axis first.
+    pub extents: [f64; 2],
+    /// Extent along the vertical axis (m).
+    pub height: f64,
+    /// Rotation about the world z axis of the axis of `extents[0]` (rad).
+    pub yaw: f64,
+    /// Angle between the down face's normal and straight down (rad): 0 when it lies flat on that face.
+    pub tilt: f64,
+}
+
+impl LyingBox {
+    /// The box of a cuboid of `size` whose orientation is `world_from_object`.
+    pub fn of(size: [f64; 3], world_from_object: &nalgebra::UnitQuaternion<f64>) -> LyingBox {
+        let down = world_from_object.inverse() * nalgebra::Vector3::new(0.0, 0.0, -1.0);
+        let face_down = Face::ALL
+            .into_iter()
+            .max_by(|a, b| {
+                let along = |f: Face| f.axis().1 * down[f.axis().0];
+                along(*a).total_cmp(&along(*b))
+            })
+            .expect("six faces");
+        let ([first, second], vertical) = face_down.axes();
+        let mut axis = nalgebra::Vector3::zeros();
+        axis[first] = 1.0;
+        let horizontal = world_from_object * axis;
+        LyingBox {
+            face_down,
+            extents: [size[first], size[second]],
+            height: size[vertical],
+            yaw: horizontal.y.atan2(horizontal.x),
+            tilt: down[vertical].abs().clamp(0.0, 1.0).acos(),
+        }
+    }
+
+    /// Upright (on its bottom face) at yaw `yaw`.
+    pub fn upright(size: [f64; 3], yaw: f64) -> LyingBox {
+        LyingBox { face_down: Face::Bottom, extents: [size[0], size[1]], height: size[2], yaw, tilt: 0.0 }
+    }
+
+    /// The narrower horizontal extent (m) and the horizontal unit direction (world x, y) it lies along.
+    pub fn narrow_side(&self) -> (f64, [f64; 2]) {
+        let (c, s) = (self.yaw.cos(), self.yaw.sin());
+        if self.extents[0] <= self.extents[1] { (self.extents[0], [c, s]) } else { (self.extents[1], [-s, c]) }
+    }
+
+    /// The wider horizontal extent (m).
+    pub fn wide_side(&self) -> f64 {
+        self.extents[0].max(self.extents[1])
+    }
+
+    /// Half the diagonal of the footprint (m).
+    pub fn half_diagonal(&self) -> f64 {
+        self.extents[0].hypot(self.extents[1]) / 2.0
+    }
+
+    /// The orientation that lays a cuboid on `face` at yaw `yaw` (of its first horizontal axis, [`Face::axes`]).
+    pub fn rotation(face: Face, yaw: f64) -> nalgebra::UnitQuaternion<f64> {
+        use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+        // The rotation taking the first horizontal axis u to world x and the face's normal n straight down, so
+        // n × u goes to (−z) × x = −y: from the object basis [u, n × u, n] to the world's [x, −y, −z].
+        let ([first, _], _) = face.axes();
+        let (axis, sign) = face.axis();
+        let (mut u, mut n) = (Vector3::zeros(), Vector3::zeros());
+        u[first] = 1.0;
+        n[axis] = sign;
+        let object = Matrix3::from_columns(&[u, n.cross(&u), n]);
+        let world = Matrix3::from_columns(&[Vector3::<f64>::x(), -Vector3::y(), -Vector3::z()]);
+        let tip = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(world * object.transpose()));
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * tip
+    }
+}
+
 /// An sRGB colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Colour(pub [u8; 3]);
@@ -773,5 +903,50 @@ impl Validator<'_> {
             return Err(self.bad("controller.damping", "must not be negative"));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod lying_box_tests {
+    use super::{Face, LyingBox};
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    const SIZE: [f64; 3] = [0.09, 0.06, 0.025];
+
+    #[test]
+    fn a_cuboid_laid_on_each_face_is_seen_lying_on_it_with_the_other_two_extents_horizontal() {
+        for face in Face::ALL {
+            for yaw in [0.0, 0.4, -2.0] {
+                let lying = LyingBox::of(SIZE, &LyingBox::rotation(face, yaw));
+                let ([a, b], up) = face.axes();
+                assert_eq!(lying.face_down, face, "{face:?} at {yaw}");
+                assert_eq!((lying.extents, lying.height), ([SIZE[a], SIZE[b]], SIZE[up]), "{face:?}");
+                assert!(lying.tilt < 1e-6, "{face:?}: {}", lying.tilt);
+                let dyaw = (lying.yaw - yaw).rem_euclid(std::f64::consts::TAU);
+                assert!(dyaw < 1e-9 || (std::f64::consts::TAU - dyaw) < 1e-9, "{face:?}: yaw {}", lying.yaw);
+            }
+        }
+    }
+
+    #[test]
+    fn a_leaning_cuboid_is_seen_on_its_nearest_face_with_the_angle_off_it() {
+        let leaning = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.5);
+        let lying = LyingBox::of(SIZE, &leaning);
+        assert_eq!(lying.face_down, Face::Bottom);
+        assert!((lying.tilt - 0.5).abs() < 1e-9);
+        // Past 45° it is nearer its side: turned about x, its −y side goes down.
+        let over = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 1.2);
+        let lying = LyingBox::of(SIZE, &over);
+        assert_eq!((lying.face_down, lying.height), (Face::MinusY, 0.06));
+        assert!((lying.tilt - (std::f64::consts::FRAC_PI_2 - 1.2)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_narrow_side_is_the_smaller_horizontal_extent_along_its_own_direction() {
+        let upright = LyingBox::upright(SIZE, 0.0);
+        assert_eq!(upright.narrow_side(), (0.06, [-0.0, 1.0]));
+        assert_eq!(upright.wide_side(), 0.09);
+        let side = LyingBox::of(SIZE, &LyingBox::rotation(Face::MinusY, 0.0));
+        assert_eq!((side.narrow_side().0, side.wide_side()), (0.025, 0.09));
     }
 }

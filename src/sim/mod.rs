@@ -36,7 +36,7 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobo
 
 use crate::convert;
 use crate::robot::{self, Arm, KinematicsData, RobotModel, Side, Sides};
-use crate::scene::{ObjectId, ObjectPose, Scene};
+use crate::scene::{Face, LyingBox, ObjectId, ObjectPose, Scene};
 
 /// Errors of building the world.
 #[derive(Debug, thiserror::Error)]
@@ -117,6 +117,19 @@ pub enum Body {
     Arm,
 }
 
+/// A body an object touches, for saying what it rests or leans on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Support {
+    Table,
+    Wall,
+    Object(ObjectId),
+    /// The palm or a finger.
+    Hand,
+    /// One of the arm's links above the hand.
+    Arm,
+}
+
 /// A contact between the hand (or the cuboid it holds) and another body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Touch {
@@ -139,8 +152,10 @@ pub struct Observation {
     pub objects: Vec<ObjectPose>,
     /// Linear speed of every object (m/s).
     pub object_speeds: Vec<f64>,
-    /// Angle between every object's own z axis and the world's (rad): 0 upright, π/2 on its side.
-    pub object_tilts: Vec<f64>,
+    /// Every object as it lies: the face down, its extents then, and how far it leans off that face.
+    pub object_boxes: Vec<LyingBox>,
+    /// What every object touches (closer than [`SimOptions::touch_distance`]), each body once, in a fixed order.
+    pub object_contacts: Vec<Vec<Support>>,
     /// The object attached to the hand, if any.
     pub attached: Option<ObjectId>,
     /// How far the held cuboid's centre has moved relative to the hand since it was attached (m); 0 when nothing is
@@ -606,7 +621,9 @@ impl SimWorld {
                 ObjectPose { position: pose.translation.vector.into(), yaw: x_axis.y.atan2(x_axis.x) }
             })
             .collect();
-        let object_tilts = poses.iter().map(|pose| (pose.rotation * Vector3::z()).z.clamp(-1.0, 1.0).acos()).collect();
+        let object_boxes =
+            poses.iter().zip(&self.object_sizes).map(|(pose, &size)| LyingBox::of(size, &pose.rotation)).collect();
+        let object_contacts = self.object_colliders.iter().map(|&c| self.contacts_of(c)).collect();
         let object_speeds = self.objects.iter().map(|&h| self.world.bodies[h].linvel().length() as f64).collect();
         let settled = self.fingers.iter().all(|f| {
             (self.gripper == GripperCommand::Close && f.stopped)
@@ -622,7 +639,8 @@ impl SimWorld {
             q_dot,
             objects,
             object_speeds,
-            object_tilts,
+            object_boxes,
+            object_contacts,
             attached: self.attachment.map(|(o, _, _)| o),
             held_slip,
             touches: self.touches(),
@@ -661,6 +679,29 @@ impl SimWorld {
             }
         }
         touches
+    }
+
+    /// What the collider `c` of an object touches, each body once, sorted.
+    fn contacts_of(&self, c: ColliderHandle) -> Vec<Support> {
+        let mut out: Vec<Support> = self
+            .world
+            .narrow_phase
+            .contact_pairs_with(c)
+            .filter(|pair| closest_point(pair) < self.options.touch_distance)
+            .filter_map(|pair| {
+                let partner = if pair.collider1 == c { pair.collider2 } else { pair.collider1 };
+                Some(match self.roles.get(&partner)? {
+                    Role::Object(o) => Support::Object(*o),
+                    Role::Hand(_) => Support::Hand,
+                    Role::Other(Body::Table) => Support::Table,
+                    Role::Other(Body::Wall) => Support::Wall,
+                    Role::Other(Body::Arm | Body::Object(_)) => Support::Arm,
+                })
+            })
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
     }
 
     fn hand_from_object(&self, object: ObjectId) -> Isometry3<f64> {
@@ -702,7 +743,8 @@ impl SimWorld {
         self.attachment = Some((object, handle, hand_from_object));
         self.filter.exempt =
             holding.iter().flat_map(|&f| self.fingers[f].colliders.iter().map(move |&c| (collider, c))).collect();
-        let bottom = object_pose.translation.vector.z - self.object_sizes[object.index()][2] / 2.0;
+        let lying = LyingBox::of(self.object_sizes[object.index()], &object_pose.rotation);
+        let bottom = object_pose.translation.vector.z - lying.height / 2.0;
         GraspOutcome::Attached { tool_above_bottom: tool.translation.vector.z - bottom }
     }
 
@@ -739,6 +781,17 @@ impl SimWorld {
     pub fn set_object_pose(&mut self, object: ObjectId, pose: ObjectPose) {
         let body = &mut self.world.bodies[self.objects[object.index()]];
         body.set_position(upright(pose), true);
+        body.set_linvel(Vector::ZERO, true);
+        body.set_angvel(Vector::ZERO, true);
+    }
+
+    /// Lays an object at rest on its `face` at `pose` (the yaw is its first horizontal axis's, [`Face::axes`]): a
+    /// person laying it down the other way.
+    pub fn set_object_lying(&mut self, object: ObjectId, pose: ObjectPose, face: Face) {
+        let rotation = LyingBox::rotation(face, pose.yaw);
+        let at = Isometry3::from_parts(Vector3::from(pose.position).into(), rotation);
+        let body = &mut self.world.bodies[self.objects[object.index()]];
+        body.set_position(convert::rapier_from_isometry(&at), true);
         body.set_linvel(Vector::ZERO, true);
         body.set_angvel(Vector::ZERO, true);
     }

@@ -20,7 +20,9 @@
 //! from the gripper, or a person put it down between regions. Such an object `o` lies at `Spot(o)`, a location of
 //! its own at its observed footprint ([`Spot`]): the star reaches it (`MOVE` only, while `o` lies there), `o` can be
 //! grasped there if the spot is graspable (upright on the table), nothing can be placed there, and it carries no
-//! label. The scene's start has no spots; [`Abstraction::with_spots`] adds them.
+//! label. The scene's start has no spots; [`Abstraction::with_spots`] adds them. An object observed in a region
+//! that the hand cannot take from there (too wide for the gripper as it lies) has no `GRASP` edge
+//! ([`Abstraction::with_ungraspable`]).
 //!
 //! Nodes pack into one `u128` ([`NodeKey`]): 2 bits of action, 6 of end-effector location, 4 of held object and
 //! 6 per object location (regions `0..30`, spots `32 + o`, 63 for `Transit`), which bounds scenes to 15 objects and
@@ -146,6 +148,8 @@ pub struct Abstraction<'a> {
     spots: Vec<Option<(Spot, f64)>>,
     /// `fits[object][region]`: the cuboid fits the region's footprint.
     fits: Vec<Vec<bool>>,
+    /// Per object: observed lying in a region the hand cannot take it from (none by default).
+    ungraspable: Vec<bool>,
 }
 
 impl<'a> Abstraction<'a> {
@@ -163,7 +167,22 @@ impl<'a> Abstraction<'a> {
         let spots =
             scene.object_ids().map(|o| spots.get(o.index()).copied().flatten().map(|s| (s, leg(s.centre)))).collect();
         let fits = scene.objects().iter().map(|o| scene.regions().iter().map(|r| o.fits(r)).collect()).collect();
-        Abstraction { scene, transit_distance, spots, fits }
+        let ungraspable = vec![false; scene.objects().len()];
+        Abstraction { scene, transit_distance, spots, fits, ungraspable }
+    }
+
+    /// The abstraction with `ungraspable[o]` set for each object `o` observed in a region that the hand cannot
+    /// grasp there (a cuboid too wide for the gripper on the face it lies on): no `GRASP` takes it.
+    pub fn with_ungraspable(mut self, ungraspable: &[bool]) -> Abstraction<'a> {
+        for (slot, &u) in self.ungraspable.iter_mut().zip(ungraspable) {
+            *slot = u;
+        }
+        self
+    }
+
+    /// Was object `o` observed in a region the hand cannot grasp it from ([`Abstraction::with_ungraspable`])?
+    pub fn ungraspable_in_region(&self, o: ObjectId) -> bool {
+        self.ungraspable.get(o.index()).copied().unwrap_or(false)
     }
 
     pub fn scene(&self) -> &'a Scene {
@@ -251,7 +270,7 @@ impl<'a> Abstraction<'a> {
             ActionKind::Move => {
                 star(out, ActionKind::Move);
                 let lying_here = match node.end_effector {
-                    Location::Region(r) => node.object_at(r),
+                    Location::Region(r) => node.object_at(r).filter(|o| !self.ungraspable[o.index()]),
                     Location::Spot(o) => (node.object_location(o) == Location::Spot(o)
                         && self.spot(o).is_some_and(|s| s.graspable))
                     .then_some(o),

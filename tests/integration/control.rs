@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use ltl_twin::control::skills::{self, Held, ObjectPose, Phase, SkillOptions, WorldView};
 use ltl_twin::control::{Clearance, Controller, Obstacle, QpStatus, Target, Tick, qp};
 use ltl_twin::robot::{self, Arm, KinematicsData, RobotModel};
-use ltl_twin::scene::{ObjectId, RegionId, Scene};
+use ltl_twin::scene::{LyingBox, ObjectId, RegionId, Scene};
 use ltl_twin::task::{Action, Location};
 
 pub struct Rig {
@@ -192,9 +192,11 @@ impl<'a> Run<'a> {
             let limit = (20.0 / self.rig.scene.simulation.control_period) as usize;
             let mut last = None;
             for _ in 0..limit {
+                let boxes = skills::upright_boxes(&self.rig.scene, &self.objects);
                 let view = WorldView {
                     scene: &self.rig.scene,
                     objects: &self.objects,
+                    boxes: &boxes,
                     held: self.held,
                     hand_depth: self.controller.hand_depth(&self.data),
                 };
@@ -238,14 +240,20 @@ fn the_arm_visits_every_region_empty_and_carrying_within_tolerance_and_constrain
     run.act(&Action::Move { to: Location::Transit }, &options);
     // Carrying the meat, lifted from its region: down into every free region, hovering over the occupied ones.
     let meat = scene.find_object("meat").unwrap();
-    run.held = Some(Held { object: meat, tool_above_bottom: scene.object(meat).size[2] / 2.0 });
+    run.held = Some(Held::across_narrow_side(
+        meat,
+        &LyingBox::upright(scene.object(meat).size, 0.0),
+        scene.object(meat).size[2] / 2.0,
+    ));
     for r in scene.region_ids() {
         let occupant = scene.object_ids().find(|&o| o != meat && scene.object(o).start == r);
         if let Some(o) = occupant {
             // An occupied region is hovered over: the held meat's bottom 2 cm above the occupant's cylinder top.
             let carry = Action::Carry { object: meat, to: Location::Region(r) };
             run.act(&Action::Carry { object: meat, to: Location::Transit }, &options);
-            let view = WorldView { scene, objects: &run.objects.clone(), held: run.held, hand_depth: 0.0 };
+            let boxes = skills::upright_boxes(scene, &run.objects);
+            let view =
+                WorldView { scene, objects: &run.objects.clone(), boxes: &boxes, held: run.held, hand_depth: 0.0 };
             let mut target = skills::target(Phase::Enter, &carry, &view, run.tool(), &options);
             let cylinder_top = target.obstacles.iter().map(|c| c.top).fold(f64::MIN, f64::max);
             let occupant_top = run.objects[o.index()].position[2] + scene.object(o).size[2] / 2.0;
@@ -312,7 +320,11 @@ fn the_kept_qp_solver_commands_as_close_to_each_ticks_optimum_as_a_new_solver() 
     }
     let meat = scene.find_object("meat").unwrap();
     run.act(&Action::Move { to: Location::Transit }, &options);
-    run.held = Some(Held { object: meat, tool_above_bottom: scene.object(meat).size[2] / 2.0 });
+    run.held = Some(Held::across_narrow_side(
+        meat,
+        &LyingBox::upright(scene.object(meat).size, 0.0),
+        scene.object(meat).size[2] / 2.0,
+    ));
     for name in ["pers_left", "heat", "cool"] {
         run.act(&Action::Carry { object: meat, to: Location::Region(region(&rig, name)) }, &options);
     }
@@ -353,7 +365,11 @@ fn an_obstacle_between_two_regions_is_passed_over_by_the_skills_and_never_entere
     let mut run = Run::new(&rig);
     run.objects[pen.index()].position = [midpoint[0], midpoint[1], pen_top - pen_size[2] / 2.0];
     run.act(&Action::Move { to: Location::Region(wait) }, &options);
-    run.held = Some(Held { object: salad, tool_above_bottom: scene.object(salad).size[2] / 2.0 });
+    run.held = Some(Held::across_narrow_side(
+        salad,
+        &LyingBox::upright(scene.object(salad).size, 0.0),
+        scene.object(salad).size[2] / 2.0,
+    ));
     let start = run.tool_path.len();
     run.act(&Action::Carry { object: salad, to: Location::Region(book) }, &options);
     let path = &run.tool_path[start..];

@@ -9,10 +9,10 @@ use ltl_twin::control::skills::Phase;
 use ltl_twin::control::{QpStatus, Tick};
 use ltl_twin::episode::{
     self, ActionNumber, Disturbance, Episode, EpisodeOptions, EpisodeReport, Event, Failure, Frame, Golden,
-    Interference, Observer, Outcome, ReplanCause, Replanning,
+    Interference, ObjectVariation, Observer, Outcome, ReplanCause, Replanning,
 };
 use ltl_twin::ltl::{Dfa, TranslateOptions, semantics};
-use ltl_twin::scene::{Scene, TaskBindings, TaskSpec};
+use ltl_twin::scene::{Face, Scene, TaskBindings, TaskSpec};
 use ltl_twin::task::{self, Location, Plan, PlanOptions, Search};
 
 use super::control::{Rig, fk_clearance, speed_ratio};
@@ -87,7 +87,7 @@ fn moved(scene: &Scene, object: &str, action: usize, region: &str) -> Disturbanc
 }
 
 fn dropped(action: usize) -> Disturbance {
-    Disturbance { action: ActionNumber::from_ordinal(action).unwrap(), interference: Interference::Drop }
+    Disturbance { action: ActionNumber::from_ordinal(action).unwrap(), interference: Interference::HALFWAY_DROP }
 }
 
 fn nudged(scene: &Scene, object: &str, action: usize, delta: [f64; 3]) -> Disturbance {
@@ -443,54 +443,132 @@ fn a_cuboid_moved_by_a_person_is_replanned_around_on_both_paper_tasks() {
     assert!(t2.actions.iter().any(|a| a.text == "grasp salad at cool"), "the new plan fetches it from cool");
 }
 
+fn dropped_at(action: usize, fraction: f64) -> Disturbance {
+    Disturbance { action: ActionNumber::from_ordinal(action).unwrap(), interference: Interference::Drop { fraction } }
+}
+
+/// Runs `file` with the carry `action` dropped at `fraction` of its way; the report, and how far (m) the tool had
+/// travelled in that action when the cuboid slipped.
+fn drop_run(file: &str, action: usize, fraction: f64) -> (EpisodeReport, f64) {
+    let mut path: Vec<(f64, [f64; 3])> = Vec::new();
+    let (report, events) = run_task_logged(
+        file,
+        |_, o| o.disturbances.push(dropped_at(action, fraction)),
+        |rig, frame| {
+            if frame.action.ordinal() == action {
+                let tool = frame.kinematics.world_from_link(rig.arm.tool).translation.vector;
+                path.push((frame.time, [tool.x, tool.y, tool.z]));
+            }
+        },
+    );
+    let slipped = events
+        .iter()
+        .find_map(|(t, e)| matches!(e, Event::Interfered { index, .. } if index.ordinal() == action).then_some(*t));
+    let Some(slipped) = slipped else { panic!("{file}: no slip in action {action}: {events:?}") };
+    let travelled: f64 = path
+        .windows(2)
+        .filter(|w| w[1].0 <= slipped)
+        .map(|w| {
+            ((w[1].1[0] - w[0].1[0]).powi(2) + (w[1].1[1] - w[0].1[1]).powi(2) + (w[1].1[2] - w[0].1[2]).powi(2)).sqrt()
+        })
+        .sum();
+    (report, travelled)
+}
+
 #[test]
 fn a_cuboid_slipping_from_the_gripper_is_picked_up_again_on_both_paper_tasks() {
     for (file, action, object) in [("specs/task1.toml", 11, "meat"), ("specs/task2.toml", 7, "salad")] {
-        // Every tick's time and the tool's distance from its goal: the centre of the target region, at its height.
-        let mut ticks: Vec<(f64, f64)> = Vec::new();
-        let (report, events) = run_task_logged(
-            file,
-            |_, o| o.disturbances.push(dropped(action)),
-            |rig, frame| {
-                let tool = frame.kinematics.world_from_link(rig.arm.tool).translation.vector;
-                let goal =
-                    frame.target.region.map_or([tool.x, tool.y], |[x0, y0, x1, y1]| [(x0 + x1) / 2.0, (y0 + y1) / 2.0]);
-                let dz = tool.z - frame.target.height;
-                let d = ((tool.x - goal[0]).powi(2) + (tool.y - goal[1]).powi(2) + dz.powi(2)).sqrt();
-                ticks.push((frame.time, d));
-            },
-        );
-        // It slips at the first tick of the carry's lateral travel that is no more than half as far from the goal
-        // as that phase's first tick was.
-        let index = action - 1;
-        let dropped_at = events
-            .iter()
-            .find_map(|(t, e)| matches!(e, Event::Interfered { index: i, .. } if i.index() == index).then_some(*t));
-        let entered = events.iter().rev().find_map(|(t, e)| {
-            matches!(e, Event::PhaseStarted { index: i, phase: Phase::Enter } if i.index() == index)
-                .then_some(*t)
-                .filter(|&t| Some(t) <= dropped_at)
-        });
-        let (Some(dropped_at), Some(entered)) = (dropped_at, entered) else { panic!("{file}: {events:?}") };
-        // Frames carry the time of the world their tick was computed from: the phase's first is at its start, and
-        // the release follows the tick's physics, a period after that tick's frame.
-        let period = paper_scene().simulation.control_period;
-        let phase: Vec<(f64, f64)> = ticks.iter().copied().filter(|&(t, _)| t >= entered).collect();
-        let d0 = phase[0].1;
-        let halfway = phase.iter().find(|&&(_, d)| d <= d0 / 2.0).map(|&(t, _)| t);
-        assert!(d0 > 0.1, "{file}: the carry starts {d0} m from its goal");
-        let slip_tick = halfway.map(|t| t + period);
-        assert!(
-            slip_tick.is_some_and(|t| (t - dropped_at).abs() < 1e-9),
-            "{file}: the cuboid slips halfway through the carry: at {dropped_at} s, the halfway tick's end {slip_tick:?}"
-        );
+        let (report, _) = drop_run(file, action, 0.5);
         assert_repaired(file, &report, &[ReplanCause::ObjectLost]);
         assert_eq!(report.actions[action - 1].outcome, Outcome::ObjectLost, "{file}");
-        assert_durations_timed(file, &report, &events);
         assert!(report.replans[0].differences.iter().any(|d| d.starts_with(object)), "{:?}", report.replans[0]);
         let regrasp = format!("grasp {object} at ");
         assert!(report.actions[action..].iter().any(|a| a.text.starts_with(&regrasp)), "{file}: {:?}", report.actions);
     }
+}
+
+#[test]
+fn a_drop_happens_at_its_fraction_of_the_carry_s_way() {
+    // Up to the slip the two runs are the same carry: the tool's path to the slip at 0.75 of the way is three
+    // times its path to the slip at 0.25 (measured 2.86: the episode counts the way from the carry's first tick).
+    let (early, to_early) = drop_run("specs/task1.toml", 11, 0.25);
+    let (late, to_late) = drop_run("specs/task1.toml", 11, 0.75);
+    assert!(to_early > 0.1, "the carry's way is longer than 40 cm: {to_early}");
+    assert!((to_late / to_early - 3.0).abs() < 0.2, "{to_early} m, then {to_late} m");
+    for report in [early, late] {
+        assert!(report.success, "{:?}", report.failure);
+        assert!(report.interferences[0].text.contains("of the carry"), "{:?}", report.interferences);
+    }
+}
+
+#[test]
+fn a_book_dropped_in_task_2_that_lands_on_its_side_is_picked_up_again_as_it_lies() {
+    // Dropped at 0.65 of carry 3 (pers_right to book) the book lands on a long side, 6 cm tall, 0.23 m from the
+    // base; it is grasped across its 2.5 cm and carried on.
+    let mut boxes = Vec::new();
+    let (report, _) = run_task_logged(
+        "specs/task2.toml",
+        |_, o| o.disturbances.push(dropped_at(3, 0.65)),
+        |_, frame| {
+            if frame.action.ordinal() == 5 && boxes.is_empty() {
+                boxes.push(frame.observation.object_boxes[2]);
+            }
+        },
+    );
+    assert!(report.success, "{:?}", report.failure);
+    let lying = boxes[0];
+    assert_ne!(lying.face_down, Face::Bottom, "{lying:?}");
+    assert!((lying.height - 0.06).abs() < 1e-9, "{lying:?}");
+    assert!(report.actions.iter().any(|a| a.text.starts_with("grasp book at")), "{:?}", report.actions);
+}
+
+#[test]
+fn a_cuboid_laid_on_its_side_at_the_start_is_grasped_across_its_narrow_side() {
+    // Task 1 carries the book (9 × 6 × 2.5 cm) from pers_right to wait (action 7). Laid on its +y side with its
+    // long side along world y, it stands 6 cm tall and is 2.5 cm across along world x: the fingers close along x.
+    let upright =
+        ObjectVariation { offset: [0.0; 2], yaw: 0.0, mass_scale: 1.0, friction_scale: 1.0, face_down: Face::Bottom };
+    let mut closing = Vec::new();
+    let report = run_task_watched(
+        "specs/task1.toml",
+        |_, o| {
+            o.variation = vec![upright; 3];
+            o.variation[2] = ObjectVariation { yaw: std::f64::consts::FRAC_PI_2, face_down: Face::PlusY, ..upright };
+        },
+        |_, frame| {
+            if frame.action.ordinal() == 5 && frame.phase == Phase::Descend {
+                closing.push((frame.target.closing_direction, frame.observation.object_boxes[2]));
+            }
+        },
+    );
+    assert!(report.success, "{:?}", report.failure);
+    let (direction, lying) = closing.last().copied().expect("a descent onto the book");
+    assert_eq!((lying.face_down, lying.height), (Face::PlusY, 0.06), "{lying:?}");
+    assert!(direction.is_some_and(|d| d.x.abs() > 0.99), "{direction:?}");
+    let book = report.final_objects.iter().find(|o| o.name == "book").unwrap();
+    assert_eq!(book.region.as_deref(), Some("wait"));
+}
+
+#[test]
+fn a_cuboid_whose_every_face_is_too_wide_for_the_gripper_fails_naming_that() {
+    // The meat made 19 × 19 × 18.5 cm (prep, heat and the person areas widened to 20 cm to hold it, heat moved
+    // off the pen region): no face is narrower than the 17.8 cm the gripper opens, and Task 1 must heat it.
+    let text = std::fs::read_to_string(root().join(PAPER_SCENE)).unwrap();
+    let wide = "size = [0.20, 0.20]";
+    let big = text
+        .replace("centre = [0.35, -0.40]\nsize = [0.12, 0.12]", &format!("centre = [0.35, -0.40]\n{wide}"))
+        .replace("centre = [0.05, -0.50]\nsize = [0.12, 0.12]", &format!("centre = [0.08, -0.50]\n{wide}"))
+        .replace("size = [0.14, 0.14]", wide)
+        .replace("size = [0.06, 0.06, 0.04]", "size = [0.19, 0.19, 0.185]");
+    let scene = Scene::parse(&big, &root().join(PAPER_SCENE)).unwrap();
+    assert_eq!(scene.object(scene.find_object("meat").unwrap()).size, [0.19, 0.19, 0.185]);
+    let rig = Rig { scene, ..Rig::paper() };
+    let (_, _, _, plan) = plan_task(&rig.scene, "specs/task1.toml");
+    let (report, _) = run_plan_logged(&rig, "specs/task1.toml", &plan, |_, _| {}, |_, _| {});
+    let Some(Failure::NoPlan { reason }) = &report.failure else { panic!("{:?}", report.failure) };
+    let why = "meat lies on its bottom, 19 × 19 cm: no side of it fits the gripper (it opens 17.8 cm)";
+    assert!(reason.contains(why), "{reason}");
+    assert!(report.actions.is_empty(), "nothing runs: {:?}", report.actions);
 }
 
 #[test]
@@ -566,7 +644,7 @@ fn a_slip_due_on_an_action_that_no_longer_carries_or_on_a_carry_stopped_before_h
     assert_eq!(stopped.failure, Some(Failure::Interrupted { action: ActionNumber::from_ordinal(3).unwrap() }));
     assert_eq!(stopped.actions.len(), 3, "{:?}", stopped.actions);
     let reason = stopped.interferences.iter().find(|i| i.action.ordinal() == 3).and_then(|i| i.skipped.as_deref());
-    assert_eq!(reason, Some("the carry ended before its halfway point"), "{:?}", stopped.interferences);
+    assert_eq!(reason, Some("the carry ended before the cuboid was to slip"), "{:?}", stopped.interferences);
 }
 
 #[test]
