@@ -52,6 +52,9 @@ impl Disturbance {
     /// "salad moved to cool", "meat slid by (0.030, 0.000, 0.000) m", "the held cuboid slips".
     pub fn describe(&self, scene: &Scene) -> String {
         match self.interference {
+            Interference::Nudge { object, delta } if delta[0] == 0.0 && delta[1] == 0.0 && delta[2] != 0.0 => {
+                format!("{} lifted by {:.3} m", scene.object(object).name, delta[2])
+            }
             Interference::Nudge { object, delta } => {
                 format!("{} slid by ({:.3}, {:.3}, {:.3}) m", scene.object(object).name, delta[0], delta[1], delta[2])
             }
@@ -293,6 +296,9 @@ mod tests {
     fn every_disturbance_is_described_in_words() {
         let scene = paper_scene();
         assert_eq!(nudge(0, MEAT, [0.03, -0.001, 0.0]).describe(&scene), "meat slid by (0.030, -0.001, 0.000) m");
+        // Straight up is a lift, not a slide.
+        assert_eq!(nudge(0, MEAT, [0.0, 0.0, 0.3]).describe(&scene), "meat lifted by 0.300 m");
+        assert_eq!(nudge(0, MEAT, [0.01, 0.0, 0.3]).describe(&scene), "meat slid by (0.010, 0.000, 0.300) m");
         assert_eq!(moved(0, SALAD, region(&scene, "cool")).describe(&scene), "salad moved to cool");
         assert_eq!(drop(0).describe(&scene), "the held cuboid slips");
         let early = Disturbance { interference: Interference::Drop { fraction: 0.25 }, ..drop(0) };
