@@ -184,7 +184,8 @@ fn print_report(problem: &Problem, report: &RunReport) {
         let mark = match (a.outcome, a.retried) {
             (Outcome::Finished, false) => "ok".to_string(),
             (Outcome::Finished, true) => "ok (grasp retried)".to_string(),
-            (outcome, _) => format!("{outcome:?}"),
+            (outcome, true) => format!("{outcome:?} (grasp retried)"),
+            (outcome, false) => format!("{outcome:?}"),
         };
         println!("  {:>2}. {:<32} {:>6.2} s  {mark}", i + 1, a.text, a.duration_s);
         while let Some(r) = replans.next_if(|r| r.after_action == i + 1) {

@@ -67,6 +67,25 @@ impl Disturbance {
         }
     }
 
+    /// What the disturbance was to do, for one that was skipped (said as an intention, not as an event): "move
+    /// salad to cool", "slide meat by (0.030, 0.000, 0.000) m", "lift meat by 0.300 m", "let the held cuboid slip".
+    pub fn intent(&self, scene: &Scene) -> String {
+        match self.interference {
+            Interference::Nudge { object, delta } if delta[0] == 0.0 && delta[1] == 0.0 && delta[2] != 0.0 => {
+                format!("lift {} by {:.3} m", scene.object(object).name, delta[2])
+            }
+            Interference::Nudge { object, delta } => {
+                format!("slide {} by ({:.3}, {:.3}, {:.3}) m", scene.object(object).name, delta[0], delta[1], delta[2])
+            }
+            Interference::Move { object, region } => {
+                format!("move {} to {}", scene.object(object).name, scene.region(region).name)
+            }
+            Interference::Drop { fraction: 0.5 } => "let the held cuboid slip".to_string(),
+            Interference::Drop { fraction } => format!("let the held cuboid slip at {fraction} of the carry"),
+            Interference::MoveAny { .. } => "move a cuboid to a free region".to_string(),
+        }
+    }
+
     /// The checks of [`Disturbance::check`] that hold in any world, whatever the plan: a nudge is finite, upward or
     /// level, and smaller than the table; a moved object fits its region; a drop's fraction lies strictly between
     /// 0 and 1.
@@ -115,7 +134,20 @@ impl Disturbance {
             // Where the hand will be, and how low, is known only as it happens: that is checked at run time.
             Interference::Nudge { object, delta } => {
                 let from = node.object_location(object).region().map(|r| scene.region(r).centre);
-                nudge_blocker(scene, node.held, None, object, from, delta)
+                nudge_blocker(scene, node.held, None, object, from, delta)?;
+                // Every cuboid in a region lies upright, axis aligned, at its centre (the world the plan expects).
+                let at = |o: ObjectId| {
+                    node.object_location(o).region().map(|r| {
+                        let c = scene.region(r).centre;
+                        let size = scene.object(o).size;
+                        ([c[0], c[1], scene.resting_height(o)], [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0])
+                    })
+                };
+                let others: Vec<(ObjectId, BoxAt)> = scene.object_ids().filter_map(|o| Some((o, at(o)?))).collect();
+                match at(object) {
+                    Some(here) => nudge_into_cuboid(scene, object, here, delta, &others),
+                    None => Ok(()),
+                }
             }
             Interference::Move { object, region } => {
                 move_blocker(scene, node.held, |r| node.object_at(r), None, object, region)?;
@@ -177,6 +209,36 @@ pub(crate) fn nudge_blocker(
         Err(format!("{name} would be pushed {:.0} mm into the hand", h.then * 1e3))
     } else {
         Ok(())
+    }
+}
+
+/// A cuboid as an axis-aligned box: its centre and half extents (m), world axes.
+pub(crate) type BoxAt = ([f64; 3], [f64; 3]);
+
+/// The axis-aligned box of a cuboid lying as `lying` with its centre at `centre`.
+pub(crate) fn box_at(centre: [f64; 3], lying: &crate::scene::LyingBox) -> BoxAt {
+    let (c, s) = (lying.yaw.cos().abs(), lying.yaw.sin().abs());
+    let [a, b] = lying.extents;
+    (centre, [(c * a + s * b) / 2.0, (s * a + c * b) / 2.0, lying.height / 2.0])
+}
+
+/// Why `object`, its box `at` before the nudge, cannot slide by `delta`: it would end inside another cuboid's box
+/// (deeper than contact noise, 1 mm, along every axis). `others` are the other cuboids' boxes.
+pub(crate) fn nudge_into_cuboid(
+    scene: &Scene,
+    object: ObjectId,
+    at: BoxAt,
+    delta: [f64; 3],
+    others: &[(ObjectId, BoxAt)],
+) -> Result<(), String> {
+    let (centre, half) = at;
+    let to = [centre[0] + delta[0], centre[1] + delta[1], centre[2] + delta[2]];
+    let inside = |(c, h): &BoxAt| (0..3).all(|k| (to[k] - c[k]).abs() < half[k] + h[k] - HandOverlap::SLACK);
+    match others.iter().find(|(o, b)| *o != object && inside(b)) {
+        Some((other, _)) => {
+            Err(format!("{} would be pushed into {}", scene.object(object).name, scene.object(*other).name))
+        }
+        None => Ok(()),
     }
 }
 
@@ -305,6 +367,24 @@ mod tests {
         assert_eq!(early.describe(&scene), "the held cuboid slips at 0.25 of the carry");
         let any = Disturbance { action: ActionNumber::from_index(0), interference: Interference::MoveAny { pick: 3 } };
         assert_eq!(any.describe(&scene), "a person moves a cuboid to a free region");
+        // Skipped, each is said as what it was to do.
+        let intents = [
+            moved(0, SALAD, region(&scene, "cool")).intent(&scene),
+            nudge(0, MEAT, [0.03, -0.001, 0.0]).intent(&scene),
+            nudge(0, MEAT, [0.0, 0.0, 0.3]).intent(&scene),
+            drop(0).intent(&scene),
+            early.intent(&scene),
+            any.intent(&scene),
+        ];
+        let expected = [
+            "move salad to cool",
+            "slide meat by (0.030, -0.001, 0.000) m",
+            "lift meat by 0.300 m",
+            "let the held cuboid slip",
+            "let the held cuboid slip at 0.25 of the carry",
+            "move a cuboid to a free region",
+        ];
+        assert_eq!(intents, expected);
     }
 
     #[test]
@@ -335,12 +415,33 @@ mod tests {
         let leaves = err("meat would leave the table");
         // Off the far edge (x 0.80) one way, the right edge (y -0.70) the other; the opposite nudges stay on it.
         assert_eq!(check(&scene, nudge(0, MEAT, [0.5, 0.0, 0.0])), [leaves.clone(), Ok(())]);
-        assert_eq!(check(&scene, nudge(0, MEAT, [-0.5, 0.0, 0.0])), [Ok(()), Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [-0.3, 0.0, 0.0])), [Ok(()), Ok(())]);
+        // 0.5 m toward -x it would end in the pen (at -0.10, -0.40).
+        assert_eq!(check(&scene, nudge(0, MEAT, [-0.5, 0.0, 0.0]))[0], err("meat would be pushed into pen"));
         assert_eq!(check(&scene, nudge(0, MEAT, [0.0, -0.35, 0.0])), [leaves, Ok(())]);
         assert_eq!(check(&scene, nudge(0, MEAT, [0.0, 0.35, 0.0])), [Ok(()), Ok(())]);
         // Action 3 carries the salad.
         assert_eq!(check(&scene, nudge(2, SALAD, [0.01, 0.0, 0.0])), [err("salad is in the gripper then"), Ok(())]);
         assert_eq!(check(&scene, nudge(2, MEAT, [0.01, 0.0, 0.0])), [Ok(()), Ok(())]);
+    }
+
+    #[test]
+    fn a_nudge_into_another_cuboid_is_refused_in_a_predictable_world() {
+        let scene = paper_scene();
+        // The meat lies at prep (0.35, -0.40); the salad at wait (0.35, 0.40), 0.80 m along y.
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, 0.78, 0.0])), [err("meat would be pushed into salad"), Ok(())]);
+        // Beside it (6.5 cm apart: the half widths add to 6.5 cm), over it, or just touching: allowed.
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, 0.735, 0.0])), [Ok(()), Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, 0.78, 0.05])), [Ok(()), Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, 0.7355, 0.0])), [Ok(()), Ok(())]);
+        assert_eq!(check(&scene, nudge(0, MEAT, [0.0, 0.737, 0.0])), [err("meat would be pushed into salad"), Ok(())]);
+    }
+
+    #[test]
+    fn the_box_of_a_turned_cuboid_covers_its_footprint() {
+        let lying = crate::scene::LyingBox::upright([0.09, 0.06, 0.025], std::f64::consts::FRAC_PI_2);
+        let (_, half) = box_at([0.0; 3], &lying);
+        assert!((half[0] - 0.03).abs() < 1e-12 && (half[1] - 0.045).abs() < 1e-12 && half[2] == 0.0125, "{half:?}");
     }
 
     #[test]

@@ -723,10 +723,10 @@ impl<'a, O: Observer> Episode<'a, O> {
             return;
         }
         let d = self.options.disturbances[i];
-        let text = d.describe(self.setup.scene);
         let event = match skipped {
-            None => Event::Interfered { index: d.action, text },
-            Some(reason) => Event::InterferenceSkipped { index: d.action, text, reason },
+            None => Event::Interfered { index: d.action, text: d.describe(self.setup.scene) },
+            // Not in the words of one that happened ("salad moved to cool"): what it was to do.
+            Some(reason) => Event::InterferenceSkipped { index: d.action, text: d.intent(self.setup.scene), reason },
         };
         self.event(&event);
     }
@@ -759,7 +759,19 @@ impl<'a, O: Observer> Episode<'a, O> {
                     let p = from.position;
                     let to = ObjectPose { position: [p[0] + delta[0], p[1] + delta[1], p[2] + delta[2]], ..from };
                     let hand = Some(self.hand_overlap(&obs, object, to));
-                    match interference::nudge_blocker(scene, obs.attached, hand, object, Some([p[0], p[1]]), delta) {
+                    let boxes: Vec<(ObjectId, interference::BoxAt)> = scene
+                        .object_ids()
+                        .map(|o| {
+                            (o, interference::box_at(obs.objects[o.index()].position, &obs.object_boxes[o.index()]))
+                        })
+                        .collect();
+                    let blocked =
+                        interference::nudge_blocker(scene, obs.attached, hand, object, Some([p[0], p[1]]), delta)
+                            .and_then(|()| {
+                                let here = boxes[object.index()].1;
+                                interference::nudge_into_cuboid(scene, object, here, delta, &boxes)
+                            });
+                    match blocked {
                         Ok(()) => {
                             self.sim.nudge(object, delta);
                             self.watch.moved_by_person(object);
@@ -1068,6 +1080,17 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 }
 
+/// Do `observed` and `expected` differ only in where cuboids lie that no proposition of the task is about (the
+/// hand and the gripper as expected)? Such a deviation changes nothing the task can tell: its replan does not count
+/// against the limit.
+fn unbound_only(setup: &Setup, observed: &AbstractNode, expected: &AbstractNode) -> bool {
+    let bound = |o: ObjectId| setup.bindings.propositions.values().any(|p| p.object == o);
+    observed.end_effector == expected.end_effector
+        && observed.held == expected.held
+        && observed.action == expected.action
+        && setup.scene.object_ids().all(|o| !bound(o) || observed.object_location(o) == expected.object_location(o))
+}
+
 /// Does the cuboid of `action`, a grasp, still lie where the grasp expects it in the world observed as `now`? (A
 /// missed grasp is retried only then.)
 fn still_where_planned(now: &AbstractNode, action: &Action) -> bool {
@@ -1146,6 +1169,8 @@ pub fn run<O: Observer>(
     };
     let mut expected_node = 0;
     let mut next = 0;
+    // Replans that count against the limit: not those after a deviation the task cannot tell from the plan.
+    let (mut counted, mut pending_free) = (0, false);
     let failure = loop {
         if episode.monitor.accepting() {
             break None;
@@ -1158,9 +1183,10 @@ pub fn run<O: Observer>(
             break Some(Failure::TaskUnsatisfiable { reason });
         }
         if let (Some(cause), Replanning::On { limit }) = (pending.take(), options.replanning) {
-            if replans.len() >= limit {
+            if !pending_free && counted >= limit {
                 break Some(Failure::ReplanLimit { limit });
             }
+            counted += usize::from(!pending_free);
             match episode.replan(cause, Some((&plan, expected_node)), replans.len()) {
                 Ok((new, record)) => {
                     replans.push(record);
@@ -1176,12 +1202,14 @@ pub fn run<O: Observer>(
         // would carry on into a region that is no longer free, or grasp where nothing lies.
         if episode.interfere() {
             episode.settle(number);
-            let (observed, _) = episode.observed_state();
+            let (observed, z) = episode.observed_state();
             if observed.node != plan.nodes[planned.from].node {
                 episode.read(1);
                 if options.replanning != Replanning::Off {
                     pending = Some(ReplanCause::Deviation);
                     expected_node = planned.from;
+                    let expected = &plan.nodes[planned.from];
+                    pending_free = z == expected.dfa_state && unbound_only(setup, &observed.node, &expected.node);
                 }
                 continue;
             }
@@ -1212,6 +1240,9 @@ pub fn run<O: Observer>(
         let (observed, z) = episode.observed_state();
         let expected = &plan.nodes[planned.to];
         pending = replan_cause(&outcome, (&observed.node, z), expected);
+        pending_free = pending == Some(ReplanCause::Deviation)
+            && z == expected.dfa_state
+            && unbound_only(setup, &observed.node, &expected.node);
         expected_node = planned.to;
         if pending.is_none() || options.replanning == Replanning::Off {
             pending = None;

@@ -270,25 +270,30 @@ fn a_grasp_needs_a_finger_touching_each_side_so_a_pen_3_cm_off_to_either_side_is
 }
 
 #[test]
-fn a_cuboid_shoved_against_the_open_hand_is_reported_knocked_and_fails_the_run_with_its_own_kind() {
-    // The person pushes the salad against the open fingers around the book as the book's grasp starts: the solid
-    // fingers push it back. With a 1 mm limit, that ends the run. (4 cm nearer, -0.44, it would be pushed into a
-    // finger, and the nudge is skipped.)
+fn a_cuboid_shoved_against_the_open_hand_is_an_unplanned_touch_and_one_shoved_into_another_is_refused() {
+    // As the book's grasp starts the person sets the salad against the open fingers on the book's +y side: the
+    // finger closing onto it touches it (an unplanned touch), the salad stays (it is not knocked), and that finger
+    // never reaches the book, so the open-loop grasp misses on that side. (Nearer, -0.39, it would be set into the
+    // finger, and the nudge is skipped; at -0.48 it would end inside the book, and is refused before the run.)
     let report = run_task("specs/task2.toml", |scene, o| {
         o.replanning = Replanning::Off;
-        o.knock_limit = 0.001;
-        o.disturbances = vec![nudged(scene, "salad", 2, [0.23, -0.48, 0.0])];
+        o.disturbances = vec![nudged(scene, "salad", 2, [0.23, -0.385, 0.0])];
     });
-    let Some(Failure::Knocked { object, displacement_m, action, .. }) = report.failure.clone() else {
+    let Some(Failure::GraspMissed { action, object, untouched, .. }) = report.failure.clone() else {
         panic!("{:?}", report.failure)
     };
-    assert_eq!((object.as_str(), action.ordinal()), ("salad", 2));
-    assert!(displacement_m > 0.001, "{displacement_m}");
+    assert_eq!((action.ordinal(), object.as_str(), untouched.describe()), (2, "book", "the +closing-axis side".into()));
     let c = &report.contacts;
-    assert!(c.unplanned_touches >= 1 && c.max_knock_m > 0.001, "{c:?}");
-    assert_eq!(c.knocked_object.as_deref(), Some("salad"));
+    assert!(c.unplanned_touches >= 1 && c.max_knock_m < 0.001, "{c:?}");
     assert!(c.max_penetration_m < 0.002, "against the fingers, not into them: {c:?}");
-    assert_eq!(report.failure.as_ref().unwrap().kind(), "knocked");
+    let rig = Rig::paper();
+    let (_, _, _, plan) = plan_task(&rig.scene, "specs/task2.toml");
+    let (_, bindings, dfa) = load_task(&rig.scene, "specs/task2.toml");
+    let mut options = EpisodeOptions::for_scene(&rig.scene);
+    options.disturbances = vec![nudged(&rig.scene, "salad", 2, [0.23, -0.48, 0.0])];
+    let setup = episode::Setup { scene: &rig.scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
+    let refused = episode::run(&setup, &plan, &options, &mut TickCount(0)).unwrap_err();
+    assert!(refused.to_string().contains("salad would be pushed into book"), "{refused}");
 }
 
 /// Counts control ticks.
@@ -666,12 +671,44 @@ fn a_nudge_of_the_held_cuboid_or_a_cuboid_set_into_the_hand_is_skipped_saying_wh
         let i = report.interferences.iter().find(|i| i.text.starts_with(text));
         i.and_then(|i| i.skipped.clone()).unwrap_or_else(|| panic!("{text}: {:?}", report.interferences))
     };
-    let (moved, pushed) = (reason("book moved to wait"), reason("book slid by"));
+    let (moved, pushed) = (reason("move book to wait"), reason("slide book by"));
     assert!(moved.starts_with("it would be set ") && moved.ends_with(" mm into the hand, in wait then"), "{moved}");
-    assert_eq!(reason("salad slid by"), "salad is in the gripper then");
+    assert_eq!(reason("slide salad by"), "salad is in the gripper then");
+    assert!(report.interferences.iter().all(|i| i.skipped.is_some() != i.text.contains(" moved to ")));
     assert!(pushed.starts_with("book would be pushed ") && pushed.ends_with(" mm into the hand"), "{pushed}");
     assert!(report.contacts.max_penetration_m < 0.002, "{:?}", report.contacts);
     assert!(report.contacts.max_grasp_slip_m < 0.001, "{:?}", report.contacts);
+}
+
+#[test]
+fn a_nudge_into_another_cuboid_is_skipped_at_run_time_saying_so() {
+    // After the pen's move to cool (action 2) the world is not known before the run: the meat's nudge from prep
+    // onto the pen's new place, as action 3 starts, is checked then, against the cuboids as they lie.
+    let report = run_task("specs/task1.toml", |s, o| {
+        o.disturbances.extend([moved(s, "pen", 2, "cool"), nudged(s, "meat", 3, [-0.3, 0.9, 0.0])])
+    });
+    assert!(report.success, "{:?}", report.failure);
+    let nudge = report.interferences.iter().find(|i| i.action.ordinal() == 3).expect("the nudge's record");
+    assert_eq!(nudge.text, "slide meat by (-0.300, 0.900, 0.000) m");
+    assert_eq!(nudge.skipped.as_deref(), Some("meat would be pushed into pen"));
+}
+
+#[test]
+fn moving_the_unbound_pen_is_replanned_around_without_counting_against_the_replan_limit() {
+    // No proposition of Task 2 is about the pen: its move changes nothing the task can tell, so even with no replan
+    // allowed the episode replans around it (cool is taken) and succeeds; the salad's move is a deviation that counts.
+    let no_replans = |o: &mut EpisodeOptions| o.replanning = Replanning::On { limit: 0 };
+    let pen = run_task("specs/task2.toml", |s, o| {
+        no_replans(o);
+        o.disturbances.push(moved(s, "pen", 2, "cool"))
+    });
+    assert!(pen.success, "{:?}", pen.failure);
+    assert_eq!(pen.replans.len(), 1, "{:?}", pen.replans);
+    let salad = run_task("specs/task2.toml", |s, o| {
+        no_replans(o);
+        o.disturbances.push(moved(s, "salad", 4, "cool"))
+    });
+    assert_eq!(salad.failure, Some(Failure::ReplanLimit { limit: 0 }));
 }
 
 #[test]
