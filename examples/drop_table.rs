@@ -39,7 +39,10 @@ fn main() {
                         match &report.failure {
                             None if report.success => {
                                 successes += 1;
-                                format!("success, {} replans", report.replans.len())
+                                match report.replans.len() {
+                                    1 => "success, 1 replan".to_string(),
+                                    n => format!("success, {n} replans"),
+                                }
                             }
                             None => "not accepted".to_string(),
                             Some(f) => format!("{}: {f}", f.kind()),
