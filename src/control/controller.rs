@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Point3, RowDVector, Unit,
 
 use super::primitives::{Line, Plane};
 use super::qp::{QpOptions, QpSolver, QpStatus};
-use crate::robot::{self, Arm, JointId, JointKind, KinematicsData, LinkId, RobotModel};
+use crate::robot::{self, Arm, JointId, KinematicsData, LinkId, RobotModel};
 use crate::scene::{ControllerParams, Scene};
 
 /// A vertical cylinder to stay out of while below its top (a non-manipulated object, Pereira & Adorno §IV).
@@ -490,7 +490,7 @@ impl<'a> Controller<'a> {
             // The tighter bound; a NaN limit stays NaN (`f64::min` would drop it), so the QP refuses it.
             let tighter = |speed: f64, limit: f64| if limit >= speed { speed } else { limit };
             let (mut up, mut down) = (joint.max_velocity, joint.max_velocity);
-            if let JointKind::Revolute { lower, upper } = joint.kind {
+            if let Some((lower, upper)) = joint.limits() {
                 up = tighter(up, g.joint_limit_gain * (upper - q));
                 down = tighter(down, g.joint_limit_gain * (q - lower));
                 joint_limit_margin = joint_limit_margin.min(upper - q).min(q - lower);

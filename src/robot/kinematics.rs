@@ -1,12 +1,13 @@
 //! Forward kinematics and geometric Jacobians over a [`RobotModel`], with all buffers in [`KinematicsData`].
 //!
 //! For a joint `j` with parent link `p`, child link `c`, fixed offset `p_T_j` and unit axis `a`:
-//! `world_T_c = world_T_p · p_T_j · Rot(a, q_j)` (URDF: the child frame is the joint frame). The geometric Jacobian
-//! of a point `t` attached to a link, for the joints `columns`, has for each revolute joint `j` on the link's chain
-//! the column `[z_j × (t − o_j); z_j]` (translation rows first), with `z_j` the joint axis and `o_j` its origin in
-//! the world; joints off the chain give zero columns.
+//! `world_T_c = world_T_p · p_T_j · Rot(a, q_j)`, or `· Trans(a q_j)` for a prismatic joint (URDF: the child frame
+//! is the joint frame). The geometric Jacobian of a point `t` attached to a link, for the joints `columns`, has for
+//! each revolute joint `j` on the link's chain the column `[z_j × (t − o_j); z_j]` (translation rows first), with
+//! `z_j` the joint axis and `o_j` its origin in the world, and for each prismatic joint `[z_j; 0]`; joints off the
+//! chain give zero columns.
 
-use nalgebra::{Isometry3, Matrix6xX, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::model::{JointId, JointKind, LinkId, RobotModel};
 
@@ -48,12 +49,16 @@ pub fn forward_kinematics(model: &RobotModel, data: &mut KinematicsData, q: &[f6
     for &j in model.topological_joints() {
         let joint = model.joint(j);
         let motion = match (joint.kind, joint.coordinate) {
-            (JointKind::Fixed, _) | (_, None) => UnitQuaternion::identity(),
-            (_, Some(i)) => UnitQuaternion::from_axis_angle(&joint.axis, q[i]),
+            (JointKind::Fixed, _) | (_, None) => Isometry3::identity(),
+            (JointKind::Prismatic { .. }, Some(i)) => {
+                Isometry3::from_parts(Translation3::from(joint.axis.into_inner() * q[i]), UnitQuaternion::identity())
+            }
+            (_, Some(i)) => {
+                Isometry3::from_parts(Default::default(), UnitQuaternion::from_axis_angle(&joint.axis, q[i]))
+            }
         };
         let world_from_parent = data.world_from_link[joint.parent.index()];
-        data.world_from_link[joint.child.index()] =
-            world_from_parent * joint.parent_from_joint * Isometry3::from_parts(Default::default(), motion);
+        data.world_from_link[joint.child.index()] = world_from_parent * joint.parent_from_joint * motion;
     }
 }
 
@@ -81,10 +86,15 @@ pub fn jacobian_into(
             // The child frame is the joint frame after its motion; the axis is fixed in it.
             let world_from_joint = data.world_from_link(joint.child);
             let z: Vector3<f64> = world_from_joint.rotation * joint.axis.into_inner();
-            let origin = world_from_joint.translation.vector;
-            let linear = z.cross(&(point_in_world.coords - origin));
-            out.fixed_view_mut::<3, 1>(0, column).copy_from(&linear);
-            out.fixed_view_mut::<3, 1>(3, column).copy_from(&z);
+            if joint.kind.is_prismatic() {
+                // A translation moves every point of the child along the axis and turns nothing.
+                out.fixed_view_mut::<3, 1>(0, column).copy_from(&z);
+            } else {
+                let origin = world_from_joint.translation.vector;
+                let linear = z.cross(&(point_in_world.coords - origin));
+                out.fixed_view_mut::<3, 1>(0, column).copy_from(&linear);
+                out.fixed_view_mut::<3, 1>(3, column).copy_from(&z);
+            }
         }
         current = joint.parent;
     }

@@ -39,7 +39,19 @@ pub enum JointKind {
     },
     /// Rotation about `axis` without limits.
     Continuous,
+    /// Translation along `axis` within `[lower, upper]` (m), e.g. a parallel gripper's finger.
+    Prismatic {
+        lower: f64,
+        upper: f64,
+    },
     Fixed,
+}
+
+impl JointKind {
+    /// Does the joint translate (its coordinate in metres) rather than rotate (radians)?
+    pub fn is_prismatic(self) -> bool {
+        matches!(self, JointKind::Prismatic { .. })
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -50,11 +62,12 @@ pub struct Joint {
     pub child: LinkId,
     /// The joint frame at zero position, in the parent link's frame.
     pub parent_from_joint: Isometry3<f64>,
-    /// Rotation axis in the joint frame (unit).
+    /// Rotation or translation axis in the joint frame (unit).
     pub axis: Unit<Vector3<f64>>,
-    /// Maximum speed (rad/s): the URDF's, from 1e-6 to 1e6 for a moving joint (loading refuses others).
+    /// Maximum speed (rad/s, or m/s for a prismatic joint): the URDF's, from 1e-6 to 1e6 for a moving joint
+    /// (loading refuses others).
     pub max_velocity: f64,
-    /// Maximum effort (N·m).
+    /// Maximum effort (N·m, or N for a prismatic joint).
     pub max_effort: f64,
     /// Index of this joint's coordinate in a configuration vector; `None` for fixed joints.
     pub coordinate: Option<usize>,
@@ -63,7 +76,7 @@ pub struct Joint {
 impl Joint {
     pub fn limits(&self) -> Option<(f64, f64)> {
         match self.kind {
-            JointKind::Revolute { lower, upper } => Some((lower, upper)),
+            JointKind::Revolute { lower, upper } | JointKind::Prismatic { lower, upper } => Some((lower, upper)),
             JointKind::Continuous | JointKind::Fixed => None,
         }
     }
@@ -173,7 +186,7 @@ impl RobotModel {
         &self.joints[id.index()]
     }
 
-    /// Length of a configuration vector: one coordinate per revolute or continuous joint.
+    /// Length of a configuration vector: one coordinate per revolute, continuous or prismatic joint.
     pub fn coordinate_count(&self) -> usize {
         self.coordinates
     }
@@ -337,7 +350,8 @@ fn build_links(urdf: &urdf_rs::Robot) -> Result<Vec<Link>, String> {
     Ok(links)
 }
 
-/// The joints, in URDF order, between known links: revolute (limits bounded and ordered), continuous or fixed,
+/// The joints, in URDF order, between known links: revolute or prismatic (limits bounded and ordered), continuous
+/// or fixed,
 /// with a nonzero axis and, when moving, velocity and effort limits in range and the next coordinate; also the
 /// number of coordinates.
 fn build_joints(urdf_joints: &[urdf_rs::Joint], links: &[Link]) -> Result<(Vec<Joint>, usize), String> {
@@ -351,16 +365,21 @@ fn build_joints(urdf_joints: &[urdf_rs::Joint], links: &[Link]) -> Result<(Vec<J
     let mut joints = Vec::with_capacity(urdf_joints.len());
     let mut coordinates = 0;
     for j in urdf_joints {
+        let ordered = || {
+            if bounded(&j.limit.lower) && bounded(&j.limit.upper) && j.limit.lower <= j.limit.upper {
+                Ok((j.limit.lower, j.limit.upper))
+            } else {
+                Err(format!("joint `{}`: limits must be finite numbers from -1e6 to 1e6 with lower ≤ upper", j.name))
+            }
+        };
         let kind = match j.joint_type {
             urdf_rs::JointType::Revolute => {
-                let ordered = bounded(&j.limit.lower) && bounded(&j.limit.upper) && j.limit.lower <= j.limit.upper;
-                if !ordered {
-                    return Err(format!(
-                        "joint `{}`: limits must be finite numbers from -1e6 to 1e6 with lower ≤ upper",
-                        j.name
-                    ));
-                }
-                JointKind::Revolute { lower: j.limit.lower, upper: j.limit.upper }
+                let (lower, upper) = ordered()?;
+                JointKind::Revolute { lower, upper }
+            }
+            urdf_rs::JointType::Prismatic => {
+                let (lower, upper) = ordered()?;
+                JointKind::Prismatic { lower, upper }
             }
             urdf_rs::JointType::Continuous => JointKind::Continuous,
             urdf_rs::JointType::Fixed => JointKind::Fixed,

@@ -6,6 +6,7 @@ mod control;
 mod episode;
 mod hostile;
 mod ltl;
+mod panda;
 mod planner;
 mod robot;
 mod sim;
