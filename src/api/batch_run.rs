@@ -202,6 +202,7 @@ pub fn prepare_batch(problem: &Problem, options: BatchOptions) -> Result<Prepare
     };
     let dfa = problem.translate(&options.budgets.translate)?;
     let plan = problem.plan(&dfa, &options.budgets.plan_options(options.search, options.search_progress))?;
+    crate::episode::check_grasps(&problem.scene, &robot.arm, &plan)?;
     let mut base = EpisodeOptions::for_scene(&problem.scene);
     base.replanning = options.replanning;
     base.knock_limit = knock_limit;

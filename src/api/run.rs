@@ -134,6 +134,7 @@ pub fn prepare_run(problem: &Problem, options: RunOptions) -> Result<PreparedRun
     let plan = problem.plan(&dfa, &options.budgets.plan_options(options.search, options.search_progress))?;
     let planning_time_s = ((options.clock)() - planning).as_secs_f64();
     problem.verify(&plan)?;
+    episode::check_grasps(&problem.scene, &robot.arm, &plan)?;
     let mut episode = EpisodeOptions::for_scene(&problem.scene);
     episode.disturbances = parse_all(&options.interference, &problem.scene, &plan)?;
     episode.replanning = options.replanning;

@@ -117,6 +117,8 @@ pub struct Controller<'a> {
     points: Vec<ControlPoint>,
     /// Maximum speed of each arm joint, in [`Arm::joints`] order.
     speed_limits: Vec<f64>,
+    /// The posture term's preferred position of each arm joint, in [`Arm::joints`] order (`robot.preferred`).
+    preferred: Vec<f64>,
     qp: QpSolver,
     buffers: Buffers,
 }
@@ -151,6 +153,38 @@ fn link_jacobian(
     buffers.jt.copy_from(&buffers.jacobian.fixed_rows::<3>(0));
     buffers.jr.copy_from(&buffers.jacobian.fixed_rows::<3>(3));
     point
+}
+
+/// The yaw row drives the closing axis to the nearer of its two alignments with the wanted direction (`b ∥ c`,
+/// either sign). When the arm's last joint turns the hand about the vertical and has limits (the Panda's q7,
+/// ±2.8973 rad), the nearer one may lie past them: the row then stalls at the limit, and so does every phase that
+/// waits for it. Returns the signed angle (rad, about the world's z) to the farther alignment when only that one
+/// is within the joint's limits (less 0.1 rad), else `None` (the usual row; always for a joint without limits).
+/// `along` and `across` are the closing axis's components along `c` and along `e_z × c`.
+fn far_alignment(model: &RobotModel, arm: &Arm, data: &KinematicsData, along: f64, across: f64) -> Option<f64> {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let last = model.joint(*arm.joints.last()?);
+    let (lower, upper) = last.limits()?;
+    let q = data.q()[last.coordinate?];
+    // How much the tool's yaw turns per radian of the joint.
+    let turn = (data.world_from_link(last.child).rotation * last.axis.into_inner()).z;
+    if turn.abs() < 0.5 {
+        return None;
+    }
+    let theta = across.atan2(along);
+    let near = if theta > FRAC_PI_2 {
+        theta - PI
+    } else if theta <= -FRAC_PI_2 {
+        theta + PI
+    } else {
+        theta
+    };
+    let within = |angle: f64| (lower + 0.1..=upper - 0.1).contains(&(q - angle / turn));
+    if within(near) {
+        return None;
+    }
+    let far = if near > 0.0 { near - PI } else { near + PI };
+    within(far).then_some(far)
 }
 
 /// A task row: its weight, its Jacobian row over q̇ and its error.
@@ -226,6 +260,7 @@ impl<'a> Controller<'a> {
             walls,
             points,
             speed_limits: arm.joints.iter().map(|&j| model.joint(j).max_velocity).collect(),
+            preferred: scene.robot.preferred.clone(),
             qp: QpSolver::new(QpOptions::default()),
             buffers,
         })
@@ -286,6 +321,7 @@ impl<'a> Controller<'a> {
         let n = self.arm.joints.len();
         let (count, tool) = self.task_rows(data, target);
         self.objective(count);
+        self.posture(data);
 
         // ---- Constraint rows A x ≤ b. ----
         self.buffers.keep_out.clear();
@@ -365,8 +401,17 @@ impl<'a> Controller<'a> {
             let perpendicular = Vector3::z().cross(&c).normalize();
             let e = closing.dot(&perpendicular);
             task[4].0 = g.yaw_weight;
-            task[4].1.gemm_tr(1.0, &closing.cross(&perpendicular), &buffers.jr, 0.0);
-            task[4].2 = e;
+            match far_alignment(self.model, self.arm, data, closing.dot(&c), e) {
+                // Turn the other way, to the alignment the last joint reaches: the angle as the error, ω_z its rate.
+                Some(angle) => {
+                    task[4].1.copy_from(&buffers.jr.row(2));
+                    task[4].2 = angle;
+                }
+                None => {
+                    task[4].1.gemm_tr(1.0, &closing.cross(&perpendicular), &buffers.jr, 0.0);
+                    task[4].2 = e;
+                }
+            }
             count = 5;
             let horizontal = Vector3::new(closing.x, closing.y, 0.0);
             let angle = horizontal.angle(&c);
@@ -392,6 +437,39 @@ impl<'a> Controller<'a> {
             p[(i, i)] += 2.0 * g.damping;
         }
         p[(n, n)] = 2.0 * g.slack_weight;
+    }
+
+    /// The posture term `μ ‖q̇ − N k (q_pref − q)‖²` added to the objective: P += 2μ I, c −= 2μ N k (q_pref − q)
+    /// over q̇ (μ = `posture_gain`, k = `posture_rate`), with `N = I − J⁺J` the null-space projector of the tool's
+    /// 6 × n Jacobian `J` (still in the buffers from the task rows; `J⁺ = Jᵀ (J Jᵀ + 1e-6 I)⁻¹`). Nothing at all is
+    /// added with μ = 0, so an arm without the term solves exactly the QP it solved before it existed. A continuous
+    /// joint's error is wrapped into [−π, π].
+    fn posture(&mut self, data: &KinematicsData) {
+        let (mu, k) = (self.gains.posture_gain, self.gains.posture_rate);
+        if mu == 0.0 {
+            return;
+        }
+        let n = self.arm.joints.len();
+        let mut pull = DVector::zeros(n);
+        for (i, &j) in self.arm.joints.iter().enumerate() {
+            let joint = self.model.joint(j);
+            let q = data.q()[joint.coordinate.expect("arm joints move")];
+            let mut error = self.preferred[i] - q;
+            if joint.limits().is_none() {
+                error = (error + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            }
+            pull[i] = k * error;
+        }
+        let a = &self.buffers.jacobian;
+        let gram = a * a.transpose() + nalgebra::Matrix6::identity() * 1e-6;
+        let Some(inverse) = gram.try_inverse() else { return };
+        // N pull = pull − J⁺ (J pull).
+        let pull = &pull - a.transpose() * (inverse * (a * &pull));
+        let Problem { p, c, .. } = &mut self.buffers.problem;
+        for i in 0..n {
+            p[(i, i)] += 2.0 * mu;
+            c[i] -= 2.0 * mu * pull[i];
+        }
     }
 
     /// Keep-out: −J_d q̇ ≤ η_d (d − d_safe) into the keep-out buffers; returns the clearance d − d_safe. A row

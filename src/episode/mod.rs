@@ -69,6 +69,22 @@ pub enum Error {
     Interference { action: ActionNumber, reason: String },
     #[error(transparent)]
     Robot(#[from] crate::robot::Error),
+    #[error("the plan grasps `{object}`, but {reason}")]
+    TooWide { object: String, reason: String },
+}
+
+/// Refuses a plan that grasps a cuboid the gripper cannot close on ([`crate::robot::Gripper::refuses`]: its
+/// narrower side wider than the opening), naming the cuboid and both widths.
+pub fn check_grasps(scene: &Scene, arm: &Arm, plan: &Plan) -> Result<(), Error> {
+    for action in &plan.actions {
+        if let Action::Grasp { object, .. } = &action.action {
+            let size = scene.object(*object).size;
+            if let Some(reason) = arm.gripper.refuses([size[0], size[1]]) {
+                return Err(Error::TooWide { object: scene.object(*object).name.clone(), reason });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The scene's robot: its model from the URDF the scene names, and the arm with the scene's tool frame and
@@ -89,6 +105,7 @@ pub fn robot_for(scene: &Scene, model: RobotModel) -> Result<(RobotModel, Arm), 
         speed: g.speed,
         approach_axis: g.approach_axis,
         closing_axis: g.closing_axis,
+        tip_radius: scene.robot.fingertip_radius,
     };
     let bad = |key: &str, message: String| {
         Error::Robot(crate::robot::Error::Invalid { path: scene.path.clone(), message: format!("`{key}`: {message}") })
@@ -108,14 +125,17 @@ pub fn robot_for(scene: &Scene, model: RobotModel) -> Result<(RobotModel, Arm), 
         );
         return Err(bad("robot.home", message));
     }
-    for (i, (&j, &q)) in arm.joints.iter().zip(home).enumerate() {
-        let joint = model.joint(j);
-        if let Some((lower, upper)) = joint.limits()
-            && !(lower..=upper).contains(&q)
-        {
-            let message =
-                format!("value {} ({q}) lies outside joint `{}`'s limits {lower}..{upper}", i + 1, joint.name);
-            return Err(bad("robot.home", message));
+    // The scene checked that robot.preferred has as many values as robot.home.
+    for (key, pose) in [("robot.home", home), ("robot.preferred", &scene.robot.preferred)] {
+        for (i, (&j, &q)) in arm.joints.iter().zip(pose).enumerate() {
+            let joint = model.joint(j);
+            if let Some((lower, upper)) = joint.limits()
+                && !(lower..=upper).contains(&q)
+            {
+                let message =
+                    format!("value {} ({q}) lies outside joint `{}`'s limits {lower}..{upper}", i + 1, joint.name);
+                return Err(bad(key, message));
+            }
         }
     }
     Ok((model, arm))
@@ -1094,6 +1114,7 @@ pub fn run<O: Observer>(
     let scene = setup.scene;
     interference::check_all(scene, plan, &options.disturbances)
         .map_err(|(i, reason)| Error::Interference { action: options.disturbances[i].action, reason })?;
+    check_grasps(scene, setup.arm, plan)?;
     let mut episode = Episode::new(*setup, options, observer)?;
     episode.read(1);
     let mut plan = plan.clone();

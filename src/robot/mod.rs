@@ -127,6 +127,21 @@ pub struct Gripper {
     /// The tool frame's approach and closing axes (unit).
     pub approach: nalgebra::Unit<nalgebra::Vector3<f64>>,
     pub closing: nalgebra::Unit<nalgebra::Vector3<f64>>,
+    /// The widest cuboid the open gripper closes on (m): the smallest gap, along the closing axis, between the
+    /// fingertip spheres (radius `tip_radius`) of two fingers on opposite sides, the gripper open. The Panda's
+    /// pads 0.08 m apart; for the JACO's curled fingers a lower bound of what they reach around.
+    pub opening: f64,
+}
+
+impl Gripper {
+    /// Why the gripper cannot close on a cuboid of horizontal size `[x, y]` (m), if it cannot: its narrower side
+    /// is wider than [`Gripper::opening`].
+    pub fn refuses(&self, size: [f64; 2]) -> Option<String> {
+        let narrow = size[0].min(size[1]);
+        (narrow > self.opening).then(|| {
+            format!("its narrower side ({narrow:.3} m) is wider than the gripper's opening ({:.3} m)", self.opening)
+        })
+    }
 }
 
 /// A finger by URDF names (as a scene gives it).
@@ -145,6 +160,8 @@ pub struct GripperNames<'a> {
     pub speed: f64,
     pub approach_axis: [f64; 3],
     pub closing_axis: [f64; 3],
+    /// The radius of the sphere around each fingertip frame (`robot.fingertip_radius`), for the opening (m).
+    pub tip_radius: f64,
 }
 
 /// Why a tool frame or gripper description does not fit the model: the scene key at fault and what is wrong.
@@ -178,6 +195,7 @@ impl Arm {
         let unit = |v: [f64; 3]| nalgebra::Unit::new_normalize(nalgebra::Vector3::from(v));
         let (approach, closing) = (unit(gripper.approach_axis), unit(gripper.closing_axis));
         assign_sides(model, tool_link, &mut fingers, gripper.open, &closing)?;
+        let opening = opening(model, tool_link, &fingers, gripper.open, &closing, gripper.tip_radius);
         Ok(Arm {
             joints,
             tool: tool_link,
@@ -188,6 +206,7 @@ impl Arm {
                 speed: gripper.speed,
                 approach,
                 closing,
+                opening,
             },
         })
     }
@@ -382,4 +401,36 @@ fn assign_sides(
         }
     }
     Ok(())
+}
+
+/// [`Gripper::opening`]: the smallest gap along `closing` between the tips (less `tip_radius` each) of two fingers
+/// on opposite sides, every finger at `open`; 0 if they overlap.
+fn opening(
+    model: &RobotModel,
+    tool_link: LinkId,
+    fingers: &[Finger],
+    open: &[f64],
+    closing: &nalgebra::Unit<nalgebra::Vector3<f64>>,
+    tip_radius: f64,
+) -> f64 {
+    let mut data = KinematicsData::new(model);
+    let mut q = vec![0.0; model.coordinate_count()];
+    for finger in fingers {
+        for (&j, &p) in finger.joints.iter().zip(open) {
+            q[model.joint(j).coordinate.expect("checked to move")] = p;
+        }
+    }
+    forward_kinematics(model, &mut data, &q);
+    let tool_from_world = data.world_from_link(tool_link).inverse();
+    let along = |f: &Finger| {
+        let tip = nalgebra::Point3::from(data.world_from_link(f.tip).translation.vector);
+        tool_from_world.transform_point(&tip).coords.dot(closing)
+    };
+    let mut gap = f64::INFINITY;
+    for a in fingers.iter().filter(|f| f.side == Side::Positive) {
+        for b in fingers.iter().filter(|f| f.side == Side::Negative) {
+            gap = gap.min(along(a) - along(b) - 2.0 * tip_radius);
+        }
+    }
+    gap.max(0.0)
 }

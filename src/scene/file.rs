@@ -80,6 +80,10 @@ pub struct RobotFile {
     pub yaw: f64,
     /// Home joint configuration (rad), one value per arm joint.
     pub home: Vec<f64>,
+    /// The posture the controller's posture term pulls the arm toward (rad), one value per arm joint (only with
+    /// `controller.posture_gain` > 0). Default: `home`.
+    #[serde(default)]
+    pub preferred: Option<Vec<f64>>,
     /// Horizontal distance from the base within which the tool can work on the table (m).
     pub reach: f64,
     /// Horizontal distance from the base inside which the arm cannot work (its own body) (m). Default 0.15.
@@ -216,6 +220,12 @@ pub struct ControllerParams {
     pub orientation_tolerance: f64,
     /// The arm is at rest below this joint speed (rad/s, largest joint). Default 0.02.
     pub rest_speed: f64,
+    /// Weight μ of the posture term `μ ‖q̇ − k (q_pref − q)‖²`, which keeps a redundant arm's self-motion (a 7-joint
+    /// arm's elbow) near `robot.preferred`. Default 0: off, the QP exactly as without it.
+    pub posture_gain: f64,
+    /// Rate k of the posture term (1/s): how fast the null-space motion pulls toward the preferred posture.
+    /// Default 1.
+    pub posture_rate: f64,
 }
 
 impl Default for ControllerParams {
@@ -233,6 +243,8 @@ impl Default for ControllerParams {
             position_tolerance: 0.002,
             orientation_tolerance: 3f64.to_radians(),
             rest_speed: 0.02,
+            posture_gain: 0.0,
+            posture_rate: 1.0,
         }
     }
 }

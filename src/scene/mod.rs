@@ -151,6 +151,8 @@ pub struct RobotMount {
     pub base: [f64; 3],
     pub yaw: f64,
     pub home: Vec<f64>,
+    /// The controller's preferred posture (`robot.preferred`, else `home`).
+    pub preferred: Vec<f64>,
     pub reach: f64,
     pub min_reach: f64,
     pub tool_frame: String,
@@ -303,6 +305,7 @@ impl Scene {
                 urdf: folder.join(&file.robot.urdf),
                 base,
                 yaw: file.robot.yaw,
+                preferred: file.robot.preferred.unwrap_or_else(|| file.robot.home.clone()),
                 home: file.robot.home,
                 reach: file.robot.reach,
                 min_reach: file.robot.min_reach,
@@ -522,6 +525,13 @@ impl Validator<'_> {
         self.bounded("robot.base", &r.base)?;
         self.bounded("robot.yaw", &[r.yaw])?;
         self.bounded("robot.home", &r.home)?;
+        if let Some(preferred) = &r.preferred {
+            self.bounded("robot.preferred", preferred)?;
+            if preferred.len() != r.home.len() {
+                let message = format!("has {} values; robot.home has {}", preferred.len(), r.home.len());
+                return Err(self.bad("robot.preferred", &message));
+            }
+        }
         self.bounded("robot.reach", &[r.reach])?;
         self.bounded("robot.min_reach", &[r.min_reach])?;
         self.positive("robot.link_radius", &[r.link_radius])?;
@@ -771,6 +781,14 @@ impl Validator<'_> {
         }
         if c.damping < 0.0 {
             return Err(self.bad("controller.damping", "must not be negative"));
+        }
+        self.bounded("controller.posture_gain", &[c.posture_gain])?;
+        if c.posture_gain < 0.0 {
+            return Err(self.bad("controller.posture_gain", "must not be negative (0 turns the posture term off)"));
+        }
+        self.positive("controller.posture_rate", &[c.posture_rate])?;
+        if c.posture_rate * s.control_period >= 1.0 {
+            return Err(self.bad("controller.posture_rate", "times simulation.control_period must stay below 1"));
         }
         Ok(())
     }

@@ -66,6 +66,7 @@ pub fn scene_with_labels(labels: &[usize], objects: usize) -> Result<Scene, Erro
             base: [0.0, 0.0],
             yaw: 0.0,
             home: vec![0.0; 6],
+            preferred: None,
             reach: 0.6,
             min_reach: 0.15,
             tool_frame: "tool".into(),

@@ -1,6 +1,6 @@
 //! The physics twin: a Rapier world built from the [`Scene`] and the URDF, driven by joint-velocity commands.
 //!
-//! * The JACO is a multibody with a fixed root (rapier3d-urdf), gravity-compensated (zero gravity scale on its
+//! * The arm is a multibody with a fixed root (rapier3d-urdf), gravity-compensated (zero gravity scale on its
 //!   links, as the real arm's controller does) and never sleeping. Each joint has an acceleration-based motor with
 //!   a velocity target (the command) and a position target integrated from the commands (stiffness
 //!   [`SimOptions::motor_stiffness`], damping [`SimOptions::motor_damping`]), which holds the arm on its commanded
@@ -207,8 +207,9 @@ pub struct SimWorld {
     arm: Arm,
     options: SimOptions,
     multibody: MultibodyJointHandle,
-    /// The multibody link of each model coordinate.
+    /// The multibody link of each model coordinate, and the joint axis that coordinate moves.
     coordinate_links: Vec<usize>,
+    coordinate_axes: Vec<JointAxis>,
     fingers: Vec<FingerState>,
     /// The hand link's colliders.
     palm: Vec<ColliderHandle>,
@@ -351,7 +352,8 @@ struct HandColliders {
 }
 
 /// Gives every arm collider its role and makes the hand and the fingers touch everything but the arm (see the
-/// module docs), recomputing each link's mass from its colliders.
+/// module docs), recomputing each link's mass from its colliders. The palm is every collider of the last arm
+/// joint's link and of the links fixed to it (a hand on a flange).
 fn hand_colliders(
     world: &mut PhysicsWorld,
     model: &RobotModel,
@@ -374,7 +376,7 @@ fn hand_colliders(
         }
         for c in &link.colliders {
             let role = match id {
-                Some(l) if l == hand_link => {
+                Some(l) if rigidly_attached(model, l, hand_link) => {
                     palm.push(c.handle);
                     Role::Hand(HandPart::Palm)
                 }
@@ -430,6 +432,29 @@ fn coordinate_links(
     Ok((multibody, coordinate_links))
 }
 
+/// The multibody joint axis a model joint moves along (rapier3d-urdf: `LinX` for a prismatic joint, `AngX` for a
+/// revolute or continuous one).
+fn motor_axis(joint: &robot::Joint) -> JointAxis {
+    if joint.kind.is_prismatic() { JointAxis::LinX } else { JointAxis::AngX }
+}
+
+/// How close to its goal a finger joint counts as there: 0.05 rad for a revolute one, 1 mm for a prismatic one
+/// (a parallel gripper's whole stroke is a few centimetres).
+fn settle_tolerance(axis: JointAxis) -> f64 {
+    if axis == JointAxis::LinX { 0.001 } else { 0.05 }
+}
+
+/// [`motor_axis`] of each model coordinate.
+fn coordinate_axes(model: &RobotModel) -> Vec<JointAxis> {
+    let mut axes = vec![JointAxis::AngX; model.coordinate_count()];
+    for joint in model.joints() {
+        if let Some(c) = joint.coordinate {
+            axes[c] = motor_axis(joint);
+        }
+    }
+    axes
+}
+
 /// Each finger as the simulator drives it: its joints' coordinates and its colliders, open, not stopped.
 fn finger_states(model: &RobotModel, arm: &Arm, finger_colliders: Vec<Vec<ColliderHandle>>) -> Vec<FingerState> {
     arm.gripper
@@ -472,6 +497,7 @@ impl SimWorld {
             options,
             multibody,
             coordinate_links,
+            coordinate_axes: coordinate_axes(model),
             fingers,
             palm,
             roles,
@@ -498,11 +524,12 @@ impl SimWorld {
         for joint in model.joints() {
             let Some(c) = joint.coordinate else { continue };
             let link = &mut mb.link_mut(self.coordinate_links[c]).expect("mapped link").joint;
-            let current = link.coords()[3] as f64;
+            let axis = motor_axis(joint);
+            let current = link.coords()[axis as usize] as f64;
             link.apply_displacement(&[(q[c] - current) as Real]);
-            // The URDF's effort limit bounds the motor's torque (set once: later motor updates keep it), so the
-            // arm and the fingers yield to contacts.
-            link.data.set_motor_max_force(JointAxis::AngX, joint.max_effort as Real);
+            // The URDF's effort limit bounds the motor's torque or force (set once: later motor updates keep it),
+            // so the arm and the fingers yield to contacts.
+            link.data.set_motor_max_force(axis, joint.max_effort as Real);
         }
         mb.forward_kinematics(&self.world.bodies, true);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
@@ -512,9 +539,9 @@ impl SimWorld {
     fn apply_motors(&mut self) {
         let (k, d) = (self.options.motor_stiffness as Real, self.options.motor_damping as Real);
         let (mb, _) = self.world.multibody_joints.get_mut(self.multibody).expect("the arm");
-        for (c, &link) in self.coordinate_links.iter().enumerate() {
+        for (c, (&link, &axis)) in self.coordinate_links.iter().zip(&self.coordinate_axes).enumerate() {
             let joint = &mut mb.link_mut(link).expect("mapped link").joint;
-            joint.data.set_motor(JointAxis::AngX, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
+            joint.data.set_motor(axis, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
         }
     }
 
@@ -592,9 +619,9 @@ impl SimWorld {
         let velocities = mb.generalized_velocity();
         let mut q = vec![0.0; self.coordinate_links.len()];
         let mut q_dot = vec![0.0; self.coordinate_links.len()];
-        for (c, &link) in self.coordinate_links.iter().enumerate() {
+        for (c, (&link, &axis)) in self.coordinate_links.iter().zip(&self.coordinate_axes).enumerate() {
             let l = mb.link(link).expect("mapped link");
-            q[c] = l.joint.coords()[3] as f64;
+            q[c] = l.joint.coords()[axis as usize] as f64;
             q_dot[c] = velocities[l.assembly_id()] as f64;
         }
         let poses: Vec<Isometry3<f64>> =
@@ -610,7 +637,10 @@ impl SimWorld {
         let object_speeds = self.objects.iter().map(|&h| self.world.bodies[h].linvel().length() as f64).collect();
         let settled = self.fingers.iter().all(|f| {
             (self.gripper == GripperCommand::Close && f.stopped)
-                || f.coordinates.iter().enumerate().all(|(k, &c)| (q[c] - self.finger_goal(k)).abs() < 0.05)
+                || f.coordinates
+                    .iter()
+                    .enumerate()
+                    .all(|(k, &c)| (q[c] - self.finger_goal(k)).abs() < settle_tolerance(self.coordinate_axes[c]))
         });
         let held_slip = self.attachment.map_or(0.0, |(o, _, at_grasp)| {
             let now = self.hand_from_object(o);
@@ -766,6 +796,20 @@ fn upright(pose: ObjectPose) -> rapier3d::math::Pose {
 /// infinite without contact points.
 fn closest_point(pair: &ContactPair) -> f64 {
     pair.manifolds().iter().flat_map(|m| m.points.iter()).map(|p| p.dist as f64).fold(f64::INFINITY, f64::min)
+}
+
+/// Is `link` the hand link `hand`, or fixed to it (a flange, a hand mounted on it) with no moving joint between?
+fn rigidly_attached(model: &RobotModel, link: crate::robot::LinkId, hand: crate::robot::LinkId) -> bool {
+    let mut current = link;
+    loop {
+        if current == hand {
+            return true;
+        }
+        match model.link(current).parent_joint {
+            Some(j) if model.joint(j).coordinate.is_none() => current = model.joint(j).parent,
+            _ => return false,
+        }
+    }
 }
 
 /// Is `link` below `ancestor` in the model's tree?

@@ -16,8 +16,13 @@ pub struct Rig {
 
 impl Rig {
     pub fn paper() -> Rig {
+        Rig::load("scenes/assistive_table.toml")
+    }
+
+    /// The scene `file` (relative to the repository) and its robot.
+    pub fn load(file: &str) -> Rig {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-        let scene = Scene::load(&root.join("scenes/assistive_table.toml")).unwrap();
+        let scene = Scene::load(&root.join(file)).unwrap();
         let (model, arm) = ltl_twin::episode::load_robot(&scene).unwrap();
         Rig { scene, model, arm }
     }
@@ -209,7 +214,8 @@ impl<'a> Run<'a> {
             let last = last.expect("at least one tick");
             assert!(
                 skills::phase_done(phase, &last, &self.rig.scene, options, true),
-                "{action:?} {phase:?} did not finish in 20 s: {last:?}"
+                "{action:?} {phase:?} did not finish in 20 s: {last:?} at {:?}",
+                self.q
             );
             ends.push((phase, last));
         }
@@ -223,9 +229,14 @@ fn region(rig: &Rig, name: &str) -> RegionId {
 
 #[test]
 fn the_arm_visits_every_region_empty_and_carrying_within_tolerance_and_constraints() {
-    let rig = Rig::paper();
+    visits_every_region_empty_and_carrying(&Rig::paper());
+}
+
+/// The kinematic validation of an arm on its scene (the JACO's here, the Panda's in `panda`): every region visited
+/// with the gripper empty and carrying the meat, each within tolerance, constraints, speed and joint limits.
+pub fn visits_every_region_empty_and_carrying(rig: &Rig) {
     let options = SkillOptions::default();
-    let mut run = Run::new(&rig);
+    let mut run = Run::new(rig);
     let scene = &rig.scene;
     // Empty gripper: descend onto the object in a region, or hover over an empty one.
     for r in scene.region_ids() {
@@ -292,7 +303,7 @@ fn the_arm_visits_every_region_empty_and_carrying_within_tolerance_and_constrain
     assert!(run.max_speed_ratio <= 1.0 + 1e-6, "{}", run.max_speed_ratio);
     assert!(run.min_limit_margin >= 0.0);
     assert_eq!(run.failures, 0);
-    let _ = (ObjectId(0), region(&rig, "prep"));
+    let _ = (ObjectId(0), region(rig, "prep"));
 }
 
 /// The controller keeps its QP solver across ticks (rebuilt when the QP changes shape). On every tick of moves

@@ -202,6 +202,7 @@ fn malformed_urdfs_are_refused_with_the_file_named() {
         speed: 1.0,
         approach_axis: [0.0, 0.0, 1.0],
         closing_axis: [1.0, 0.0, 0.0],
+        tip_radius: 0.008,
     };
     let err = Arm::new(&model, "no_such_tool", &gripper).unwrap_err();
     assert!(err.to_string().contains("no_such_tool"), "{err}");
