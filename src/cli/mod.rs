@@ -33,7 +33,7 @@ pub const EXIT_GOLDEN_MISMATCH: u8 = 3;
 #[command(
     name = "ltl-twin",
     version,
-    about = "Plans pick-and-place tasks from co-safe LTL and runs them on a simulated JACO",
+    about = "Plans pick-and-place tasks from co-safe LTL and runs them on a simulated robot arm",
     after_help = "Without a command, ltl-twin runs the paper's Task 2 on the paper's scene (as `ltl-twin run`)."
 )]
 pub struct Cli {
