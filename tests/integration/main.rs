@@ -8,6 +8,7 @@ mod deploy;
 mod episode;
 mod hostile;
 mod ltl;
+mod panda;
 mod planner;
 mod robot;
 mod sim;
