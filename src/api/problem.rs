@@ -22,7 +22,8 @@ const BUILTIN_SCENE_PATH: &str = "scenes/assistive_table.toml";
 
 /// The URDFs built into the binary, by the name a scene writes after `builtin:` (`urdf = "builtin:jaco"`), so that
 /// a scene file works from any folder. Each is a copy of a file under `assets/`; another arm is one more entry.
-pub const BUILTIN_URDFS: &[(&str, &str)] = &[("jaco", include_str!("../../assets/jaco/jaco.urdf"))];
+pub const BUILTIN_URDFS: &[(&str, &str)] =
+    &[("jaco", include_str!("../../assets/jaco/jaco.urdf")), ("panda", include_str!("../../assets/panda/panda.urdf"))];
 
 /// The built-in URDFs as a scene writes them: `builtin:jaco`, ….
 pub fn builtin_urdf_names() -> Vec<String> {

@@ -515,7 +515,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             edited: false,
             watch,
             heuristic: task::HeuristicCache::default(),
-            opening: setup.arm.opening(setup.model, setup.scene.robot.fingertip_radius),
+            opening: setup.arm.gripper.opening,
         })
     }
 

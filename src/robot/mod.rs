@@ -211,28 +211,6 @@ impl Arm {
         })
     }
 
-    /// How wide a cuboid the open gripper can take (m): along the closing axis, the gap between the fingertips of
-    /// the two sides (the innermost of each side) with the fingers open, less a fingertip radius on each side.
-    /// The open fingers splay outward, so a cuboid rises between them past their tips.
-    pub fn opening(&self, model: &RobotModel, fingertip_radius: f64) -> f64 {
-        let q = self.configuration_with(model, &vec![0.0; self.joints.len()], &self.gripper.open);
-        let mut data = KinematicsData::new(model);
-        forward_kinematics(model, &mut data, &q);
-        let tool = *data.world_from_link(self.tool);
-        let across = |link: LinkId| {
-            let p = tool.inverse_transform_point(&data.world_from_link(link).translation.vector.into());
-            p.coords.dot(&self.gripper.closing)
-        };
-        let (mut positive, mut negative) = (f64::INFINITY, f64::NEG_INFINITY);
-        for finger in &self.gripper.fingers {
-            match finger.side {
-                Side::Positive => positive = positive.min(across(finger.tip)),
-                Side::Negative => negative = negative.max(across(finger.tip)),
-            }
-        }
-        (positive - negative - 2.0 * fingertip_radius).max(0.0)
-    }
-
     /// The fingertip frames, one per finger.
     pub fn fingertips(&self) -> impl Iterator<Item = LinkId> + '_ {
         self.gripper.fingers.iter().map(|f| f.tip)

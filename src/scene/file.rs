@@ -72,7 +72,7 @@ pub struct WallFile {
 #[serde(deny_unknown_fields)]
 pub struct RobotFile {
     /// The robot's URDF: `builtin:NAME` for a URDF built into ltl-twin (`builtin:jaco`, the Kinova JACO of
-    /// `assets/jaco/`), or a path to a file. A relative path is read from the scene file's folder (not from the
+    /// `assets/jaco/`; `builtin:panda`, the Franka Emika Panda of `assets/panda/`), or a path to a file. A relative path is read from the scene file's folder (not from the
     /// current folder); an absolute one as it is.
     pub urdf: PathBuf,
     /// Base position `[x, y]` on the table top (m).

@@ -278,6 +278,13 @@ fn a_scene_copied_out_of_the_repository_is_refused_by_plan_with_what_to_write_an
     let planned = Command::new(env!("CARGO_BIN_EXE_ltl-twin")).args(&plan[..3]).arg(dir.join("scene.toml")).output();
     let planned = planned.unwrap();
     assert!(planned.status.success(), "{relative}: {}", String::from_utf8_lossy(&planned.stderr));
+    // The Panda's scene with its built-in URDF: `plan` loads the robot and checks its gripper, as `run` does.
+    let panda = std::fs::read_to_string(root.join("scenes/assistive_table_panda.toml")).unwrap();
+    let panda_builtin = panda.replace("urdf = \"../assets/panda/panda.urdf\"", "urdf = \"builtin:panda\"");
+    assert_ne!(panda_builtin, panda);
+    std::fs::write(dir.join("scene.toml"), panda_builtin).unwrap();
+    let planned = in_dir(&plan).unwrap();
+    assert!(planned.status.success(), "builtin:panda: {}", String::from_utf8_lossy(&planned.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -307,7 +307,7 @@ fn on_the_panda_a_cuboid_moved_by_a_person_or_dropped_is_replanned_around() {
         "specs/task2.toml",
         |_, o| {
             let action = ActionNumber::from_ordinal(7).unwrap();
-            o.disturbances.push(Disturbance { action, interference: Interference::Drop });
+            o.disturbances.push(Disturbance { action, interference: Interference::HALFWAY_DROP });
         },
         |_| {},
     );
@@ -382,8 +382,9 @@ fn the_posture_term_moves_the_elbow_toward_its_preferred_pose_without_moving_the
     home[2] += 0.4;
     let (mut q, mut data) = rig.kinematics(&home);
     let tool_at_home = *data.world_from_link(rig.arm.tool);
-    let view =
-        skills::WorldView { scene: &rig.scene, objects: &skills::start_poses(&rig.scene), held: None, hand_depth: 0.0 };
+    let objects = skills::start_poses(&rig.scene);
+    let boxes = skills::upright_boxes(&rig.scene, &objects);
+    let view = skills::WorldView { scene: &rig.scene, objects: &objects, boxes: &boxes, held: None, hand_depth: 0.0 };
     let t = tool_at_home.translation.vector;
     let mut target = skills::hold_still(&view, [t.x, t.y, t.z], &skills::SkillOptions::default());
     // The hand's yaw held too (as while grasping, carrying and placing): only the elbow's self-motion is free.
