@@ -568,12 +568,16 @@ fn a_cuboid_whose_every_face_is_too_wide_for_the_gripper_fails_naming_that() {
     let scene = Scene::parse(&big, &root().join(PAPER_SCENE)).unwrap();
     assert_eq!(scene.object(scene.find_object("meat").unwrap()).size, [0.19, 0.19, 0.185]);
     let rig = Rig { scene, ..Rig::paper() };
-    let (_, _, _, plan) = plan_task(&rig.scene, "specs/task1.toml");
-    let (report, _) = run_plan_logged(&rig, "specs/task1.toml", &plan, |_, _| {}, |_, _| {});
-    let Some(Failure::NoPlan { reason }) = &report.failure else { panic!("{:?}", report.failure) };
-    let why = "meat lies on its bottom, 19 × 19 cm: no side of it fits the gripper (it opens 17.8 cm)";
-    assert!(reason.contains(why), "{reason}");
-    assert!(report.actions.is_empty(), "nothing runs: {:?}", report.actions);
+    let (_, bindings, dfa, plan) = plan_task(&rig.scene, "specs/task1.toml");
+    // Cuboids start upright, so the plan's first grasp of the meat cannot be made as it lies: the run is refused
+    // before it starts, naming the cuboid and both widths (the episode's check of the plan's grasps).
+    let setup = episode::Setup { scene: &rig.scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
+    let options = EpisodeOptions::for_scene(&rig.scene);
+    let refused = episode::run(&setup, &plan, &options, &mut episode::NoObserver).unwrap_err().to_string();
+    let why = "the plan grasps `meat`, but its narrower side (0.190 m) is wider than the gripper's opening (0.178 m)";
+    assert_eq!(refused, why);
+    // Once running, a cuboid that comes to lie with no side that fits is named by the observation
+    // (`observe::tests`: "meat lies on its bottom, 6 × 6 cm: no side of it fits the gripper (it opens 5 cm)").
 }
 
 #[test]
