@@ -116,7 +116,12 @@ def test_unknown_randomize_keys_and_wrong_types_are_type_errors():
         ltl_twin.batch(TASK1)
 
 
+# Ctrl-C as a user at a terminal sends it: the child takes SIGINT as Python does by default, even when the tests run
+# where it is ignored (a background job of a non-interactive shell, `(cmd &)`, starts with SIGINT ignored, and
+# Python then leaves it so).
 CHILD = """
+import signal
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import sys, ltl_twin
 print("ready", flush=True)
 try:

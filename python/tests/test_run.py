@@ -92,7 +92,12 @@ def test_a_recording_that_cannot_be_written_is_refused_before_the_run(cli, tmp_p
         ltl_twin.run(TASK1, move=[1.5])
 
 
+# Ctrl-C as a user at a terminal sends it: the child takes SIGINT as Python does by default, even when the tests run
+# where it is ignored (a background job of a non-interactive shell, `(cmd &)`, starts with SIGINT ignored, and
+# Python then leaves it so).
 CHILD = """
+import signal
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import sys, time, ltl_twin
 print("ready", flush=True)
 try:
