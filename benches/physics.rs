@@ -1,8 +1,8 @@
 //! One physics step and one whole control tick of the paper's scene, mid-carry: the arm moving with the salad held
 //! (grasped by Task 1's first two actions, as an episode does), the other cuboids resting.
 //!
-//! `cargo bench -p ltl-twin-benches --bench physics`. The anchor: MuJoCo steps this scene in 23–28 µs (one thread, 8 ms;
-//! `benches/mujoco_anchor.py`).
+//! `cargo bench -p ltl-twin-benches --bench physics`. The anchor: MuJoCo steps this scene in 23–28 µs (one
+//! thread, 8 ms; `benches/mujoco_anchor.py`).
 
 use std::hint::black_box;
 use std::path::Path;
