@@ -26,7 +26,8 @@ def unit_graph(*command):
     args = ["cargo", *command, "--release", "--locked", "--unit-graph", "-Z", "unstable-options"]
     done = subprocess.run(args, cwd=ROOT, env=env, capture_output=True, text=True)
     if done.returncode != 0:
-        sys.exit(f"test-build-crates: `{' '.join(args)}` failed:\n{done.stderr}")
+        print(f"test-build-crates: `{' '.join(args)}` failed:\n{done.stderr}", file=sys.stderr)
+        sys.exit(2)
     return json.loads(done.stdout)["units"]
 
 

@@ -58,8 +58,9 @@ pub enum Error {
     UnknownBuiltinUrdf { scene: PathBuf, name: String, known: Vec<String> },
     /// `run --seed` on a scene without `[randomize]`, which is what the seed draws from.
     #[error(
-        "--seed: {} has no `[randomize]` table, from which a batch draws each episode's start; add one (every key \
-         optional: `[randomize]` alone takes the defaults) or run without --seed",
+        "--seed: {} has no `[randomize]` table (a batch of it draws each start from the defaults): to replay a \
+         batch's episode, add the table (every key optional: `[randomize]` alone takes the defaults, as the batch \
+         did), or run without --seed",
         scene.display()
     )]
     SeedWithoutRandomize { scene: PathBuf },

@@ -73,6 +73,10 @@ pub enum Error {
     TooWide { object: String, reason: String },
 }
 
+/// Replans an episode may make after deviations the task cannot tell from its plan (only cuboids no proposition
+/// names moved) before such replans count against the replan limit too.
+pub const FREE_REPLANS: usize = 8;
+
 /// Refuses a plan that grasps a cuboid the gripper cannot close on ([`crate::robot::Gripper::refuses`]: its
 /// narrower side wider than the opening), naming the cuboid and both widths.
 pub fn check_grasps(scene: &Scene, arm: &Arm, plan: &Plan) -> Result<(), Error> {
@@ -442,7 +446,7 @@ pub struct Episode<'a, O: Observer> {
     watch: ContactWatch,
     /// The A* heuristic's costs, built once for the episode's replans.
     heuristic: task::HeuristicCache,
-    /// How wide a cuboid the open gripper takes ([`Arm::opening`]) (m).
+    /// How wide a cuboid the open gripper takes ([`crate::robot::Gripper::opening`]) (m).
     opening: f64,
 }
 
@@ -1183,15 +1187,17 @@ pub fn run<O: Observer>(
     // The plan node the world should be at, and why it is not, when it is not.
     let mut pending = {
         let (observed, z) = episode.observed_state();
-        // A cuboid the hand cannot take from its region makes the plan's grasp of it void: plan around it.
-        let ungraspable = scene.object_ids().any(|o| observed.abstraction.ungraspable_in_region(o));
+        // A cuboid the plan grasps that the hand cannot take from its region makes that grasp void: plan around it.
+        let grasped = |o| plan.actions.iter().any(|a| matches!(a.action, Action::Grasp { object, .. } if object == o));
+        let ungraspable = scene.object_ids().any(|o| grasped(o) && observed.abstraction.ungraspable_in_region(o));
         (observed.node != plan.nodes[0].node || z != plan.nodes[0].dfa_state || ungraspable)
             .then_some(ReplanCause::Deviation)
     };
     let mut expected_node = 0;
     let mut next = 0;
-    // Replans that count against the limit: not those after a deviation the task cannot tell from the plan.
-    let (mut counted, mut pending_free) = (0, false);
+    // Replans that count against the limit: not those after a deviation the task cannot tell from the plan, of which
+    // at most `FREE_REPLANS` are free (so that a cuboid no proposition names cannot keep an episode replanning).
+    let (mut counted, mut free, mut pending_free) = (0, 0, false);
     let failure = loop {
         if episode.monitor.accepting() {
             break None;
@@ -1204,10 +1210,12 @@ pub fn run<O: Observer>(
             break Some(Failure::TaskUnsatisfiable { reason });
         }
         if let (Some(cause), Replanning::On { limit }) = (pending.take(), options.replanning) {
-            if !pending_free && counted >= limit {
+            let is_free = pending_free && free < FREE_REPLANS;
+            if !is_free && counted >= limit {
                 break Some(Failure::ReplanLimit { limit });
             }
-            counted += usize::from(!pending_free);
+            counted += usize::from(!is_free);
+            free += usize::from(is_free);
             match episode.replan(cause, Some((&plan, expected_node)), replans.len()) {
                 Ok((new, record)) => {
                     replans.push(record);

@@ -266,7 +266,7 @@ mod tests {
     use crate::scene::{Face, LyingBox, RegionId};
     use crate::sim::Observation;
 
-    /// The JACO's opening ([`crate::robot::Arm::opening`]: 0.178 m).
+    /// The JACO's opening ([`crate::robot::Gripper::opening`]: 0.178 m).
     const OPENING: f64 = 0.178;
 
     fn observe<'a>(scene: &'a Scene, obs: &Observation, hand: Location) -> ObservedState<'a> {

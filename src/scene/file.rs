@@ -223,7 +223,8 @@ pub struct ControllerParams {
     pub orientation_tolerance: f64,
     /// The arm is at rest below this joint speed (rad/s, largest joint). Default 0.02.
     pub rest_speed: f64,
-    /// Weight μ of the posture term `μ ‖q̇ − k (q_pref − q)‖²`, which keeps a redundant arm's self-motion (a 7-joint
+    /// Weight μ of the posture term `μ ‖q̇ − N k (q_pref − q)‖²` (N the projector on the tool Jacobian's null
+    /// space, src/control/mod.rs), which keeps a redundant arm's self-motion (a 7-joint
     /// arm's elbow) near `robot.preferred`. Default 0: off, the QP exactly as without it.
     pub posture_gain: f64,
     /// Rate k of the posture term (1/s): how fast the null-space motion pulls toward the preferred posture.

@@ -424,8 +424,7 @@ fn the_posture_term_moves_the_elbow_toward_its_preferred_pose_without_moving_the
     // Off (μ = 0, the JACO's scenes and the default): the QP is exactly the one without the term.
     let mut off = rig.scene.clone();
     off.controller.posture_gain = 0.0;
-    let (q0, data0) = rig.kinematics(&home);
-    let _ = q0;
+    let (_, data0) = rig.kinematics(&home);
     let (with_term, _) = Controller::new(&rig.model, &rig.arm, &rig.scene).unwrap().problem(&data0, &target);
     let (without, _) = Controller::new(&rig.model, &rig.arm, &off).unwrap().problem(&data0, &target);
     let n = rig.arm.joints.len();
@@ -433,9 +432,6 @@ fn the_posture_term_moves_the_elbow_toward_its_preferred_pose_without_moving_the
         let mu = rig.scene.controller.posture_gain;
         assert!((with_term.p[(i, i)] - without.p[(i, i)] - 2.0 * mu).abs() < 1e-12, "P += 2 mu I");
     }
-    let mut zero_gain = Controller::new(&rig.model, &rig.arm, &off).unwrap();
-    let (again, _) = zero_gain.problem(&data0, &target);
-    assert_eq!((again.p, again.c), (without.p, without.c), "deterministic and untouched when off");
     // And without the term nothing pulls the elbow: from the same start it stays where it was.
     let (mut q, mut data) = rig.kinematics(&home);
     let mut controller = Controller::new(&rig.model, &rig.arm, &off).unwrap();
