@@ -111,7 +111,7 @@ fn paper_scene() -> Scene {
 /// Final object placements of a run, compared with `tests/golden/<name>.json` within 5 mm, by the same code as
 /// `ltl-twin run --expect`. `LTL_TWIN_UPDATE_GOLDENS=1` (exactly) rewrites the goldens instead, as
 /// `ltl-twin run --write-golden` does.
-fn check_golden(name: &str, report: &EpisodeReport) {
+pub fn check_golden(name: &str, report: &EpisodeReport) {
     let path = root().join(format!("tests/golden/{name}.json"));
     if std::env::var("LTL_TWIN_UPDATE_GOLDENS").as_deref() == Ok("1") {
         Golden::of(report).save(&path).unwrap();

@@ -8,14 +8,15 @@ use ltl_twin::robot::{self, JointKind, KinematicsData, RobotModel};
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use ltl_twin::episode::{
-    self as ep, ActionNumber, Disturbance, EpisodeOptions, EpisodeReport, Failure, Frame, Golden, Interference,
-    Observer, ReplanCause, Replanning,
+    self as ep, ActionNumber, Disturbance, EpisodeOptions, EpisodeReport, Failure, Frame, Interference, Observer,
+    ReplanCause, Replanning,
 };
 use ltl_twin::ltl::{Dfa, TranslateOptions};
 use ltl_twin::scene::{Scene, TaskSpec};
 use ltl_twin::task::{self, Plan, PlanOptions, Search};
 
 use super::control::{Rig, fk_clearance, speed_ratio, visits_every_region_empty_and_carrying};
+use super::episode::check_golden;
 
 fn urdf_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/panda/panda.urdf")
@@ -135,26 +136,15 @@ fn prismatic_finger_jacobians_match_central_finite_differences() {
 #[test]
 fn the_panda_urdf_loads_in_rapier_with_nine_dofs_and_the_same_hand_pose() {
     use rapier3d::prelude::*;
-    use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+    use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
     let options = UrdfLoaderOptions { make_roots_fixed: true, ..Default::default() };
     let (robot, urdf) = UrdfRobot::from_file(urdf_path(), options, None).unwrap();
     // The empty frames (flange, TCP, pad centres) are squeezed out; link0-7, the hand and two fingers remain.
     assert_eq!(urdf.links.len(), 15);
     assert_eq!(robot.links.len(), 11);
     let hand_index = robot.links.iter().position(|l| urdf.links[l.urdf_link_index].name == "panda_hand").unwrap();
-    let mut bodies = RigidBodySet::new();
-    let mut colliders = ColliderSet::new();
-    let mut multibodies = MultibodyJointSet::new();
-    let handles = robot.insert_using_multibody_joints(
-        &mut bodies,
-        &mut colliders,
-        &mut multibodies,
-        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-    );
-    let joint = handles.joints.iter().find_map(|j| j.joint).expect("a multibody joint");
-    let (multibody, _) = multibodies.get_mut(joint).unwrap();
-    multibody.forward_kinematics(&bodies, true);
-    assert_eq!(multibody.ndofs(), 9, "seven arm joints and two finger joints");
+    let (mut bodies, mut multibodies, handles, joint) = super::robot::insert_as_multibody(robot);
+    assert_eq!(multibodies.get(joint).unwrap().0.ndofs(), 9, "seven arm joints and two finger joints");
     // Each arm joint to the ready pose (the joint order of the URDF), then the hand's pose against our FK.
     for (i, q) in READY.iter().enumerate() {
         let body = handles.joints[i].link2;
@@ -214,21 +204,6 @@ fn run_on_panda(
     options(&rig.scene, &mut opts);
     let setup = ep::Setup { scene: &rig.scene, model: &rig.model, arm: &rig.arm, bindings: &bindings, dfa: &dfa };
     ep::run(&setup, &plan, &opts, &mut Watch(watch)).unwrap()
-}
-
-/// Final placements against `tests/golden/<name>.json` within 5 mm (as `run --expect`); `LTL_TWIN_UPDATE_GOLDENS=1`
-/// rewrites them instead (as `run --write-golden`).
-fn check_golden(name: &str, report: &EpisodeReport) {
-    let path = root().join(format!("tests/golden/{name}.json"));
-    if std::env::var("LTL_TWIN_UPDATE_GOLDENS").as_deref() == Ok("1") {
-        Golden::of(report).save(&path).unwrap();
-        return;
-    }
-    let golden = Golden::load(&path).unwrap();
-    assert_eq!(golden.final_objects.len(), report.final_objects.len(), "{name}: every object has a golden");
-    for row in golden.compare(report, 0.005) {
-        assert!(row.ok, "{name}: {row:?}");
-    }
 }
 
 #[test]

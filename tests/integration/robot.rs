@@ -210,14 +210,29 @@ fn malformed_urdfs_are_refused_with_the_file_named() {
 
 #[test]
 fn the_urdf_loads_in_rapier_as_a_fixed_root_multibody_with_twelve_dofs() {
-    use rapier3d::prelude::*;
-    use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+    use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/jaco/jaco.urdf");
     let options = UrdfLoaderOptions { make_roots_fixed: true, ..Default::default() };
     let (robot, urdf) = UrdfRobot::from_file(&path, options, None).unwrap();
     // The empty frames (tool, fingertips) are squeezed out; the 13 links with geometry remain.
     assert_eq!(urdf.links.len(), 17);
     assert_eq!(robot.links.len(), 13);
+    let (bodies, multibodies, handles, joint) = insert_as_multibody(robot);
+    assert_eq!(multibodies.get(joint).unwrap().0.ndofs(), 12, "six arm joints and six finger joints");
+    assert!(bodies.get(handles.links[0].body).unwrap().is_fixed());
+}
+
+/// A URDF robot inserted into rapier as the simulator inserts it (one multibody, no self contacts), its links
+/// placed by forward kinematics: the bodies, the multibodies, the handles and the multibody's joint.
+pub fn insert_as_multibody(
+    robot: rapier3d_urdf::UrdfRobot,
+) -> (
+    rapier3d::prelude::RigidBodySet,
+    rapier3d::prelude::MultibodyJointSet,
+    rapier3d_urdf::UrdfRobotHandles<Option<rapier3d::prelude::MultibodyJointHandle>>,
+    rapier3d::prelude::MultibodyJointHandle,
+) {
+    use rapier3d::prelude::*;
     let mut bodies = RigidBodySet::new();
     let mut colliders = ColliderSet::new();
     let mut multibodies = MultibodyJointSet::new();
@@ -225,11 +240,9 @@ fn the_urdf_loads_in_rapier_as_a_fixed_root_multibody_with_twelve_dofs() {
         &mut bodies,
         &mut colliders,
         &mut multibodies,
-        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        rapier3d_urdf::UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
     );
     let joint = handles.joints.iter().find_map(|j| j.joint).expect("a multibody joint");
-    let (multibody, _) = multibodies.get_mut(joint).unwrap();
-    multibody.forward_kinematics(&bodies, true);
-    assert_eq!(multibody.ndofs(), 12, "six arm joints and six finger joints");
-    assert!(bodies.get(handles.links[0].body).unwrap().is_fixed());
+    multibodies.get_mut(joint).unwrap().0.forward_kinematics(&bodies, true);
+    (bodies, multibodies, handles, joint)
 }
