@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The outcome checks too long for `cargo test` (about 10 minutes on 2 cores), run by CI after it: what a change to
 # the physics or the controller must keep (issue 30).
-#   - the 24-case interference table (examples/interference): at least 23 successes with replanning;
+#   - the 24-case interference table (examples/interference): all 24 succeed with replanning;
 #   - 200-episode batches of both paper tasks (seed 1): every episode succeeds, deepest penetration ≤ 2 mm,
 #     largest knock of an untouched cuboid ≤ 0.5 mm.
 # Uses the binaries `cargo test --release` builds (target/release/ltl-twin, target/release/examples/interference).
@@ -20,9 +20,9 @@ trap 'rm -rf "$work"' EXIT
 started=$SECONDS
 "$table" > "$work/table.txt"
 successes=$(sed -n 's/^cases: [0-9]*; success with replanning \([0-9]*\),.*/\1/p' "$work/table.txt")
-if [ -z "$successes" ] || [ "$successes" -lt 23 ]; then
+if [ -z "$successes" ] || [ "$successes" -lt 24 ]; then
   cat "$work/table.txt" >&2
-  echo "outcomes: the interference table has ${successes:-no} successes with replanning; expected at least 23" >&2
+  echo "outcomes: the interference table has ${successes:-no} successes with replanning; expected 24" >&2
   exit 1
 fi
 echo "outcomes: interference table: $successes of 24 succeed with replanning ($((SECONDS - started)) s)"

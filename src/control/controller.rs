@@ -65,6 +65,8 @@ pub struct Tick {
     pub tightest: Option<Clearance>,
     /// Smallest distance of a limited joint to its limit (rad).
     pub joint_limit_margin: f64,
+    /// The limited joint that is that near its limit; `None` when no arm joint has limits.
+    pub nearest_limit: Option<JointId>,
     /// Constraint rows in the QP.
     pub rows: usize,
     pub iterations: u32,
@@ -356,7 +358,7 @@ impl<'a> Controller<'a> {
         problem.a[(next, n)] = -1.0;
         problem.b[next] = 0.0;
         next += 1;
-        let joint_limit_margin = self.joint_rows(data, next);
+        let (joint_limit_margin, nearest_limit) = self.joint_rows(data, next);
 
         Tick {
             velocities: vec![0.0; n],
@@ -368,6 +370,7 @@ impl<'a> Controller<'a> {
             min_clearance,
             tightest,
             joint_limit_margin,
+            nearest_limit,
             rows: m,
             iterations: 0,
             solver_time_s: 0.0,
@@ -557,11 +560,11 @@ impl<'a> Controller<'a> {
     /// One upper and one lower bound per arm joint into rows `first..first + 2n`: its speed limit, and for a
     /// limited joint the tighter of that and `joint_limit_gain` times its distance to the limit it moves toward
     /// (one row for both: the same feasible set as a row each). Returns the smallest distance of a limited joint
-    /// to its limit.
-    fn joint_rows(&mut self, data: &KinematicsData, first: usize) -> f64 {
+    /// to its limit, and that joint.
+    fn joint_rows(&mut self, data: &KinematicsData, first: usize) -> (f64, Option<JointId>) {
         let g = &self.gains;
         let problem = &mut self.buffers.problem;
-        let mut joint_limit_margin = f64::INFINITY;
+        let (mut joint_limit_margin, mut nearest_limit) = (f64::INFINITY, None);
         for (i, &j) in self.arm.joints.iter().enumerate() {
             let joint = self.model.joint(j);
             let q = data.q()[joint.coordinate.expect("arm joints move")];
@@ -571,7 +574,10 @@ impl<'a> Controller<'a> {
             if let Some((lower, upper)) = joint.limits() {
                 up = tighter(up, g.joint_limit_gain * (upper - q));
                 down = tighter(down, g.joint_limit_gain * (q - lower));
-                joint_limit_margin = joint_limit_margin.min(upper - q).min(q - lower);
+                let margin = (upper - q).min(q - lower);
+                if margin < joint_limit_margin {
+                    (joint_limit_margin, nearest_limit) = (margin, Some(j));
+                }
             }
             let row = first + 2 * i;
             problem.a[(row, i)] = 1.0;
@@ -579,6 +585,6 @@ impl<'a> Controller<'a> {
             problem.a[(row + 1, i)] = -1.0;
             problem.b[row + 1] = down;
         }
-        joint_limit_margin
+        (joint_limit_margin, nearest_limit)
     }
 }

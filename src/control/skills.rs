@@ -15,7 +15,8 @@
 //! horizontal side of the cuboid *as it lies*, on whichever face: [`WorldView::boxes`]) or the place height (the
 //! held cuboid just above the table, the tool inside the region shrunk by the footprint it has in the hand,
 //! [`place_footprint`], the cuboid aligned with the region's axes), never so low that the fingertips would break
-//! the table clearance. Every other object is an obstacle cylinder around its footprint as it lies, as tall as it
+//! the table clearance. Near the arm's base, where the hand cannot come down upright, a descent ends where the arm
+//! comes to rest against a joint limit close enough to its goal ([`phase_done`]). Every other object is an obstacle cylinder around its footprint as it lies, as tall as it
 //! stands then.
 
 use nalgebra::Vector3;
@@ -110,6 +111,16 @@ pub struct SkillOptions {
     /// While travelling at transit height (entering a region, passing the transit point) a floor plane this far
     /// below keeps the tool up (m). Default 0.02.
     pub transit_floor: f64,
+    /// A descent or an entry also ends where the arm comes to rest with a joint this near its limit (rad), as
+    /// near its goal as it gets ([`phase_done`]). Default 0.01.
+    pub stall_limit_margin: f64,
+    /// ... with the tool within this of the descent's height (m; an entry: of the band from its floor plane to
+    /// transit height). Default 0.006.
+    pub stall_height: f64,
+    /// ... at most this far outside the area's planes (m). Default 0.003.
+    pub stall_excess: f64,
+    /// ... and the hand tilted at most this (rad). Default 0.17 (about 10°).
+    pub stall_tilt: f64,
 }
 
 impl Default for SkillOptions {
@@ -124,6 +135,10 @@ impl Default for SkillOptions {
             via_margin: 0.05,
             via_window: 0.05,
             transit_floor: 0.02,
+            stall_limit_margin: 0.01,
+            stall_height: 0.006,
+            stall_excess: 0.003,
+            stall_tilt: 0.17,
         }
     }
 }
@@ -350,7 +365,8 @@ pub fn phase_needed(phase: Phase, action: &Action, view: &WorldView, tool: [f64;
     closest < scene.robot.min_reach + options.via_margin
 }
 
-/// Has the arm finished `phase`? Motion phases end within tolerance (and at rest for the descent); gripper phases
+/// Has the arm finished `phase`? Motion phases end within tolerance (and at rest for the descent), or, for an entry
+/// or a descent, at rest against a joint limit within the looser stall tolerances ([`stalled`]); gripper phases
 /// end when the gripper says so (`gripper_done`).
 pub fn phase_done(phase: Phase, tick: &Tick, scene: &Scene, options: &SkillOptions, gripper_done: bool) -> bool {
     let g = &scene.controller;
@@ -359,16 +375,80 @@ pub fn phase_done(phase: Phase, tick: &Tick, scene: &Scene, options: &SkillOptio
     match phase {
         Phase::Rise => tick.height_error.abs() < options.transit_tolerance && upright,
         Phase::Via | Phase::Enter => {
-            tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright
+            let reached = tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright;
+            // Held at a joint limit between the floor plane and the transit height: as near as the arm gets.
+            reached || (stalled(tick, options, options.transit_floor + options.stall_height) && at_rest)
         }
         Phase::Descend => {
-            tick.height_error.abs() < g.position_tolerance
-                && tick.region_excess <= 0.0
-                && upright
+            let reached = tick.height_error.abs() < g.position_tolerance && tick.region_excess <= 0.0 && upright;
+            (reached || stalled(tick, options, options.stall_height))
                 && tick.yaw_error < g.orientation_tolerance
                 && at_rest
         }
         Phase::CloseGripper | Phase::OpenGripper => gripper_done,
         Phase::Settle => at_rest,
+    }
+}
+
+/// Has the arm stopped against a joint limit within the stall tolerances of a motion phase's goal (`height`: the
+/// largest height error)? Near its base the JACO folds its elbow to joint 3's limit and cannot bring the hand down
+/// upright: it comes to rest with the hand tilted 8° and the tool a few millimetres from the grasp point, where
+/// the grasp holds (contact decides it, [`crate::sim::SimWorld::try_grasp`]).
+fn stalled(tick: &Tick, options: &SkillOptions, height: f64) -> bool {
+    tick.joint_limit_margin < options.stall_limit_margin
+        && tick.height_error.abs() < height
+        && tick.region_excess < options.stall_excess
+        && tick.tilt < options.stall_tilt
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::QpStatus;
+
+    fn paper_scene() -> Scene {
+        let text = include_str!("../../scenes/assistive_table.toml");
+        Scene::parse(text, std::path::Path::new("scenes/assistive_table.toml")).expect("the paper's scene loads")
+    }
+
+    /// The arm at rest as it stopped over the book near the JACO's base (`run specs/task2.toml --drop 3`): 4.1 mm
+    /// below the grasp height, 1.7 mm outside the grasp square, the hand tilted 7.75°, joint 3 at its limit.
+    fn stopped_near_the_base() -> Tick {
+        Tick {
+            velocities: vec![0.0; 6],
+            status: QpStatus::Solved,
+            height_error: -0.0041,
+            tilt: 7.75f64.to_radians(),
+            yaw_error: 0.0,
+            region_excess: 0.0017,
+            min_clearance: 0.01,
+            tightest: None,
+            joint_limit_margin: 0.0,
+            nearest_limit: None,
+            rows: 20,
+            iterations: 8,
+            solver_time_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_descent_ends_where_the_arm_stops_against_a_joint_limit_within_the_stall_tolerances_and_not_elsewhere() {
+        let scene = paper_scene();
+        let options = SkillOptions::default();
+        let done = |tick: &Tick| phase_done(Phase::Descend, tick, &scene, &options, false);
+        let stopped = stopped_near_the_base();
+        assert!(done(&stopped));
+        // Stopped as far off, but with no joint at its limit: the arm may still get there (or time out).
+        assert!(!done(&Tick { joint_limit_margin: 0.3, ..stopped.clone() }));
+        // At the limit but farther off than the tolerances, or still moving, or turned off the closing direction.
+        assert!(!done(&Tick { tilt: 12f64.to_radians(), ..stopped.clone() }));
+        assert!(!done(&Tick { height_error: -0.007, ..stopped.clone() }));
+        assert!(!done(&Tick { region_excess: 0.004, ..stopped.clone() }));
+        assert!(!done(&Tick { velocities: vec![0.0, 0.05, 0.0, 0.0, 0.0, 0.0], ..stopped.clone() }));
+        assert!(!done(&Tick { yaw_error: 0.1, ..stopped.clone() }));
+        // An entry held at a joint limit inside the region, on the floor plane 2 cm below transit height.
+        let entry = Tick { height_error: -0.02, tilt: 3f64.to_radians(), region_excess: 0.0001, ..stopped.clone() };
+        assert!(phase_done(Phase::Enter, &entry, &scene, &options, false));
+        assert!(!phase_done(Phase::Enter, &Tick { joint_limit_margin: 0.3, ..entry }, &scene, &options, false));
     }
 }

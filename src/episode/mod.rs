@@ -46,9 +46,9 @@ pub use report::{
 };
 
 use crate::control::skills::{self, Held, Phase, SkillOptions, WorldView};
-use crate::control::{Controller, QpStatus, Target, Tick};
+use crate::control::{Clearance, Controller, QpStatus, Target, Tick};
 use crate::ltl::{Dfa, StateId};
-use crate::robot::{self, Arm, FingerNames, GripperNames, KinematicsData, RobotModel, Sides};
+use crate::robot::{self, Arm, FingerNames, GripperNames, KinematicsData, LinkId, RobotModel, Sides};
 use crate::scene::{Face, ObjectId, ObjectPose, Scene, TaskBindings};
 use crate::sim::{GraspOutcome, GripperCommand, Observation, SimOptions, SimWorld};
 use crate::task::{self, AbstractNode, Action, Labeller, Location, Plan, PlanNode, PlanOptions, Search, Start};
@@ -334,11 +334,13 @@ impl Observer for NoObserver {
 }
 
 /// How [`Episode::execute`] ended.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum ActionOutcome {
     Finished,
     TimedOut {
         phase: Phase,
+        /// Where the arm stopped and what held it ([`Failure::TimedOut`]'s `stopped`).
+        stopped: String,
     },
     /// No finger on the `untouched` sides touched the cuboid; `offset` is its centre in the tool frame (m).
     GraspMissed {
@@ -378,7 +380,8 @@ enum Slip {
 enum PhaseEnd {
     Done,
     Knocked(ObjectId, f64),
-    TimedOut,
+    /// With where the arm stopped ([`Episode::where_stopped`]).
+    TimedOut(String),
     Lost(ObjectId),
     Interrupted,
 }
@@ -634,6 +637,72 @@ impl<'a, O: Observer> Episode<'a, O> {
         (target, tick, after)
     }
 
+    /// Where the arm stopped short of `target` on the last tick of a phase that timed out, and what held it: "the
+    /// arm came to rest with the tool 31 mm above its target height and the hand tilted 7°, joint `j3` at its
+    /// limit". What holds it is a limited joint within 0.01 rad of its limit and a safety constraint within 2 mm
+    /// of its safe distance.
+    fn where_stopped(&self, tick: &Tick, target: &Target, obs: &Observation) -> String {
+        let (scene, model) = (self.setup.scene, self.setup.model);
+        let g = &scene.controller;
+        let moving = tick.velocities.iter().any(|v| v.abs() >= g.rest_speed);
+        let mut off = Vec::new();
+        if tick.height_error.abs() >= g.position_tolerance {
+            let side = if tick.height_error > 0.0 { "above" } else { "below" };
+            off.push(format!("the tool {:.0} mm {side} its target height", tick.height_error.abs() * 1e3));
+        }
+        if tick.region_excess > 0.0 {
+            off.push(format!("{:.1} mm outside its area", tick.region_excess * 1e3));
+        }
+        if tick.tilt >= g.orientation_tolerance {
+            off.push(format!("the hand tilted {:.0}°", tick.tilt.to_degrees()));
+        }
+        if tick.yaw_error >= g.orientation_tolerance {
+            off.push(format!("turned {:.0}° from its closing direction", tick.yaw_error.to_degrees()));
+        }
+        let mut held_by = Vec::new();
+        if let Some(j) = tick.nearest_limit.filter(|_| tick.joint_limit_margin < 0.01) {
+            held_by.push(format!("joint `{}` at its limit", model.joint(j).name));
+        }
+        if let Some(clearance) = tick.tightest.filter(|_| tick.min_clearance < 0.002) {
+            held_by.push(self.describe_clearance(clearance, target, obs));
+        }
+        let state = if moving { "the arm was still moving" } else { "the arm came to rest" };
+        let mut text = match off.as_slice() {
+            [] => format!("{state} at its target"),
+            [one] => format!("{state} with {one}"),
+            [rest @ .., last] => format!("{state} with {} and {last}", rest.join(", ")),
+        };
+        if !held_by.is_empty() {
+            text = format!("{text}, {}", held_by.join(" and "));
+        }
+        text
+    }
+
+    /// A safety constraint at its limit, in words: "`link_4` at its clearance above the table".
+    fn describe_clearance(&self, clearance: Clearance, target: &Target, obs: &Observation) -> String {
+        let (scene, model) = (self.setup.scene, self.setup.model);
+        let link = |l: LinkId| format!("`{}`", model.link(l).name);
+        match clearance {
+            Clearance::Table { link: l } => format!("{} at its clearance above the table", link(l)),
+            Clearance::Wall { wall, link: l } => {
+                format!("{} at its distance from the {} wall", link(l), scene.walls[wall].name)
+            }
+            Clearance::Obstacle { obstacle, link: l } => {
+                // The obstacle is the nearest object's keep-out cylinder (skills::obstacles).
+                let centre = target.obstacles[obstacle].centre;
+                let nearest = scene.object_ids().min_by(|&a, &b| {
+                    let d = |o: ObjectId| {
+                        let p = obs.objects[o.index()].position;
+                        (p[0] - centre[0]).hypot(p[1] - centre[1])
+                    };
+                    d(a).total_cmp(&d(b))
+                });
+                let name = nearest.map_or("a cuboid".to_string(), |o| scene.object(o).name.clone());
+                format!("{} at its distance from {name}", link(l))
+            }
+        }
+    }
+
     /// Runs `phase` of `action` until it is done, the deadline passes, or the held object is lost; with
     /// `Slip::At(_, f)`, the held cuboid is released once the tool has covered the fraction `f` of the distance to the
     /// phase's goal.
@@ -658,7 +727,7 @@ impl<'a, O: Observer> Episode<'a, O> {
         }
         loop {
             let before = self.tool();
-            let (_, tick, obs) = self.tick(Goal::Phase(phase, action), number);
+            let (target, tick, obs) = self.tick(Goal::Phase(phase, action), number);
             if let Some(held) = self.held
                 && obs.attached != Some(held.object)
             {
@@ -680,7 +749,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                 return PhaseEnd::Done;
             }
             if self.sim.time() > deadline {
-                return PhaseEnd::TimedOut;
+                return PhaseEnd::TimedOut(self.where_stopped(&tick, &target, &obs));
             }
             if self.stopped() {
                 return PhaseEnd::Interrupted;
@@ -872,7 +941,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             retried: false,
             duration_s: self.sim.time() - started,
         });
-        self.finish_action(number, action, outcome);
+        self.finish_action(number, action, &outcome);
         outcome
     }
 
@@ -896,11 +965,11 @@ impl<'a, O: Observer> Episode<'a, O> {
         report.completed = outcome == ActionOutcome::Finished;
         report.outcome = outcome_kind(&outcome);
         report.duration_s += self.sim.time() - started;
-        self.finish_action(number, action, outcome);
+        self.finish_action(number, action, &outcome);
         outcome
     }
 
-    fn finish_action(&mut self, number: ActionNumber, action: &Action, outcome: ActionOutcome) {
+    fn finish_action(&mut self, number: ActionNumber, action: &Action, outcome: &ActionOutcome) {
         let text = action.describe(self.setup.scene);
         self.end_effector = match outcome {
             ActionOutcome::Finished | ActionOutcome::GraspMissed { .. } => destination(action),
@@ -909,7 +978,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             | ActionOutcome::Interrupted
             | ActionOutcome::Knocked { .. } => Location::Transit,
         };
-        if outcome == ActionOutcome::Finished {
+        if *outcome == ActionOutcome::Finished {
             let duration_s = self.actions[number.index()].duration_s;
             self.event(&Event::ActionFinished { index: number, text, duration_s });
         }
@@ -961,10 +1030,10 @@ impl<'a, O: Observer> Episode<'a, O> {
             }
             match self.run_phase(action, number, phase, deadline, &mut slip) {
                 PhaseEnd::Done => {}
-                PhaseEnd::TimedOut => {
+                PhaseEnd::TimedOut(stopped) => {
                     let text = action.describe(scene);
                     self.event(&Event::TimedOut { index: number, text, phase });
-                    return ActionOutcome::TimedOut { phase };
+                    return ActionOutcome::TimedOut { phase, stopped };
                 }
                 PhaseEnd::Interrupted => return ActionOutcome::Interrupted,
                 PhaseEnd::Knocked(object, displacement) => return ActionOutcome::Knocked { object, displacement },
@@ -1156,7 +1225,7 @@ fn failure_of(scene: &Scene, number: ActionNumber, action: &Action, outcome: Act
     let action = number;
     match outcome {
         ActionOutcome::Finished => None,
-        ActionOutcome::TimedOut { phase } => Some(Failure::TimedOut { action, text, phase }),
+        ActionOutcome::TimedOut { phase, stopped } => Some(Failure::TimedOut { action, text, phase, stopped }),
         ActionOutcome::GraspMissed { object, untouched, offset } => {
             Some(Failure::GraspMissed { action, text, object: name(object), untouched, offset })
         }
@@ -1351,6 +1420,7 @@ mod tests {
             min_clearance,
             tightest: None,
             joint_limit_margin: 1.0,
+            nearest_limit: None,
             rows: 0,
             iterations,
             solver_time_s,
@@ -1396,7 +1466,11 @@ mod tests {
         let untouched = Sides { positive: false, negative: true };
         let outcomes = [
             (ActionOutcome::Finished, Outcome::Finished, None),
-            (ActionOutcome::TimedOut { phase: Phase::Descend }, Outcome::TimedOut, Some("timed_out")),
+            (
+                ActionOutcome::TimedOut { phase: Phase::Descend, stopped: "the arm came to rest".into() },
+                Outcome::TimedOut,
+                Some("timed_out"),
+            ),
             (
                 ActionOutcome::GraspMissed { object: MEAT, untouched, offset: [0.0, 0.03, 0.0] },
                 Outcome::GraspMissed,
@@ -1442,12 +1516,19 @@ mod tests {
             failure_of(&scene, ActionNumber::from_index(2), &action, ActionOutcome::Interrupted),
             Some(Failure::Interrupted { action: ActionNumber::from_ordinal(3).unwrap() })
         );
+        let stopped = "the arm was still moving with the tool 12 mm below its target height".to_string();
         assert_eq!(
-            failure_of(&scene, ActionNumber::from_index(2), &action, ActionOutcome::TimedOut { phase: Phase::Rise }),
+            failure_of(
+                &scene,
+                ActionNumber::from_index(2),
+                &action,
+                ActionOutcome::TimedOut { phase: Phase::Rise, stopped: stopped.clone() }
+            ),
             Some(Failure::TimedOut {
                 action: ActionNumber::from_ordinal(3).unwrap(),
                 text: "grasp meat at prep".into(),
-                phase: Phase::Rise
+                phase: Phase::Rise,
+                stopped,
             })
         );
         assert_eq!(

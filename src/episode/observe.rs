@@ -34,16 +34,11 @@ pub struct RestOptions {
     /// Largest angle between the normal of the face a resting object lies on and the vertical (rad). Default 0.17
     /// (about 10°).
     pub tilt: f64,
-    /// A cuboid on the table nearer the robot's base than its `min_reach` plus this cannot be grasped (m): the arm
-    /// cannot bring the hand down upright so close to its base. Default 0.05 (the skills' `via_margin`, within
-    /// which the arm stalls over its base). Measured: a book 0.15 m from the base left the JACO's joint 3 at its
-    /// lower limit (19°) with the hand tilted 8°; 0.198 m from it the hand stopped 13 mm above the grasp height.
-    pub base_margin: f64,
 }
 
 impl Default for RestOptions {
     fn default() -> Self {
-        RestOptions { speed: 0.05, height_tolerance: 0.01, tilt: 0.17, base_margin: 0.05 }
+        RestOptions { speed: 0.05, height_tolerance: 0.01, tilt: 0.17 }
     }
 }
 
@@ -151,19 +146,8 @@ fn why_not_graspable(
 ) -> Option<String> {
     let p = obs.objects[o.index()].position;
     let name = &scene.object(o).name;
-    let base = scene.robot.base;
-    let from_base = (p[0] - base[0]).hypot(p[1] - base[1]);
-    let nearest = scene.robot.min_reach + rest.base_margin;
     not_resting(scene, obs, o, rest)
         .or_else(|| (!scene.within_reach([p[0], p[1]])).then(|| format!("{name} lies out of the arm's reach")))
-        .or_else(|| {
-            (from_base < nearest).then(|| {
-                format!(
-                    "{name} lies {from_base:.2} m from the robot's base: too near it for the hand to get down to it \
-                     upright (nearer than {nearest:.2} m)"
-                )
-            })
-        })
         .or_else(|| too_wide(name, &obs.object_boxes[o.index()], opening))
 }
 
@@ -372,7 +356,7 @@ mod tests {
     }
 
     #[test]
-    fn a_cuboid_too_wide_for_the_gripper_or_too_near_the_base_is_not_graspable_and_says_why() {
+    fn a_cuboid_too_wide_for_the_gripper_or_out_of_reach_is_not_graspable_and_says_why() {
         let scene = paper_scene();
         let mut obs = at_rest(&scene);
         // The gripper opening 5 cm: the meat (6 × 6) and the salad (7 × 7) fit no way; the book (9 × 6) neither.
@@ -394,14 +378,17 @@ mod tests {
         obs.objects[BOOK.index()].position[2] = scene.table.top_height + 0.03;
         let state = observed_state(&scene, &obs, Location::Transit, &RestOptions::default(), 0.05);
         assert!(!state.abstraction.ungraspable_in_region(BOOK));
-        // 0.15 m from the base (0, 0): within the scene's reach band, but nearer than min_reach + base_margin.
+        // 0.15 m from the base (0, 0), at the near edge of the scene's reach band, it is graspable (near the base the
+        // arm grasps with the hand tilted: `skills::phase_done`); 0.14 m from it, it is out of reach.
         let mut obs = at_rest(&scene);
         place(&mut obs, MEAT, [0.09, 0.12]);
         let state = observe(&scene, &obs, Location::Transit);
+        assert_eq!(location(&state, MEAT), (Location::Spot(MEAT), Some(true)));
+        assert!(state.unreachable.is_empty(), "{:?}", state.unreachable);
+        place(&mut obs, MEAT, [0.084, 0.112]);
+        let state = observe(&scene, &obs, Location::Transit);
         assert_eq!(location(&state, MEAT), (Location::Spot(MEAT), Some(false)));
-        let near = "meat lies 0.15 m from the robot's base: too near it for the hand to get down to it upright \
-                    (nearer than 0.20 m)";
-        assert_eq!(state.unreachable, [near]);
+        assert_eq!(state.unreachable, ["meat lies out of the arm's reach"]);
     }
 
     #[test]

@@ -63,8 +63,15 @@ fn snake_case<T: serde::Serialize>(value: &T) -> String {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, thiserror::Error)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Failure {
-    #[error("action {action} ({text}) timed out in its {phase} phase")]
-    TimedOut { action: ActionNumber, text: String, phase: Phase },
+    #[error("action {action} ({text}) timed out in its {phase} phase: {stopped}")]
+    TimedOut {
+        action: ActionNumber,
+        text: String,
+        phase: Phase,
+        /// Where the arm stopped short of the phase's goal and what held it ("the arm came to rest with the tool
+        /// 31 mm above its target height, joint `j2n6s300_joint_3` at its limit").
+        stopped: String,
+    },
     #[error(
         "action {action} ({text}): the grasp missed, no finger on {} touched the {object} (its centre at {:.3}, {:.3}, {:.3} m in the tool frame)",
         untouched.describe(), offset[0], offset[1], offset[2]
@@ -272,6 +279,7 @@ mod tests {
                 action: ActionNumber::from_ordinal(2).unwrap(),
                 text: text.clone(),
                 phase: Phase::Descend,
+                stopped: "the arm came to rest with the tool 31 mm above its target height".into(),
             },
             Failure::GraspMissed {
                 action: ActionNumber::from_ordinal(2).unwrap(),
@@ -330,7 +338,10 @@ mod tests {
         assert_eq!(Outcome::GraspMissed.name(), "grasp_missed");
         assert_eq!(serde_json::to_value(Outcome::TimedOut).unwrap(), Outcome::TimedOut.name());
         let timed_out = &every_failure()[0];
-        assert_eq!(timed_out.to_string(), "action 2 (grasp meat at prep) timed out in its descend phase");
+        assert_eq!(
+            timed_out.to_string(),
+            "action 2 (grasp meat at prep) timed out in its descend phase: the arm came to rest with the tool 31 mm above its target height"
+        );
         use Phase::*;
         for phase in [Rise, Via, Enter, Descend, CloseGripper, OpenGripper, Settle] {
             assert_eq!(phase.to_string(), snake_case(&phase), "{phase:?}");

@@ -585,7 +585,7 @@ impl Observer for Recorder {
                 r.new_cost,
                 r.plan.join(", ")
             ),
-            Event::TimedOut { index, text, phase } => format!("action {index} ({text}) timed out in {phase:?}"),
+            Event::TimedOut { index, text, phase } => format!("action {index} ({text}) timed out in its {phase} phase"),
             Event::Failed { kind, text } => format!("FAILED ({kind}): {text}"),
         };
         let level = match event {

@@ -773,9 +773,21 @@ impl SimWorld {
         self.attachment = Some((object, handle, hand_from_object));
         self.filter.exempt =
             holding.iter().flat_map(|&f| self.fingers[f].colliders.iter().map(move |&c| (collider, c))).collect();
-        let lying = LyingBox::of(self.object_sizes[object.index()], &object_pose.rotation);
-        let bottom = object_pose.translation.vector.z - lying.height / 2.0;
-        GraspOutcome::Attached { tool_above_bottom: tool.translation.vector.z - bottom }
+        GraspOutcome::Attached { tool_above_bottom: self.hanging_depth(object, &(tool.inverse() * object_pose)) }
+    }
+
+    /// How far below the tool point the cuboid `object`, at `tool_from_object`, reaches along the gripper's approach
+    /// axis: its deepest corner. With the hand upright this is the tool's height above the cuboid's bottom face as
+    /// it lies; with a hand that grasped it tilted (a stall near the arm's base, [`crate::control::skills`]) it is
+    /// that height once the hand is upright again, as the carry and the place hold it.
+    fn hanging_depth(&self, object: ObjectId, tool_from_object: &Isometry3<f64>) -> f64 {
+        let half = Vector3::from(self.object_sizes[object.index()]) / 2.0;
+        let approach = self.arm.gripper.approach;
+        let corner = |i: u8| {
+            let sign = |bit: u8| if i & bit == 0 { -1.0 } else { 1.0 };
+            Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z)
+        };
+        (0..8).map(|i| approach.dot(&(tool_from_object * corner(i)).coords)).fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Removes the grasp joint, if any; the cuboid then falls and settles.

@@ -528,6 +528,47 @@ fn a_book_dropped_in_task_2_that_lands_on_its_side_is_picked_up_again_as_it_lies
 }
 
 #[test]
+fn a_book_dropped_halfway_in_task_2_lands_by_the_base_and_is_grasped_with_the_hand_tilted() {
+    // `ltl-twin run specs/task2.toml --drop 3`: the book lands on a long side 0.15 m from the base, at the near
+    // edge of the reach band, where the JACO folds its elbow to joint 3's limit and cannot bring the hand down
+    // upright. The descent ends where the arm stops against that limit (the hand tilted about 8°, the tool 4 mm
+    // from the grasp height: `skills::phase_done`), the fingers close on the book, and the task goes on.
+    let mut at_close = Vec::new();
+    let (report, _) = run_task_logged(
+        "specs/task2.toml",
+        |_, o| o.disturbances.push(dropped_at(3, 0.5)),
+        |_, frame| {
+            if frame.action.ordinal() == 5 && frame.phase == Phase::CloseGripper && at_close.is_empty() {
+                let book = frame.observation.objects[2].position;
+                at_close.push((book[0].hypot(book[1]), frame.tick.tilt.to_degrees(), frame.tick.joint_limit_margin));
+            }
+        },
+    );
+    assert!(report.success, "{:?}", report.failure);
+    assert!(report.actions[4].text.starts_with("grasp book at") && !report.actions[4].retried, "{:?}", report.actions);
+    let (from_base, tilt, margin) = at_close[0];
+    assert!(from_base < 0.17, "the book lies {from_base} m from the base");
+    assert!(tilt > 3.0 && margin < 0.01, "the hand tilted {tilt}°, a joint {margin} rad from its limit");
+    let book = report.final_objects.iter().find(|o| o.name == "book").unwrap();
+    assert_eq!(book.region.as_deref(), Some("book"));
+}
+
+#[test]
+fn a_phase_that_times_out_says_where_the_arm_stopped() {
+    // The book slid to 0.152 m from the base, 30° to the right: the arm comes to rest 3 cm above it with the hand
+    // tilted 7°, no joint at a limit, and the descent times out after the action's 40 s.
+    let to = [0.152 * (-30f64).to_radians().cos(), 0.152 * (-30f64).to_radians().sin()];
+    let report = run_task_watched(
+        "specs/task2.toml",
+        |s, o| o.disturbances.push(nudged(s, "book", 1, [to[0] - 0.58, to[1] + 0.12, 0.0])),
+        |_, _| {},
+    );
+    let text = report.failure.expect("a timeout").to_string();
+    let want = "action 1 (move to book's spot) timed out in its descend phase: the arm came to rest with the tool";
+    assert!(text.starts_with(want) && text.contains("mm above its target height"), "{text}");
+}
+
+#[test]
 fn a_cuboid_laid_on_its_side_at_the_start_is_grasped_across_its_narrow_side() {
     // Task 1 carries the book (9 × 6 × 2.5 cm) from pers_right to wait (action 7). Laid on its +y side with its
     // long side along world y, it stands 6 cm tall and is 2.5 cm across along world x: the fingers close along x.
