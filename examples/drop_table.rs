@@ -2,8 +2,9 @@
 //! the outcome with replanning (success, or the failure's kind and text), as `ltl-twin run specs/taskN.toml --drop
 //! N@F --no-record` reports it.
 //!
-//! `cargo run --release --example drop_table` prints the README's table. The carries are the first plan's (`ltl-twin
-//! plan specs/taskN.toml`), found by the door's plan; each run is independent.
+//! `cargo run --release --example drop_table` prints the README's table; `cargo run --release --example drop_table --
+//! 0.1,0.3,0.9` drops at those fractions instead. The carries are the first plan's (`ltl-twin plan
+//! specs/taskN.toml`), found by the door's plan; each run is independent.
 
 use std::path::Path;
 
@@ -13,6 +14,19 @@ use ltl_twin::task::Action;
 const FRACTIONS: [f64; 3] = [0.25, 0.5, 0.75];
 
 fn main() {
+    let fractions: Vec<f64> = match std::env::args().nth(1) {
+        None => FRACTIONS.to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|f| match f.trim().parse::<f64>() {
+                Ok(f) if f > 0.0 && f < 1.0 => f,
+                _ => {
+                    eprintln!("drop_table: `{f}` in `{list}` is no fraction between 0 and 1 (e.g. 0.1,0.5,0.9)");
+                    std::process::exit(2)
+                }
+            })
+            .collect(),
+    };
     println!("| task | carry | dropped at | outcome |");
     println!("|---|---|---|---|");
     let (mut rows, mut successes) = (0, 0);
@@ -27,7 +41,7 @@ fn main() {
             .map(|(i, a)| (i + 1, a.action.describe(&problem.scene)))
             .collect();
         for (number, text) in carries {
-            for fraction in FRACTIONS {
+            for &fraction in &fractions {
                 let options = RunOptions {
                     interference: vec![InterferenceInput::Drop(format!("{number}@{fraction}"))],
                     ..RunOptions::default()

@@ -783,11 +783,9 @@ impl<'a, O: Observer> Episode<'a, O> {
         loop {
             let obs = self.sim.observe();
             let moving = self.edited
-                || self
-                    .setup
-                    .scene
-                    .object_ids()
-                    .any(|o| obs.attached != Some(o) && observe::settling(&obs, o, &self.options.rest));
+                || self.setup.scene.object_ids().any(|o| {
+                    obs.attached != Some(o) && observe::settling(self.setup.scene, &obs, o, &self.options.rest)
+                });
             if !moving || self.sim.time() >= until || self.stopped() {
                 return;
             }

@@ -97,10 +97,8 @@ fn not_resting(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions
         Some(format!("{name} is still moving"))
     } else if height.abs() >= rest.height_tolerance {
         let mm = height * 1e3;
-        Some(match contacts.iter().find_map(|s| if let Support::Object(u) = s { Some(*u) } else { None }) {
-            Some(under) if height > 0.0 => {
-                format!("{name} lies on {} ({mm:.0} mm above the table top)", scene.object(under).name)
-            }
+        Some(match leaning_on(scene, contacts) {
+            Some(on) if height > 0.0 => format!("{name} lies on {on} ({mm:.0} mm above the table top)"),
             _ => format!("{name} does not lie on the table top ({mm:.0} mm above it)"),
         })
     } else {
@@ -108,11 +106,19 @@ fn not_resting(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions
     }
 }
 
-/// Is object `o` still coming to rest: moving at [`RestOptions::speed`] or faster, or tilted off every face while
-/// touching nothing but the table (a cuboid on an edge with nothing to lean on is tipping one way or the other)?
-pub fn settling(obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
-    let leans_on_nothing = obs.object_contacts.get(o.index()).is_some_and(|c| c.iter().all(|s| *s == Support::Table));
-    obs.object_speeds[o.index()] >= rest.speed || (obs.object_boxes[o.index()].tilt >= rest.tilt && leans_on_nothing)
+/// Is object `o` still coming to rest: moving at [`RestOptions::speed`] or faster, in the air (touching nothing,
+/// above its resting height: at the top of its flight a cuboid released as the hand rose is slower than that), or
+/// tilted off every face while touching nothing but the table (a cuboid on an edge with nothing to lean on is
+/// tipping one way or the other)?
+pub fn settling(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
+    let contacts = obs.object_contacts.get(o.index());
+    let above_rest =
+        obs.objects[o.index()].position[2] - (scene.table.top_height + obs.object_boxes[o.index()].height / 2.0);
+    let in_the_air = contacts.is_some_and(Vec::is_empty) && above_rest >= rest.height_tolerance;
+    let leans_on_nothing = contacts.is_some_and(|c| c.iter().all(|s| *s == Support::Table));
+    obs.object_speeds[o.index()] >= rest.speed
+        || in_the_air
+        || (obs.object_boxes[o.index()].tilt >= rest.tilt && leans_on_nothing)
 }
 
 /// Does object `o` rest flat on the table top, out of the gripper (module docs)?
@@ -285,7 +291,7 @@ mod tests {
         let scene = paper_scene();
         let top = scene.table.top_height;
         type Change = fn(&mut Observation, f64);
-        let cases: [(&str, Change); 7] = [
+        let cases: [(&str, Change); 8] = [
             ("meat fell off the table", |o, _| o.objects[0].position[0] = 0.81),
             ("meat fell off the table", |o, top| o.objects[0].position[2] = top - 1e-9),
             ("meat does not lie on the table top (-20 mm above it)", |o, top| o.objects[0].position[2] = top),
@@ -294,6 +300,10 @@ mod tests {
             }),
             ("meat is still moving", |o, _| o.object_speeds[0] = 0.05),
             ("meat does not lie on the table top (10 mm above it)", |o, _| o.objects[0].position[2] += 0.01),
+            ("meat lies on the hand (40 mm above the table top)", |o, _| {
+                o.objects[0].position[2] += 0.04;
+                o.object_contacts[0] = vec![Support::Hand];
+            }),
             ("meat does not lie on the table top (-15 mm above it)", |o, _| o.objects[0].position[2] -= 0.015),
         ];
         for (why, change) in cases {
@@ -396,13 +406,20 @@ mod tests {
         let scene = paper_scene();
         let mut obs = at_rest(&scene);
         let rest = RestOptions::default();
-        assert!(!settling(&obs, MEAT, &rest));
+        assert!(!settling(&scene, &obs, MEAT, &rest));
         obs.object_boxes[MEAT.index()].tilt = 0.3;
-        assert!(settling(&obs, MEAT, &rest));
+        assert!(settling(&scene, &obs, MEAT, &rest));
         obs.object_contacts[MEAT.index()].push(Support::Object(SALAD));
-        assert!(!settling(&obs, MEAT, &rest));
+        assert!(!settling(&scene, &obs, MEAT, &rest));
         obs.object_speeds[MEAT.index()] = 0.05;
-        assert!(settling(&obs, MEAT, &rest));
+        assert!(settling(&scene, &obs, MEAT, &rest));
+        // Touching nothing above its resting height it is in the air, however slow (at the top of its flight after
+        // a drop as the hand rose); at its resting height (a world no physics step has run in yet) it is not.
+        let mut obs = at_rest(&scene);
+        obs.object_contacts[MEAT.index()].clear();
+        assert!(!settling(&scene, &obs, MEAT, &rest));
+        obs.objects[MEAT.index()].position[2] += 0.128;
+        assert!(settling(&scene, &obs, MEAT, &rest));
     }
 
     #[test]
