@@ -37,8 +37,3 @@ pub fn rapier_from_isometry(iso: &nalgebra::Isometry3<f64>) -> rapier3d::math::P
 pub fn rapier_vector(v: &Vector3<f64>) -> rapier3d::math::Vector {
     rapier3d::math::Vector::new(v.x as f32, v.y as f32, v.z as f32)
 }
-
-/// A rapier (f32 glam) vector as an nalgebra vector.
-pub fn vector_from_rapier(v: rapier3d::math::Vector) -> Vector3<f64> {
-    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
-}

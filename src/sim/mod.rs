@@ -1,9 +1,7 @@
 //! The physics twin: a Rapier world built from the [`Scene`] and the URDF, driven by joint-velocity commands.
 //!
-//! * The arm is a multibody with a fixed root (rapier3d-urdf) from the base to the hand; each finger joint is an
-//!   impulse joint between the bodies it joins (its coordinate read from their relative pose), so that the arm's
-//!   mass matrix stays as small as the arm. Every link is gravity-compensated (zero gravity scale, as the real
-//!   arm's controller does) and never sleeps. Each joint has an acceleration-based motor with
+//! * The arm is a multibody with a fixed root (rapier3d-urdf), gravity-compensated (zero gravity scale on its
+//!   links, as the real arm's controller does) and never sleeping. Each joint has an acceleration-based motor with
 //!   a velocity target (the command) and a position target integrated from the commands (stiffness
 //!   [`SimOptions::motor_stiffness`], damping [`SimOptions::motor_damping`]), which holds the arm on its commanded
 //!   path instead of letting it drift. Every motor's torque is bounded by its joint's URDF effort limit, so the arm
@@ -34,9 +32,7 @@ use std::path::PathBuf;
 use ::nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::prelude::*;
-use rapier3d_urdf::{
-    UrdfColliderHandle, UrdfJointHandle, UrdfLinkHandle, UrdfLoaderOptions, UrdfRobot, UrdfRobotHandles,
-};
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, UrdfRobotHandles};
 
 use crate::convert;
 use crate::robot::{self, Arm, KinematicsData, RobotModel, Side, Sides};
@@ -226,11 +222,9 @@ pub struct SimWorld {
     arm: Arm,
     options: SimOptions,
     multibody: MultibodyJointHandle,
-    /// Where each model coordinate is (a multibody link or a finger's impulse joint), and the joint axis it moves.
-    coordinate_joints: Vec<CoordinateJoint>,
+    /// The multibody link of each model coordinate, and the joint axis that coordinate moves.
+    coordinate_links: Vec<usize>,
     coordinate_axes: Vec<JointAxis>,
-    /// The fingers' impulse joints, parents before children.
-    finger_joints: Vec<FingerJoint>,
     fingers: Vec<FingerState>,
     /// The hand link's colliders.
     palm: Vec<ColliderHandle>,
@@ -331,43 +325,15 @@ fn insert_objects(
     (objects, object_colliders)
 }
 
-/// How a joint of the arm is in the physics world: the chain from the base to the hand (and what is fixed to the
-/// hand) is one multibody; the fingers' joints, and any joint below a finger, are impulse joints (module docs).
-#[derive(Clone, Copy, Debug)]
-enum ArmJoint {
-    /// A multibody joint (`None` when rapier did not insert it).
-    Multibody(Option<MultibodyJointHandle>),
-    /// An impulse joint of a finger.
-    Finger(ImpulseJointHandle),
-}
-
-/// Is `link` a finger's link or below one (a link that moves with a finger)?
-fn on_finger(model: &RobotModel, arm: &Arm, link: crate::robot::LinkId) -> bool {
-    let fingers = &arm.gripper.fingers;
-    let mut current = link;
-    loop {
-        if fingers.iter().any(|f| f.links.contains(&current)) {
-            return true;
-        }
-        match model.link(current).parent_joint {
-            Some(j) => current = model.joint(j).parent,
-            None => return false,
-        }
-    }
-}
-
-/// Inserts the arm from the model's parsed URDF (the file is read once per process, not once per episode) with a
-/// fixed root at `world_from_root`, gravity-free, never sleeping, its links colliding with the table and the cuboids
-/// only: the joints up to the hand as one multibody, the joints of the fingers (those whose child link is on a
-/// finger) as impulse joints between the bodies they join. Returns its handles and the URDF names of its joints
-/// and links, in handle order.
+/// Inserts the arm from the model's parsed URDF (the file is read once per process, not once per episode) as a
+/// multibody with a fixed root at `world_from_root`, gravity-free, never sleeping, its links colliding with the
+/// table and the cuboids only; returns its handles and the URDF names of its joints and links, in handle order.
 fn insert_arm(
     world: &mut PhysicsWorld,
     scene: &Scene,
     model: &RobotModel,
-    arm: &Arm,
     world_from_root: &Isometry3<f64>,
-) -> (UrdfRobotHandles<ArmJoint>, Vec<String>, Vec<String>) {
+) -> (UrdfRobotHandles<Option<MultibodyJointHandle>>, Vec<String>, Vec<String>) {
     let loader = UrdfLoaderOptions {
         make_roots_fixed: true,
         rigid_body_blueprint: RigidBodyBuilder::dynamic().gravity_scale(0.0).can_sleep(false),
@@ -383,41 +349,13 @@ fn insert_arm(
     let joint_names: Vec<String> =
         urdf_robot.joints.iter().map(|j| urdf.joints[j.urdf_joint_index].name.clone()).collect();
     let link_names: Vec<String> = urdf_robot.links.iter().map(|l| urdf.links[l.urdf_link_index].name.clone()).collect();
-    let links: Vec<UrdfLinkHandle> = urdf_robot
-        .links
-        .into_iter()
-        .map(|link| {
-            let body = world.bodies.insert(link.body);
-            let colliders = link
-                .colliders
-                .into_iter()
-                .map(|c| UrdfColliderHandle {
-                    handle: world.colliders.insert_with_parent(c.collider, body, &mut world.bodies),
-                    visual: c.visual,
-                })
-                .collect();
-            UrdfLinkHandle { body, colliders }
-        })
-        .collect();
-    let joints = urdf_robot
-        .joints
-        .into_iter()
-        .map(|joint| {
-            let (link1, link2) = (links[joint.link1].body, links[joint.link2].body);
-            let finger = model.link_id(&link_names[joint.link2]).is_some_and(|l| on_finger(model, arm, l));
-            let inserted = if finger {
-                ArmJoint::Finger(world.impulse_joints.insert(link1, link2, joint.joint, false))
-            } else {
-                let handle = world.multibody_joints.insert(link1, link2, joint.joint, false);
-                if let Some(h) = handle {
-                    world.multibody_joints.get_mut(h).expect("just inserted").0.set_self_contacts_enabled(false);
-                }
-                ArmJoint::Multibody(handle)
-            };
-            UrdfJointHandle { joint: inserted, link1, link2 }
-        })
-        .collect();
-    (UrdfRobotHandles { links, joints }, joint_names, link_names)
+    let handles = urdf_robot.insert_using_multibody_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.multibody_joints,
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    (handles, joint_names, link_names)
 }
 
 /// The hand's body and colliders, as [`hand_colliders`] finds them.
@@ -435,7 +373,7 @@ fn hand_colliders(
     world: &mut PhysicsWorld,
     model: &RobotModel,
     arm: &Arm,
-    handles: &UrdfRobotHandles<ArmJoint>,
+    handles: &UrdfRobotHandles<Option<MultibodyJointHandle>>,
     link_names: &[String],
     roles: &mut std::collections::HashMap<ColliderHandle, Role>,
     path: &std::path::Path,
@@ -479,114 +417,34 @@ fn hand_colliders(
     Ok(HandColliders { hand, palm, fingers: finger_colliders })
 }
 
-/// Where a model coordinate is in the physics world.
-#[derive(Clone, Copy, Debug)]
-enum CoordinateJoint {
-    /// A link of the arm's multibody (reduced coordinates: the multibody holds q).
-    Arm { link: usize },
-    /// A finger's impulse joint (full coordinates: q is read from the pose of its child's frame in its parent's,
-    /// [`finger_coordinate`]).
-    Finger { joint: ImpulseJointHandle },
-}
-
-/// A finger's impulse joint, for placing its child body: the joint and its model coordinate (`None` for a fixed
-/// joint below a finger).
-#[derive(Clone, Copy, Debug)]
-struct FingerJoint {
-    joint: ImpulseJointHandle,
-    coordinate: Option<usize>,
-}
-
-/// The arm's multibody, its kinematics brought up to date; where each model coordinate is (every moving joint of
-/// the model must be in the physics model); and the fingers' impulse joints, parents before children.
-fn coordinate_joints(
+/// The arm's multibody, its kinematics brought up to date, and the multibody link of each model coordinate (every
+/// moving joint of the model must be in the physics model).
+fn coordinate_links(
     world: &mut PhysicsWorld,
     model: &RobotModel,
-    handles: &UrdfRobotHandles<ArmJoint>,
+    handles: &UrdfRobotHandles<Option<MultibodyJointHandle>>,
     joint_names: &[String],
     path: &std::path::Path,
-) -> Result<(MultibodyJointHandle, Vec<CoordinateJoint>, Vec<FingerJoint>), Error> {
+) -> Result<(MultibodyJointHandle, Vec<usize>), Error> {
     let multibody = handles
         .joints
         .iter()
-        .find_map(|j| match j.joint {
-            ArmJoint::Multibody(handle) => handle,
-            ArmJoint::Finger(_) => None,
-        })
+        .find_map(|j| j.joint)
         .ok_or_else(|| Error::MissingJoint { path: path.to_owned(), name: "any".into() })?;
     {
         let (mb, _) = world.multibody_joints.get_mut(multibody).expect("just inserted");
         mb.forward_kinematics(&world.bodies, true);
     }
-    let coordinate_of = |name: &str| model.joints().iter().find(|j| j.name == name).and_then(|j| j.coordinate);
-    let mut coordinates = vec![None; model.coordinate_count()];
+    let mut coordinate_links = vec![usize::MAX; model.coordinate_count()];
     for (j, joint) in model.joints().iter().enumerate() {
         let Some(c) = joint.coordinate else { continue };
         let index = joint_names.iter().position(|n| *n == joint.name);
-        let found = index.and_then(|i| match handles.joints[i].joint {
-            ArmJoint::Finger(joint) => Some(CoordinateJoint::Finger { joint }),
-            ArmJoint::Multibody(_) => world
-                .multibody_joints
-                .rigid_body_link(handles.joints[i].link2)
-                .map(|l| CoordinateJoint::Arm { link: l.id }),
-        });
-        coordinates[c] = Some(
-            found.ok_or_else(|| Error::MissingJoint { path: path.to_owned(), name: model.joints()[j].name.clone() })?,
-        );
+        let body = index.map(|i| handles.joints[i].link2);
+        let link = body.and_then(|b| world.multibody_joints.rigid_body_link(b)).map(|l| l.id);
+        coordinate_links[c] =
+            link.ok_or_else(|| Error::MissingJoint { path: path.to_owned(), name: model.joints()[j].name.clone() })?;
     }
-    let coordinates = coordinates.into_iter().map(|c| c.expect("every coordinate has a joint")).collect();
-    // Parents before children: a finger joint's depth is the number of finger joints between it and the hand.
-    let is_finger = |j: &&UrdfJointHandle<ArmJoint>| matches!(j.joint, ArmJoint::Finger(_));
-    let depth = |joint: &UrdfJointHandle<ArmJoint>| {
-        let (mut depth, mut parent) = (0, joint.link1);
-        while let Some(up) = handles.joints.iter().filter(is_finger).find(|k| k.link2 == parent) {
-            (depth, parent) = (depth + 1, up.link1);
-        }
-        depth
-    };
-    let mut fingers: Vec<(usize, FingerJoint)> = handles
-        .joints
-        .iter()
-        .zip(joint_names)
-        .filter_map(|(j, name)| match j.joint {
-            ArmJoint::Finger(joint) => Some((depth(j), FingerJoint { joint, coordinate: coordinate_of(name) })),
-            ArmJoint::Multibody(_) => None,
-        })
-        .collect();
-    fingers.sort_by_key(|&(depth, _)| depth);
-    Ok((multibody, coordinates, fingers.into_iter().map(|(_, f)| f).collect()))
-}
-
-/// A finger joint's coordinate along `axis` and its rate, from the two bodies it joins. rapier3d-urdf gives the
-/// joint a frame on each body (`local_frame1` on the parent, `local_frame2` on the child) whose x is the joint's
-/// axis and which coincide at q = 0: q is the angle about that x (revolute) or the offset along it (prismatic) of
-/// the child's frame in the parent's, as the impulse joint's motor and limits measure it.
-fn finger_coordinate(world: &PhysicsWorld, handle: ImpulseJointHandle, axis: JointAxis) -> (f64, f64) {
-    let joint = world.impulse_joints.get(handle).expect("a finger joint");
-    let (parent, child) = (&world.bodies[joint.body1()], &world.bodies[joint.body2()]);
-    let frame1 =
-        convert::isometry_from_rapier(parent.position()) * convert::isometry_from_rapier(&joint.data.local_frame1);
-    let frame2 =
-        convert::isometry_from_rapier(child.position()) * convert::isometry_from_rapier(&joint.data.local_frame2);
-    let relative = frame1.inverse() * frame2;
-    let axis_in_world = frame1.rotation * Vector3::x();
-    if axis == JointAxis::LinX {
-        let point = convert::rapier_vector(&frame2.translation.vector);
-        let rate = convert::vector_from_rapier(child.velocity_at_point(point) - parent.velocity_at_point(point));
-        (relative.translation.vector.x, rate.dot(&axis_in_world))
-    } else {
-        // The quaternion's half angle about x, on the hemisphere w >= 0: the angle in (−π, π].
-        let r = relative.rotation.quaternion();
-        let sign = if r.w < 0.0 { -1.0 } else { 1.0 };
-        let angle = 2.0 * (sign * r.i).atan2(sign * r.w);
-        let rate = convert::vector_from_rapier(child.angvel() - parent.angvel());
-        (angle, rate.dot(&axis_in_world))
-    }
-}
-
-/// The motion of a finger joint at coordinate `q` along `axis`: the pose of the child's frame in the parent's.
-fn finger_motion(axis: JointAxis, q: f64) -> Isometry3<f64> {
-    if axis == JointAxis::LinX { Isometry3::translation(q, 0.0, 0.0) } else { Isometry3::rotation(Vector3::x() * q) }
+    Ok((multibody, coordinate_links))
 }
 
 /// The multibody joint axis a model joint moves along (rapier3d-urdf: `LinX` for a prismatic joint, `AngX` for a
@@ -638,11 +496,10 @@ impl SimWorld {
         // The arm.
         let path = &scene.robot.urdf;
         let world_from_root = robot::mount_pose(scene.robot.base, scene.robot.yaw);
-        let (handles, joint_names, link_names) = insert_arm(&mut world, scene, model, arm, &world_from_root);
+        let (handles, joint_names, link_names) = insert_arm(&mut world, scene, model, &world_from_root);
         let HandColliders { hand, palm, fingers: finger_colliders } =
             hand_colliders(&mut world, model, arm, &handles, &link_names, &mut roles, path)?;
-        let (multibody, coordinate_joints, finger_joints) =
-            coordinate_joints(&mut world, model, &handles, &joint_names, path)?;
+        let (multibody, coordinate_links) = coordinate_links(&mut world, model, &handles, &joint_names, path)?;
 
         let q = arm.configuration_with(model, &scene.robot.home, &arm.gripper.open);
         let mut kinematics = KinematicsData::new(model);
@@ -654,9 +511,8 @@ impl SimWorld {
             arm: arm.clone(),
             options,
             multibody,
-            coordinate_joints,
+            coordinate_links,
             coordinate_axes: coordinate_axes(model),
-            finger_joints,
             fingers,
             palm,
             roles,
@@ -676,59 +532,31 @@ impl SimWorld {
         Ok(sim)
     }
 
-    /// Puts the arm at `q` at rest (before the first step): the multibody's coordinates, then each finger body
-    /// where its joint at `q` puts it on its parent (parents first), so that no finger joint starts violated.
+    /// Puts the arm at `q` at rest (before the first step).
     fn place_arm(&mut self, q: &[f64]) {
         let model = &self.model;
         let (mb, _) = self.world.multibody_joints.get_mut(self.multibody).expect("the arm");
         for joint in model.joints() {
             let Some(c) = joint.coordinate else { continue };
+            let link = &mut mb.link_mut(self.coordinate_links[c]).expect("mapped link").joint;
             let axis = motor_axis(joint);
+            let current = link.coords()[axis as usize] as f64;
+            link.apply_displacement(&[(q[c] - current) as Real]);
             // The URDF's effort limit bounds the motor's torque or force (set once: later motor updates keep it),
             // so the arm and the fingers yield to contacts.
-            let data = match self.coordinate_joints[c] {
-                CoordinateJoint::Arm { link } => {
-                    let link = &mut mb.link_mut(link).expect("mapped link").joint;
-                    let current = link.coords()[axis as usize] as f64;
-                    link.apply_displacement(&[(q[c] - current) as Real]);
-                    &mut link.data
-                }
-                CoordinateJoint::Finger { joint } => {
-                    &mut self.world.impulse_joints.get_mut(joint, false).expect("a finger joint").data
-                }
-            };
-            data.set_motor_max_force(axis, joint.max_effort as Real);
+            link.data.set_motor_max_force(axis, joint.max_effort as Real);
         }
         mb.forward_kinematics(&self.world.bodies, true);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
-        for finger in &self.finger_joints {
-            let joint = self.world.impulse_joints.get(finger.joint).expect("a finger joint");
-            let motion =
-                finger.coordinate.map_or(Isometry3::identity(), |c| finger_motion(self.coordinate_axes[c], q[c]));
-            let parent = convert::isometry_from_rapier(self.world.bodies[joint.body1()].position());
-            let child = parent
-                * convert::isometry_from_rapier(&joint.data.local_frame1)
-                * motion
-                * convert::isometry_from_rapier(&joint.data.local_frame2).inverse();
-            let body = &mut self.world.bodies[joint.body2()];
-            body.set_position(convert::rapier_from_isometry(&child), true);
-            body.set_linvel(Vector::ZERO, true);
-            body.set_angvel(Vector::ZERO, true);
-        }
         self.apply_motors();
     }
 
     fn apply_motors(&mut self) {
         let (k, d) = (self.options.motor_stiffness as Real, self.options.motor_damping as Real);
         let (mb, _) = self.world.multibody_joints.get_mut(self.multibody).expect("the arm");
-        for (c, (&joint, &axis)) in self.coordinate_joints.iter().zip(&self.coordinate_axes).enumerate() {
-            let data = match joint {
-                CoordinateJoint::Arm { link } => &mut mb.link_mut(link).expect("mapped link").joint.data,
-                CoordinateJoint::Finger { joint } => {
-                    &mut self.world.impulse_joints.get_mut(joint, false).expect("a finger joint").data
-                }
-            };
-            data.set_motor(axis, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
+        for (c, (&link, &axis)) in self.coordinate_links.iter().zip(&self.coordinate_axes).enumerate() {
+            let joint = &mut mb.link_mut(link).expect("mapped link").joint;
+            joint.data.set_motor(axis, self.q_target[c] as Real, self.v_command[c] as Real, k, d);
         }
     }
 
@@ -804,16 +632,12 @@ impl SimWorld {
     pub fn observe(&self) -> Observation {
         let (mb, _) = self.world.multibody_joints.get(self.multibody).expect("the arm");
         let velocities = mb.generalized_velocity();
-        let mut q = vec![0.0; self.coordinate_joints.len()];
-        let mut q_dot = vec![0.0; self.coordinate_joints.len()];
-        for (c, (&joint, &axis)) in self.coordinate_joints.iter().zip(&self.coordinate_axes).enumerate() {
-            (q[c], q_dot[c]) = match joint {
-                CoordinateJoint::Arm { link } => {
-                    let l = mb.link(link).expect("mapped link");
-                    (l.joint.coords()[axis as usize] as f64, velocities[l.assembly_id()] as f64)
-                }
-                CoordinateJoint::Finger { joint } => finger_coordinate(&self.world, joint, axis),
-            };
+        let mut q = vec![0.0; self.coordinate_links.len()];
+        let mut q_dot = vec![0.0; self.coordinate_links.len()];
+        for (c, (&link, &axis)) in self.coordinate_links.iter().zip(&self.coordinate_axes).enumerate() {
+            let l = mb.link(link).expect("mapped link");
+            q[c] = l.joint.coords()[axis as usize] as f64;
+            q_dot[c] = velocities[l.assembly_id()] as f64;
         }
         let poses: Vec<Isometry3<f64>> =
             self.objects.iter().map(|&h| convert::isometry_from_rapier(self.world.bodies[h].position())).collect();
