@@ -16,6 +16,11 @@
 //!   cuboid slides out from between the fingers instead of being kicked by the interpenetration of the grasp.
 //! * **Closing stops on contact.** The fingers' position targets move toward the gripper's closed positions at its
 //!   speed; a finger any of whose links touches a body stops there and presses with at most its effort limit.
+//!   Pressed from outside (the hand driven down onto a cuboid), the closed fingers hold because Rapier damps every
+//!   angular degree of freedom of a multibody (0.1 N·m·s/rad by default, implicit): at the 4 ms substep that adds
+//!   4e-4 kg·m² to each finger coordinate's inertia, 8-70× the fingers' own, and makes their acceleration-based
+//!   motors as much stronger. Without it they fold, and so do fingers on impulse joints to the hand, which is why
+//!   the fingers stay in the arm's multibody (`examples/multibody_dofs.rs`).
 //! * **The grasp rule** ([`SimWorld::try_grasp`]): once the fingers have stopped or closed, the cuboid is attached
 //!   to the hand (a fixed impulse joint at the relative pose of that moment) if and only if at least one finger on
 //!   each side of the closing axis touches it. "Touches" is Rapier's contact manifold between a finger link's
