@@ -1,12 +1,22 @@
 //! Throughput of the twin on the paper's two tasks: the real-time factor of one episode without and with
-//! recording, and the episodes per minute of a small batch on 1 and 2 worker threads.
+//! recording, and the episodes per minute of a small batch on 1 and 2 worker threads; then the cost of one control
+//! tick and of one physics step mid-carry (as `cargo bench -p ltl-twin-benches --bench physics` measures them, here
+//! the best of 5 rounds), the step beside MuJoCo's on the same scene.
 //!
 //! `cargo run --release --example throughput [EPISODES]` (default 8 episodes per batch). Run it from the
 //! repository. Timings vary with the machine's load: compare figures measured side by side.
 
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use ltl_twin::api::{self, BatchOptions, BatchOutcome, NoObserver, Problem, RunOptions};
+
+#[path = "common/mid_carry.rs"]
+mod mid_carry;
+
+/// MuJoCo 4.1's step of the same scene on the developers' machine (`benches/mujoco_anchor.py`: 23.4–27.3 µs; issue
+/// 30's anchor), µs.
+const MUJOCO_STEP_US: f64 = 25.0;
 
 fn main() -> Result<(), api::Error> {
     let episodes: usize = std::env::args().nth(1).map_or(8, |n| n.parse().expect("EPISODES is a whole number"));
@@ -36,7 +46,33 @@ fn main() -> Result<(), api::Error> {
         );
     }
     println!("\n{episodes} episodes per batch (seed 0, the scene's randomisation).");
+    let (tick, step) = mid_carry::with_mid_carry(Path::new("."), |carry| {
+        (
+            best_of(5, 500, || carry.tick()),
+            best_of(5, 1000, || {
+                std::hint::black_box(carry.step());
+            }),
+        )
+    });
+    println!(
+        "\nMid-carry (Task 1, the salad held): one control tick {tick:.1} µs (observe, kinematics, QP, physics); one \
+         physics step {step:.1} µs, {:.1}× MuJoCo's {MUJOCO_STEP_US} µs on the same scene (benches/mujoco_anchor.py).",
+        step / MUJOCO_STEP_US
+    );
     Ok(())
+}
+
+/// The mean time of one call of `f` (µs), the best of `rounds` rounds of `calls` calls.
+fn best_of(rounds: usize, calls: usize, mut f: impl FnMut()) -> f64 {
+    (0..rounds)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..calls {
+                f();
+            }
+            start.elapsed().as_secs_f64() * 1e6 / calls as f64
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// One episode of `problem`, recorded to `record` when given; it must succeed.
