@@ -14,8 +14,8 @@ use ltl_twin::api::{self, BatchOptions, BatchOutcome, NoObserver, Problem, RunOp
 #[path = "common/mid_carry.rs"]
 mod mid_carry;
 
-/// MuJoCo 4.1's step of the same scene on the developers' machine (`benches/mujoco_anchor.py`: 23.4–27.3 µs; issue
-/// 30's anchor), µs.
+/// MuJoCo 4.1's step of the same scene as measured on the developers' 2-core machine (`benches/mujoco_anchor.py`:
+/// 20.7–27.3 µs over four runs; issue 30's anchor), µs. On another machine run the script beside this example.
 const MUJOCO_STEP_US: f64 = 25.0;
 
 fn main() -> Result<(), api::Error> {
@@ -56,7 +56,8 @@ fn main() -> Result<(), api::Error> {
     });
     println!(
         "\nMid-carry (Task 1, the salad held): one control tick {tick:.1} µs (observe, kinematics, QP, physics); one \
-         physics step {step:.1} µs, {:.1}× MuJoCo's {MUJOCO_STEP_US} µs on the same scene (benches/mujoco_anchor.py).",
+         physics step {step:.1} µs, {:.1}× the {MUJOCO_STEP_US} µs MuJoCo took on the same scene on the developers' \
+         machine (run benches/mujoco_anchor.py beside this for yours).",
         step / MUJOCO_STEP_US
     );
     Ok(())

@@ -15,12 +15,13 @@
 //! horizontal side of the cuboid *as it lies*, on whichever face: [`WorldView::boxes`]) or the place height (the
 //! held cuboid just above the table, the tool inside the region shrunk by the footprint it has in the hand,
 //! [`place_footprint`], the cuboid aligned with the region's axes), never so low that the fingertips would break
-//! the table clearance. Near the arm's base, where the hand cannot come down upright, a descent ends where the arm
-//! comes to rest against a joint limit close enough to its goal ([`phase_done`]). Every other object is an obstacle cylinder around its footprint as it lies, as tall as it
+//! the table clearance. Near the arm's base, where the hand cannot come down upright, a descent ends where the
+//! arm comes to rest against a joint limit close enough to its goal ([`phase_done`]). Every other object is an obstacle cylinder around its footprint as it lies, as tall as it
 //! stands then.
 
 use nalgebra::Vector3;
 
+use super::QpStatus;
 use super::controller::{Obstacle, Target, Tick};
 pub use crate::scene::ObjectPose;
 use crate::scene::{LyingBox, ObjectId, Scene};
@@ -30,7 +31,7 @@ use crate::task::{Action, Location};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Held {
     pub object: ObjectId,
-    /// Height of the tool point above the cuboid's lowest face (m).
+    /// Height of the tool point above the cuboid's lowest point with the hand upright (m).
     pub tool_above_bottom: f64,
     /// The cuboid's horizontal extents as it hangs (m): across the fingers (along the closing axis), then along
     /// them. Its footprint when placed.
@@ -112,9 +113,9 @@ pub struct SkillOptions {
     /// below keeps the tool up (m). Default 0.02.
     pub transit_floor: f64,
     /// A descent or an entry also ends where the arm comes to rest with a joint this near its limit (rad), as
-    /// near its goal as it gets ([`phase_done`]). Default 0.01.
+    /// near its goal as it gets ([`phase_done`]; a via does not). Default 0.01.
     pub stall_limit_margin: f64,
-    /// ... with the tool within this of the descent's height (m; an entry: of the band from its floor plane to
+    /// ... with the tool within this of the descent's height (m; an entry: from its floor plane to this above
     /// transit height). Default 0.006.
     pub stall_height: f64,
     /// ... at most this far outside the area's planes (m). Default 0.003.
@@ -370,33 +371,40 @@ pub fn phase_needed(phase: Phase, action: &Action, view: &WorldView, tool: [f64;
 /// end when the gripper says so (`gripper_done`).
 pub fn phase_done(phase: Phase, tick: &Tick, scene: &Scene, options: &SkillOptions, gripper_done: bool) -> bool {
     let g = &scene.controller;
-    let at_rest = tick.velocities.iter().all(|v| v.abs() < g.rest_speed);
+    let at_rest = at_rest(tick, scene);
     let upright = tick.tilt < g.orientation_tolerance;
     match phase {
         Phase::Rise => tick.height_error.abs() < options.transit_tolerance && upright,
-        Phase::Via | Phase::Enter => {
+        Phase::Via => tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright,
+        Phase::Enter => {
             let reached = tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright;
-            // Held at a joint limit between the floor plane and the transit height: as near as the arm gets.
-            reached || (stalled(tick, options, options.transit_floor + options.stall_height) && at_rest)
+            // Held at a joint limit between the floor plane and just above transit height: as near as the arm gets.
+            let band = -(options.transit_floor + options.stall_height)..options.stall_height;
+            reached || (stalled(tick, options) && band.contains(&tick.height_error) && at_rest)
         }
         Phase::Descend => {
             let reached = tick.height_error.abs() < g.position_tolerance && tick.region_excess <= 0.0 && upright;
-            (reached || stalled(tick, options, options.stall_height))
-                && tick.yaw_error < g.orientation_tolerance
-                && at_rest
+            let near = tick.height_error.abs() < options.stall_height;
+            (reached || (stalled(tick, options) && near)) && tick.yaw_error < g.orientation_tolerance && at_rest
         }
         Phase::CloseGripper | Phase::OpenGripper => gripper_done,
         Phase::Settle => at_rest,
     }
 }
 
-/// Has the arm stopped against a joint limit within the stall tolerances of a motion phase's goal (`height`: the
-/// largest height error)? Near its base the JACO folds its elbow to joint 3's limit and cannot bring the hand down
-/// upright: it comes to rest with the hand tilted 8° and the tool a few millimetres from the grasp point, where
-/// the grasp holds (contact decides it, [`crate::sim::SimWorld::try_grasp`]).
-fn stalled(tick: &Tick, options: &SkillOptions, height: f64) -> bool {
-    tick.joint_limit_margin < options.stall_limit_margin
-        && tick.height_error.abs() < height
+/// Are the commanded joint velocities all below the scene's `rest_speed`?
+pub fn at_rest(tick: &Tick, scene: &Scene) -> bool {
+    tick.velocities.iter().all(|v| v.abs() < scene.controller.rest_speed)
+}
+
+/// Is the arm held against a joint limit within the stall tolerances of a motion phase's area and tilt, with a QP
+/// that solved (a failed one commands zero velocities, which would read as rest)? The caller checks the height.
+/// Near its base an arm may fold a joint to its limit before it gets the hand down upright (the JACO's elbow,
+/// joint 3, at 0.15 m): it comes to rest with the hand tilted 8° and the tool a few millimetres from the grasp
+/// point, where the grasp holds (contact decides it, [`crate::sim::SimWorld::try_grasp`]).
+fn stalled(tick: &Tick, options: &SkillOptions) -> bool {
+    tick.status == QpStatus::Solved
+        && tick.joint_limit_margin < options.stall_limit_margin
         && tick.region_excess < options.stall_excess
         && tick.tilt < options.stall_tilt
 }
@@ -404,7 +412,7 @@ fn stalled(tick: &Tick, options: &SkillOptions, height: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::QpStatus;
+    use crate::robot::JointId;
 
     fn paper_scene() -> Scene {
         let text = include_str!("../../scenes/assistive_table.toml");
@@ -424,7 +432,7 @@ mod tests {
             min_clearance: 0.01,
             tightest: None,
             joint_limit_margin: 0.0,
-            nearest_limit: None,
+            nearest_limit: Some(JointId(2)),
             rows: 20,
             iterations: 8,
             solver_time_s: 0.0,
@@ -446,9 +454,14 @@ mod tests {
         assert!(!done(&Tick { region_excess: 0.004, ..stopped.clone() }));
         assert!(!done(&Tick { velocities: vec![0.0, 0.05, 0.0, 0.0, 0.0, 0.0], ..stopped.clone() }));
         assert!(!done(&Tick { yaw_error: 0.1, ..stopped.clone() }));
+        // Zero velocities from a QP that failed are no rest.
+        assert!(!done(&Tick { status: QpStatus::Infeasible, ..stopped.clone() }));
         // An entry held at a joint limit inside the region, on the floor plane 2 cm below transit height.
         let entry = Tick { height_error: -0.02, tilt: 3f64.to_radians(), region_excess: 0.0001, ..stopped.clone() };
         assert!(phase_done(Phase::Enter, &entry, &scene, &options, false));
-        assert!(!phase_done(Phase::Enter, &Tick { joint_limit_margin: 0.3, ..entry }, &scene, &options, false));
+        assert!(!phase_done(Phase::Enter, &Tick { joint_limit_margin: 0.3, ..entry.clone() }, &scene, &options, false));
+        // Not above the band (2 cm over transit height), and a via never stalls: it only passes the transit point.
+        assert!(!phase_done(Phase::Enter, &Tick { height_error: 0.02, ..entry.clone() }, &scene, &options, false));
+        assert!(!phase_done(Phase::Via, &entry, &scene, &options, false));
     }
 }

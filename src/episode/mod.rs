@@ -296,6 +296,8 @@ pub enum Event {
         index: ActionNumber,
         text: String,
         phase: Phase,
+        /// Where the arm stopped and what held it ([`Failure::TimedOut`]'s `stopped`).
+        stopped: String,
     },
     Failed {
         kind: &'static str,
@@ -360,6 +362,9 @@ pub enum ActionOutcome {
     /// The stop flag was set ([`EpisodeOptions::stop`]).
     Interrupted,
 }
+
+/// A safety constraint this near its safe distance holds the arm back, for [`Episode::where_stopped`] (m).
+const HELD_CLEARANCE: f64 = 0.002;
 
 /// What one control tick aims at.
 #[derive(Clone, Copy)]
@@ -639,18 +644,17 @@ impl<'a, O: Observer> Episode<'a, O> {
 
     /// Where the arm stopped short of `target` on the last tick of a phase that timed out, and what held it: "the
     /// arm came to rest with the tool 31 mm above its target height and the hand tilted 7°, joint `j3` at its
-    /// limit". What holds it is a limited joint within 0.01 rad of its limit and a safety constraint within 2 mm
-    /// of its safe distance.
+    /// limit". What holds it is a limited joint within the skills' `stall_limit_margin` of its limit and a safety
+    /// constraint within [`HELD_CLEARANCE`] of its safe distance.
     fn where_stopped(&self, tick: &Tick, target: &Target, obs: &Observation) -> String {
         let (scene, model) = (self.setup.scene, self.setup.model);
         let g = &scene.controller;
-        let moving = tick.velocities.iter().any(|v| v.abs() >= g.rest_speed);
         let mut off = Vec::new();
         if tick.height_error.abs() >= g.position_tolerance {
             let side = if tick.height_error > 0.0 { "above" } else { "below" };
             off.push(format!("the tool {:.0} mm {side} its target height", tick.height_error.abs() * 1e3));
         }
-        if tick.region_excess > 0.0 {
+        if tick.region_excess >= 0.0005 {
             off.push(format!("{:.1} mm outside its area", tick.region_excess * 1e3));
         }
         if tick.tilt >= g.orientation_tolerance {
@@ -660,13 +664,20 @@ impl<'a, O: Observer> Episode<'a, O> {
             off.push(format!("turned {:.0}° from its closing direction", tick.yaw_error.to_degrees()));
         }
         let mut held_by = Vec::new();
-        if let Some(j) = tick.nearest_limit.filter(|_| tick.joint_limit_margin < 0.01) {
+        if let Some(j) = tick.nearest_limit.filter(|_| tick.joint_limit_margin < self.options.skills.stall_limit_margin)
+        {
             held_by.push(format!("joint `{}` at its limit", model.joint(j).name));
         }
-        if let Some(clearance) = tick.tightest.filter(|_| tick.min_clearance < 0.002) {
+        if let Some(clearance) = tick.tightest.filter(|_| tick.min_clearance < HELD_CLEARANCE) {
             held_by.push(self.describe_clearance(clearance, target, obs));
         }
-        let state = if moving { "the arm was still moving" } else { "the arm came to rest" };
+        let state = if tick.status != QpStatus::Solved {
+            format!("the arm was stopped by a QP that did not solve ({:?})", tick.status)
+        } else if skills::at_rest(tick, scene) {
+            "the arm came to rest".to_string()
+        } else {
+            "the arm was still moving".to_string()
+        };
         let mut text = match off.as_slice() {
             [] => format!("{state} at its target"),
             [one] => format!("{state} with {one}"),
@@ -1030,7 +1041,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                 PhaseEnd::Done => {}
                 PhaseEnd::TimedOut(stopped) => {
                     let text = action.describe(scene);
-                    self.event(&Event::TimedOut { index: number, text, phase });
+                    self.event(&Event::TimedOut { index: number, text, phase, stopped: stopped.clone() });
                     return ActionOutcome::TimedOut { phase, stopped };
                 }
                 PhaseEnd::Interrupted => return ActionOutcome::Interrupted,

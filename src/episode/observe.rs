@@ -84,7 +84,7 @@ fn not_resting(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions
     let p = obs.objects[o.index()].position;
     let lying = obs.object_boxes[o.index()];
     let contacts = obs.object_contacts.get(o.index()).map_or(&[][..], Vec::as_slice);
-    let height = p[2] - (scene.table.top_height + lying.height / 2.0);
+    let height = above_resting_height(scene, obs, o);
     if !scene.on_table([p[0], p[1]]) || p[2] < scene.table.top_height {
         Some(format!("{name} fell off the table"))
     } else if lying.tilt >= rest.tilt {
@@ -106,15 +106,19 @@ fn not_resting(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions
     }
 }
 
+/// How far object `o`'s centre is above where it would rest on the table top on the face it lies on (m).
+fn above_resting_height(scene: &Scene, obs: &Observation, o: ObjectId) -> f64 {
+    obs.objects[o.index()].position[2] - (scene.table.top_height + obs.object_boxes[o.index()].height / 2.0)
+}
+
 /// Is object `o` still coming to rest: moving at [`RestOptions::speed`] or faster, in the air (touching nothing,
 /// above its resting height: at the top of its flight a cuboid released as the hand rose is slower than that), or
 /// tilted off every face while touching nothing but the table (a cuboid on an edge with nothing to lean on is
 /// tipping one way or the other)?
 pub fn settling(scene: &Scene, obs: &Observation, o: ObjectId, rest: &RestOptions) -> bool {
     let contacts = obs.object_contacts.get(o.index());
-    let above_rest =
-        obs.objects[o.index()].position[2] - (scene.table.top_height + obs.object_boxes[o.index()].height / 2.0);
-    let in_the_air = contacts.is_some_and(Vec::is_empty) && above_rest >= rest.height_tolerance;
+    let in_the_air =
+        contacts.is_some_and(Vec::is_empty) && above_resting_height(scene, obs, o) >= rest.height_tolerance;
     let leans_on_nothing = contacts.is_some_and(|c| c.iter().all(|s| *s == Support::Table));
     obs.object_speeds[o.index()] >= rest.speed
         || in_the_air

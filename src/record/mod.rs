@@ -585,7 +585,9 @@ impl Observer for Recorder {
                 r.new_cost,
                 r.plan.join(", ")
             ),
-            Event::TimedOut { index, text, phase } => format!("action {index} ({text}) timed out in its {phase} phase"),
+            Event::TimedOut { index, text, phase, stopped } => {
+                format!("action {index} ({text}) timed out in its {phase} phase: {stopped}")
+            }
             Event::Failed { kind, text } => format!("FAILED ({kind}): {text}"),
         };
         let level = match event {

@@ -175,7 +175,8 @@ pub struct Observation {
 /// The result of [`SimWorld::try_grasp`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GraspOutcome {
-    /// Attached; the tool point is this high above the cuboid's bottom face.
+    /// Attached; the cuboid reaches this far below the tool point with the hand upright: the height above its
+    /// bottom face as it lies ([`hanging_depth`], also after a grasp made with the hand tilted).
     Attached { tool_above_bottom: f64 },
     /// No finger on these sides of the closing axis touches the cuboid; its centre is at `offset` in the tool
     /// frame (for diagnosis only: contact alone decides).
@@ -778,21 +779,10 @@ impl SimWorld {
         self.attachment = Some((object, handle, hand_from_object));
         self.filter.exempt =
             holding.iter().flat_map(|&f| self.fingers[f].colliders.iter().map(move |&c| (collider, c))).collect();
-        GraspOutcome::Attached { tool_above_bottom: self.hanging_depth(object, &(tool.inverse() * object_pose)) }
-    }
-
-    /// How far below the tool point the cuboid `object`, at `tool_from_object`, reaches along the gripper's approach
-    /// axis: its deepest corner. With the hand upright this is the tool's height above the cuboid's bottom face as
-    /// it lies; with a hand that grasped it tilted (a stall near the arm's base, [`crate::control::skills`]) it is
-    /// that height once the hand is upright again, as the carry and the place hold it.
-    fn hanging_depth(&self, object: ObjectId, tool_from_object: &Isometry3<f64>) -> f64 {
-        let half = Vector3::from(self.object_sizes[object.index()]) / 2.0;
-        let approach = self.arm.gripper.approach;
-        let corner = |i: u8| {
-            let sign = |bit: u8| if i & bit == 0 { -1.0 } else { 1.0 };
-            Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z)
-        };
-        (0..8).map(|i| approach.dot(&(tool_from_object * corner(i)).coords)).fold(f64::NEG_INFINITY, f64::max)
+        let size = self.object_sizes[object.index()];
+        GraspOutcome::Attached {
+            tool_above_bottom: hanging_depth(size, &self.arm.gripper.approach, &(tool.inverse() * object_pose)),
+        }
     }
 
     /// Removes the grasp joint, if any; the cuboid then falls and settles.
@@ -858,6 +848,19 @@ impl SimWorld {
 }
 
 /// An upright object pose (a position and a yaw about the world's z) as rapier's.
+/// How far below the tool point a cuboid of `size` at `tool_from_object` reaches along the gripper's `approach` axis
+/// (tool frame): its deepest corner. With the hand upright this is the tool's height above the cuboid's bottom face
+/// as it lies; for a cuboid grasped with the hand tilted (a stall near the arm's base, [`crate::control::skills`])
+/// it is that height once the hand is upright again, as the carry and the place hold it.
+fn hanging_depth(size: [f64; 3], approach: &::nalgebra::Unit<Vector3<f64>>, tool_from_object: &Isometry3<f64>) -> f64 {
+    let half = Vector3::from(size) / 2.0;
+    let corner = |i: u8| {
+        let sign = |bit: u8| if i & bit == 0 { -1.0 } else { 1.0 };
+        Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z)
+    };
+    (0..8).map(|i| approach.dot(&(tool_from_object * corner(i)).coords)).fold(f64::NEG_INFINITY, f64::max)
+}
+
 fn upright(pose: ObjectPose) -> rapier3d::math::Pose {
     convert::rapier_from_isometry(&Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw))
 }
@@ -892,4 +895,27 @@ fn is_descendant(model: &RobotModel, link: crate::robot::LinkId, ancestor: crate
         }
     }
     false
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Isometry3, Unit, Vector3};
+
+    use super::hanging_depth;
+
+    #[test]
+    fn a_cuboid_hangs_as_deep_as_its_deepest_corner_along_the_approach_axis() {
+        // The JACO's tool frame: approach along +z. The book (9 × 6 × 2.5 cm) lying on a long side, its centre 19 mm
+        // beyond the tool point: 6 cm tall along the approach, so 19 + 30 mm deep with the hand upright.
+        let approach = Unit::new_normalize(Vector3::z());
+        let size = [0.09, 0.025, 0.06];
+        let upright = Isometry3::translation(0.0, 0.0, 0.019);
+        assert!((hanging_depth(size, &approach, &upright) - 0.049).abs() < 1e-12);
+        // Grasped with the hand tilted 8° about the closing axis (x, across the 2.5 cm): in the tool frame the book
+        // is turned 8° about x, and its lower corner reaches 0.019 + 0.03 cos 8° + 0.0125 sin 8° below.
+        let tilt = 8f64.to_radians();
+        let tilted = Isometry3::new(Vector3::new(0.0, 0.0, 0.019), Vector3::x() * tilt);
+        let want = 0.019 + 0.03 * tilt.cos() + 0.0125 * tilt.sin();
+        assert!((hanging_depth(size, &approach, &tilted) - want).abs() < 1e-12);
+    }
 }
