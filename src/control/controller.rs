@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Point3, RowDVector, Unit,
 use super::primitives::{Line, Plane};
 use super::qp::{QpOptions, QpSolver, QpStatus};
 use crate::robot::{self, Arm, JointId, KinematicsData, LinkId, RobotModel};
-use crate::scene::{ControllerParams, Scene};
+use crate::scene::{ControllerParams, ObjectId, Scene};
 
 /// A vertical cylinder to stay out of while below its top (a non-manipulated object, Pereira & Adorno §IV).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,6 +17,8 @@ pub struct Obstacle {
     pub radius: f64,
     /// Height of the cutting plane: the cylinder acts only below it.
     pub top: f64,
+    /// The cuboid it keeps the arm from, for reports; `None` for a cylinder that stands for no object.
+    pub object: Option<ObjectId>,
 }
 
 /// What the controller drives toward this tick.

@@ -199,6 +199,7 @@ fn obstacles(view: &WorldView, except: Option<ObjectId>, options: &SkillOptions)
                 centre: [p[0], p[1]],
                 radius: lying.half_diagonal() + options.obstacle_margin,
                 top: p[2] + lying.height / 2.0 + extra_top + options.obstacle_margin,
+                object: Some(o),
             }
         })
         .collect()

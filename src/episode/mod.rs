@@ -646,7 +646,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     /// arm came to rest with the tool 31 mm above its target height and the hand tilted 7°, joint `j3` at its
     /// limit". What holds it is a limited joint within the skills' `stall_limit_margin` of its limit and a safety
     /// constraint within [`HELD_CLEARANCE`] of its safe distance.
-    fn where_stopped(&self, tick: &Tick, target: &Target, obs: &Observation) -> String {
+    fn where_stopped(&self, tick: &Tick, target: &Target) -> String {
         let (scene, model) = (self.setup.scene, self.setup.model);
         let g = &scene.controller;
         let mut off = Vec::new();
@@ -669,7 +669,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             held_by.push(format!("joint `{}` at its limit", model.joint(j).name));
         }
         if let Some(clearance) = tick.tightest.filter(|_| tick.min_clearance < HELD_CLEARANCE) {
-            held_by.push(self.describe_clearance(clearance, target, obs));
+            held_by.push(self.describe_clearance(clearance, target));
         }
         let state = if tick.status != QpStatus::Solved {
             format!("the arm was stopped by a QP that did not solve ({:?})", tick.status)
@@ -690,7 +690,7 @@ impl<'a, O: Observer> Episode<'a, O> {
     }
 
     /// A safety constraint at its limit, in words: "`link_4` at its clearance above the table".
-    fn describe_clearance(&self, clearance: Clearance, target: &Target, obs: &Observation) -> String {
+    fn describe_clearance(&self, clearance: Clearance, target: &Target) -> String {
         let (scene, model) = (self.setup.scene, self.setup.model);
         let link = |l: LinkId| format!("`{}`", model.link(l).name);
         match clearance {
@@ -699,16 +699,9 @@ impl<'a, O: Observer> Episode<'a, O> {
                 format!("{} at its distance from the {} wall", link(l), scene.walls[wall].name)
             }
             Clearance::Obstacle { obstacle, link: l } => {
-                // The obstacle is the nearest object's keep-out cylinder (skills::obstacles).
-                let centre = target.obstacles[obstacle].centre;
-                let nearest = scene.object_ids().min_by(|&a, &b| {
-                    let d = |o: ObjectId| {
-                        let p = obs.objects[o.index()].position;
-                        (p[0] - centre[0]).hypot(p[1] - centre[1])
-                    };
-                    d(a).total_cmp(&d(b))
-                });
-                let name = nearest.map_or("a cuboid".to_string(), |o| scene.object(o).name.clone());
+                let name = target.obstacles[obstacle]
+                    .object
+                    .map_or_else(|| "an obstacle".to_string(), |o| scene.object(o).name.clone());
                 format!("{} at its distance from {name}", link(l))
             }
         }
@@ -760,7 +753,7 @@ impl<'a, O: Observer> Episode<'a, O> {
                 return PhaseEnd::Done;
             }
             if self.sim.time() > deadline {
-                return PhaseEnd::TimedOut(self.where_stopped(&tick, &target, &obs));
+                return PhaseEnd::TimedOut(self.where_stopped(&tick, &target));
             }
             if self.stopped() {
                 return PhaseEnd::Interrupted;

@@ -403,7 +403,12 @@ fn an_obstacle_between_two_regions_is_passed_over_by_the_skills_and_never_entere
         height: low,
         region: Some([r.centre[0] - 0.02, r.centre[1] - 0.02, r.centre[0] + 0.02, r.centre[1] + 0.02]),
         closing_direction: None,
-        obstacles: vec![ltl_twin::control::Obstacle { centre: midpoint, radius: pen_radius, top: pen_top + 0.05 }],
+        obstacles: vec![ltl_twin::control::Obstacle {
+            centre: midpoint,
+            radius: pen_radius,
+            top: pen_top + 0.05,
+            object: None,
+        }],
         held_radius: 0.0,
         floor: None,
     };
@@ -564,7 +569,7 @@ fn a_cylinder_in_the_way_is_the_tightest_constraint_and_reported_as_the_test_mea
         height: z,
         region: Some([x + 2.0 * towards - 0.02, y - 0.02, x + 2.0 * towards + 0.02, y + 0.02]),
         closing_direction: None,
-        obstacles: vec![Obstacle { centre: [x + towards, y], radius, top: z + 1.0 }],
+        obstacles: vec![Obstacle { centre: [x + towards, y], radius, top: z + 1.0, object: None }],
         held_radius: 0.0,
         floor: None,
     };
