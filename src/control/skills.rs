@@ -16,8 +16,8 @@
 //! held cuboid just above the table, the tool inside the region shrunk by the footprint it has in the hand,
 //! [`place_footprint`], the cuboid aligned with the region's axes), never so low that the fingertips would break
 //! the table clearance. Near the arm's base, where the hand cannot come down upright, a descent ends where the
-//! arm comes to rest against a joint limit close enough to its goal ([`phase_done`]). Every other object is an obstacle cylinder around its footprint as it lies, as tall as it
-//! stands then.
+//! arm comes to rest against a joint limit close enough to its goal ([`phase_done`]). Every other object is an
+//! obstacle cylinder around its footprint as it lies, as tall as it stands then.
 
 use nalgebra::Vector3;
 
@@ -376,12 +376,12 @@ pub fn phase_done(phase: Phase, tick: &Tick, scene: &Scene, options: &SkillOptio
     let upright = tick.tilt < g.orientation_tolerance;
     match phase {
         Phase::Rise => tick.height_error.abs() < options.transit_tolerance && upright,
-        Phase::Via => tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright,
-        Phase::Enter => {
+        Phase::Via | Phase::Enter => {
             let reached = tick.region_excess <= 0.0 && tick.height_error.abs() < options.transit_tolerance && upright;
-            // Held at a joint limit between the floor plane and just above transit height: as near as the arm gets.
+            // An entry held at a joint limit between the floor plane and just above transit height: as near as the
+            // arm gets. A via only passes the transit point and never stalls.
             let band = -(options.transit_floor + options.stall_height)..options.stall_height;
-            reached || (stalled(tick, options) && band.contains(&tick.height_error) && at_rest)
+            reached || (phase == Phase::Enter && stalled(tick, options) && band.contains(&tick.height_error) && at_rest)
         }
         Phase::Descend => {
             let reached = tick.height_error.abs() < g.position_tolerance && tick.region_excess <= 0.0 && upright;

@@ -366,6 +366,10 @@ pub enum ActionOutcome {
 /// A safety constraint this near its safe distance holds the arm back, for [`Episode::where_stopped`] (m).
 const HELD_CLEARANCE: f64 = 0.002;
 
+/// A tool less than this outside its area is within it, for [`Episode::where_stopped`]'s text (which shows tenths
+/// of a millimetre) (m).
+const OUTSIDE_AREA: f64 = 0.0005;
+
 /// What one control tick aims at.
 #[derive(Clone, Copy)]
 enum Goal<'b> {
@@ -654,7 +658,7 @@ impl<'a, O: Observer> Episode<'a, O> {
             let side = if tick.height_error > 0.0 { "above" } else { "below" };
             off.push(format!("the tool {:.0} mm {side} its target height", tick.height_error.abs() * 1e3));
         }
-        if tick.region_excess >= 0.0005 {
+        if tick.region_excess >= OUTSIDE_AREA {
             off.push(format!("{:.1} mm outside its area", tick.region_excess * 1e3));
         }
         if tick.tilt >= g.orientation_tolerance {

@@ -847,7 +847,6 @@ impl SimWorld {
     }
 }
 
-/// An upright object pose (a position and a yaw about the world's z) as rapier's.
 /// How far below the tool point a cuboid of `size` at `tool_from_object` reaches along the gripper's `approach` axis
 /// (tool frame): its deepest corner. With the hand upright this is the tool's height above the cuboid's bottom face
 /// as it lies; for a cuboid grasped with the hand tilted (a stall near the arm's base, [`crate::control::skills`])
@@ -861,6 +860,7 @@ fn hanging_depth(size: [f64; 3], approach: &::nalgebra::Unit<Vector3<f64>>, tool
     (0..8).map(|i| approach.dot(&(tool_from_object * corner(i)).coords)).fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// An upright object pose (a position and a yaw about the world's z) as rapier's.
 fn upright(pose: ObjectPose) -> rapier3d::math::Pose {
     convert::rapier_from_isometry(&Isometry3::new(Vector3::from(pose.position), Vector3::z() * pose.yaw))
 }
